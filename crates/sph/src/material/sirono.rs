@@ -1,0 +1,242 @@
+//! Sirono (2004) porous ice: power laws in the filling factor ϕ = ρ/ρ₀ and an equation of
+//! state with permanent compaction and dilation through the reference density ρ′₀
+//! (physics-model.md §2).
+
+use serde::{Deserialize, Serialize};
+
+use super::{Branch, EosState, Material};
+use crate::scenario::{positive, ScenarioError};
+
+/// Porous agglomerate material. Defaults are the study's values (Schäfer et al. 2007).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SironoPorous {
+    /// ρ₀: density of the undisturbed agglomerate [kg/m³].
+    #[serde(default = "d_rho0")]
+    pub initial_density: f64,
+    /// ρ_s: density of the solid matrix (porosity is 1 − ρ/ρ_s) [kg/m³].
+    #[serde(default = "d_rhos")]
+    pub solid_density: f64,
+    /// K₀ in K(ϕ) = K₀ ϕ^γ [Pa].
+    #[serde(default = "d_k0")]
+    pub bulk_modulus: f64,
+    /// γ.
+    #[serde(default = "d_gamma")]
+    pub bulk_modulus_exponent: f64,
+    /// Σ₀ in Σ(ϕ) = Σ₀ ϕ^α [Pa].
+    #[serde(default = "d_sigma0")]
+    pub compressive_strength: f64,
+    /// α.
+    #[serde(default = "d_alpha")]
+    pub compressive_strength_exponent: f64,
+    /// T₀ in T(ϕ) = T₀ ϕ^β [Pa].
+    #[serde(default = "d_t0")]
+    pub tensile_strength: f64,
+    /// β.
+    #[serde(default = "d_beta")]
+    pub tensile_strength_exponent: f64,
+    /// μ / K (the study: ½).
+    #[serde(default = "d_mu_ratio")]
+    pub shear_modulus_ratio: f64,
+    /// ρ′₀ never falls below this fraction of ρ₀ (guards runaway dilation).
+    #[serde(default = "d_floor")]
+    pub reference_density_floor: f64,
+}
+
+fn d_rho0() -> f64 {
+    100.0
+}
+fn d_rhos() -> f64 {
+    1000.0
+}
+fn d_k0() -> f64 {
+    6e5
+}
+fn d_gamma() -> f64 {
+    4.0
+}
+fn d_sigma0() -> f64 {
+    600.0
+}
+fn d_alpha() -> f64 {
+    6.0
+}
+fn d_t0() -> f64 {
+    6000.0
+}
+fn d_beta() -> f64 {
+    5.0
+}
+fn d_mu_ratio() -> f64 {
+    0.5
+}
+fn d_floor() -> f64 {
+    1e-3
+}
+
+impl Default for SironoPorous {
+    fn default() -> Self {
+        SironoPorous {
+            initial_density: d_rho0(),
+            solid_density: d_rhos(),
+            bulk_modulus: d_k0(),
+            bulk_modulus_exponent: d_gamma(),
+            compressive_strength: d_sigma0(),
+            compressive_strength_exponent: d_alpha(),
+            tensile_strength: d_t0(),
+            tensile_strength_exponent: d_beta(),
+            shear_modulus_ratio: d_mu_ratio(),
+            reference_density_floor: d_floor(),
+        }
+    }
+}
+
+impl SironoPorous {
+    pub(crate) fn validate(&self, at: &str) -> Result<(), ScenarioError> {
+        positive(&format!("{at}.initial_density"), self.initial_density)?;
+        positive(&format!("{at}.solid_density"), self.solid_density)?;
+        if self.solid_density < self.initial_density {
+            return Err(ScenarioError::new(
+                format!("{at}.solid_density"),
+                "must be at least the initial density",
+            ));
+        }
+        positive(&format!("{at}.bulk_modulus"), self.bulk_modulus)?;
+        positive(&format!("{at}.compressive_strength"), self.compressive_strength)?;
+        positive(&format!("{at}.tensile_strength"), self.tensile_strength)?;
+        positive(&format!("{at}.shear_modulus_ratio"), self.shear_modulus_ratio)?;
+        for (name, e) in [
+            ("bulk_modulus_exponent", self.bulk_modulus_exponent),
+            ("compressive_strength_exponent", self.compressive_strength_exponent),
+            ("tensile_strength_exponent", self.tensile_strength_exponent),
+        ] {
+            crate::scenario::non_negative(&format!("{at}.{name}"), e)?;
+            if e > 20.0 {
+                return Err(ScenarioError::new(format!("{at}.{name}"), "must be at most 20"));
+            }
+        }
+        positive(&format!("{at}.reference_density_floor"), self.reference_density_floor)?;
+        if self.reference_density_floor >= 1.0 {
+            return Err(ScenarioError::new(format!("{at}.reference_density_floor"), "must be < 1"));
+        }
+        Ok(())
+    }
+
+    /// K(ϕ′) at the reference state ϕ′ = ρ′₀/ρ₀.
+    #[inline]
+    pub fn bulk_modulus_at(&self, reference_density: f64) -> f64 {
+        self.bulk_modulus * (reference_density / self.initial_density).powf(self.bulk_modulus_exponent)
+    }
+
+    /// Σ(ϕ), the compressive strength at density ρ.
+    #[inline]
+    pub fn compressive_strength_at(&self, density: f64) -> f64 {
+        self.compressive_strength * (density / self.initial_density).powf(self.compressive_strength_exponent)
+    }
+
+    /// T(ϕ), the tensile strength at density ρ.
+    #[inline]
+    pub fn tensile_strength_at(&self, density: f64) -> f64 {
+        self.tensile_strength * (density / self.initial_density).powf(self.tensile_strength_exponent)
+    }
+
+    /// dΣ/dρ, whose square root is the sound speed on the compressive plastic branch.
+    #[inline]
+    pub fn compressive_strength_slope(&self, density: f64) -> f64 {
+        let phi = density / self.initial_density;
+        self.compressive_strength * self.compressive_strength_exponent * phi.powf(self.compressive_strength_exponent - 1.0)
+            / self.initial_density
+    }
+
+    /// Elastic pressure on the line through `reference_density`.
+    #[inline]
+    pub fn elastic_pressure(&self, density: f64, reference_density: f64) -> f64 {
+        self.bulk_modulus_at(reference_density) * (density / reference_density - 1.0)
+    }
+
+    /// The reference density r with K(r)(ρ/r − 1) = `target` pressure, for r between
+    /// `lo` and `hi` where the residual changes sign. The residual is unimodal on the
+    /// compaction interval and monotone on the dilation interval, so the bracket holds one
+    /// root; safeguarded Newton keeps it inside the bracket.
+    fn solve_reference_density(&self, density: f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
+        let residual = |r: f64| self.elastic_pressure(density, r) - target;
+        let mut f_lo = residual(lo);
+        let mut r = 0.5 * (lo + hi);
+        for _ in 0..200 {
+            let f = residual(r);
+            if f == 0.0 {
+                return r;
+            }
+            if (f > 0.0) == (f_lo > 0.0) {
+                lo = r;
+                f_lo = f;
+            } else {
+                hi = r;
+            }
+            // d/dr [K₀ (r/ρ₀)^γ (ρ/r − 1)] = K(r)/r · (γ(ρ/r − 1) − ρ/r)
+            let k = self.bulk_modulus_at(r);
+            let slope = k / r * (self.bulk_modulus_exponent * (density / r - 1.0) - density / r);
+            let newton = r - f / slope;
+            let next = if slope != 0.0 && newton > lo.min(hi) && newton < lo.max(hi) { newton } else { 0.5 * (lo + hi) };
+            if (next - r).abs() <= 1e-15 * r || (hi - lo).abs() <= 1e-15 * r {
+                return next;
+            }
+            r = next;
+        }
+        r
+    }
+}
+
+impl Material for SironoPorous {
+    fn initial_density(&self) -> f64 {
+        self.initial_density
+    }
+
+    fn equation_of_state(&self, density: f64, reference_density: f64) -> EosState {
+        let floor = self.reference_density_floor * self.initial_density;
+        let reference_density = reference_density.max(floor);
+        let trial = self.elastic_pressure(density, reference_density);
+        let cap = self.compressive_strength_at(density);
+        let tension = self.tensile_strength_at(density);
+        if trial > cap {
+            // Beyond the critical density ρ_c: flow plastically along Σ(ρ) and move ρ′₀ up
+            // so that the elastic line passes through the current state.
+            let r = self.solve_reference_density(density, cap, reference_density, density);
+            EosState {
+                pressure: cap,
+                sound_speed: self.compressive_strength_slope(density).sqrt(),
+                reference_density: r.max(floor),
+                branch: Branch::Compaction,
+            }
+        } else if trial < -tension {
+            // Tensile yield: p = −T(ρ), ρ′₀ moves down towards ρ (permanent dilation).
+            let r = self.solve_reference_density(density, -tension, density, reference_density).max(floor);
+            EosState {
+                pressure: -tension,
+                sound_speed: (self.bulk_modulus_at(r) / r).sqrt(),
+                reference_density: r,
+                branch: Branch::Tension,
+            }
+        } else {
+            EosState {
+                pressure: trial,
+                sound_speed: (self.bulk_modulus_at(reference_density) / reference_density).sqrt(),
+                reference_density,
+                branch: Branch::Elastic,
+            }
+        }
+    }
+
+    fn bulk_modulus(&self, reference_density: f64) -> f64 {
+        self.bulk_modulus_at(reference_density)
+    }
+
+    fn shear_modulus(&self, reference_density: f64) -> f64 {
+        self.shear_modulus_ratio * self.bulk_modulus_at(reference_density)
+    }
+
+    /// Y(ϕ) = √(2 T(ϕ) Σ(ϕ) / 3): the spec's reading of the study's (ambiguous) formula.
+    fn yield_strength(&self, density: f64) -> f64 {
+        (2.0 * self.tensile_strength_at(density) * self.compressive_strength_at(density) / 3.0).sqrt()
+    }
+}
