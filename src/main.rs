@@ -1,0 +1,54 @@
+//! `accrete`: the command line on top of the workspace crates. Each subcommand lives in
+//! its own module; this file only parses arguments and dispatches.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "accrete", version, about = "SPH collisions of porous ice agglomerates, run as parameter sweeps")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the scenario after defaults and validation (TOML).
+    Check {
+        /// Scenario file (TOML or JSON).
+        scenario: std::path::PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check { scenario } => check(&scenario),
+    }
+}
+
+fn check(path: &std::path::Path) -> ExitCode {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    let parsed = if path.extension().is_some_and(|e| e == "json") {
+        accrete_sph::Scenario::from_json_str(&text)
+    } else {
+        accrete_sph::Scenario::from_toml_str(&text)
+    };
+    match parsed {
+        Ok(s) => {
+            print!("{}", s.to_toml_string());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {}: {e}", path.display());
+            ExitCode::FAILURE
+        }
+    }
+}
