@@ -1,0 +1,57 @@
+//! Files for people: what a planetary scientist opens after an accrete run.
+//!
+//! This crate owns the on-disk presentation formats and nothing else:
+//! - [`vtu`]: VTK XML UnstructuredGrid snapshots (`.vtu`, one VTK_VERTEX cell per particle)
+//!   and the `.pvd` collection that lets ParaView play them as a time series;
+//! - [`image`]: PNG pictures of a particle state projected along a view direction,
+//!   coloured by density in g/cm³ with a colour bar and a length scale bar;
+//! - [`plot`]: PNG time-series plots of the kinetic energy and Q(t);
+//! - [`timeseries`]: the per-step series behind the plot and its CSV form.
+//!
+//! It depends on no simulation crate: callers hand in a [`Snapshot`] (borrowed plain
+//! slices) or a [`TimeSeries`], so the kernel can change its memory layout freely.
+//! Text in the figures uses an embedded DejaVu Sans (see `fonts/README.md`), so images
+//! render identically on machines without system fonts.
+
+pub mod colour;
+mod font;
+pub mod image;
+pub mod plot;
+pub mod snapshot;
+pub mod timeseries;
+pub mod vtu;
+
+pub use image::{render_density_png, ImageOptions, View};
+pub use plot::{render_energy_png, PlotOptions};
+pub use snapshot::{OwnedSnapshot, PlasticState, Snapshot};
+pub use timeseries::{TimeSample, TimeSeries};
+pub use vtu::{write_pvd, write_vtu, Encoding, SnapshotSeries};
+
+use std::path::PathBuf;
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot draw {}: {message}", path.display())]
+    Draw { path: PathBuf, message: String },
+    #[error("invalid input: {0}")]
+    Invalid(String),
+}
+
+impl OutputError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        OutputError::Io { path: path.into(), source }
+    }
+
+    pub(crate) fn draw(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> Self {
+        OutputError::Draw { path: path.into(), message: e.to_string() }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, OutputError>;

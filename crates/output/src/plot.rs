@@ -1,0 +1,191 @@
+//! Time-series figure: kinetic energy (centre-of-mass frame) and Q(t) against time.
+//!
+//! Two stacked panels sharing the time axis: E_kin in joules on a linear axis (how the
+//! energy is lost), and Q(t) = E_kin(t)/E_kin(start) on a logarithmic axis, because the
+//! study's outcomes range from Q ≈ 1 down to Q < 0.003. First contact is marked.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::colour::{decimals_for, nice_step};
+use crate::font::{ensure_registered, FAMILY};
+use crate::timeseries::TimeSeries;
+use crate::{OutputError, Result};
+
+/// Size and caption of the plot.
+#[derive(Clone, Debug)]
+pub struct PlotOptions {
+    pub width: u32,
+    pub height: u32,
+    pub title: String,
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        PlotOptions { width: 1000, height: 800, title: String::new() }
+    }
+}
+
+const ENERGY_COLOUR: RGBColor = RGBColor(31, 119, 180);
+const Q_COLOUR: RGBColor = RGBColor(214, 39, 40);
+const CONTACT_COLOUR: RGBColor = RGBColor(120, 120, 120);
+
+/// Render the energy and Q(t) panels of `series` to a PNG at `path`.
+pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -> Result<()> {
+    let pts: Vec<(f64, f64, f64)> = series
+        .samples
+        .iter()
+        .filter(|s| s.time.is_finite() && s.kinetic_energy.is_finite())
+        .map(|s| (s.time, s.kinetic_energy, series.q(s)))
+        .collect();
+    if pts.len() < 2 {
+        return Err(OutputError::Invalid("a time-series plot needs at least two samples".into()));
+    }
+    ensure_registered();
+    let draw_err = |e: &dyn std::fmt::Display| OutputError::draw(path, e);
+
+    let (t0, t1) = (pts[0].0, pts[pts.len() - 1].0);
+    let t1 = if t1 > t0 { t1 } else { t0 + 1e-9 };
+    let e_max = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-30) * 1.08;
+    let qs: Vec<f64> = pts.iter().map(|p| p.2).filter(|q| q.is_finite() && *q > 0.0).collect();
+    let q_min = qs.iter().copied().fold(1.0, f64::min);
+    // At least one decade, bottom on a power of ten so the log axis reads cleanly.
+    let q_lo = 10f64.powf((q_min.log10() - 0.05).floor().min(-1.0));
+    let q_hi = qs.iter().copied().fold(1.0, f64::max) * 1.5;
+
+    let root = BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw_err(&e))?;
+    let root =
+        if opts.title.is_empty() { root } else { root.titled(&opts.title, (FAMILY, 26)).map_err(|e| draw_err(&e))? };
+    let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 / 2);
+
+    let t_step = nice_step(t1 - t0, 8);
+    let t_dec = decimals_for(t_step);
+    let label_font = (FAMILY, 19).into_font();
+    let tick_font = (FAMILY, 16).into_font();
+    let contact = series.contact_time.filter(|tc| (t0..=t1).contains(tc));
+
+    let mut top = ChartBuilder::on(&upper)
+        .margin(16)
+        .margin_bottom(4)
+        .x_label_area_size(36)
+        .y_label_area_size(95)
+        .build_cartesian_2d(t0..t1, 0.0..e_max)
+        .map_err(|e| draw_err(&e))?;
+    top.configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_labels(((t1 - t0) / t_step) as usize + 1)
+        .x_label_formatter(&|t| format!("{t:.t_dec$}"))
+        .y_label_formatter(&|e| format_energy(*e))
+        .y_desc("kinetic energy, CoM frame [J]")
+        .axis_desc_style(label_font.clone())
+        .label_style(tick_font.clone())
+        .draw()
+        .map_err(|e| draw_err(&e))?;
+    top.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), ENERGY_COLOUR.stroke_width(2)))
+        .map_err(|e| draw_err(&e))?
+        .label("E_kin(t)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], ENERGY_COLOUR.stroke_width(2)));
+    if let Some(tc) = contact {
+        top.draw_series(DashedLineSeries::new(vec![(tc, 0.0), (tc, e_max)], 6, 4, CONTACT_COLOUR.stroke_width(1)))
+            .map_err(|e| draw_err(&e))?
+            .label("first contact")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], CONTACT_COLOUR.stroke_width(1)));
+    }
+    top.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(tick_font.clone())
+        .draw()
+        .map_err(|e| draw_err(&e))?;
+
+    let mut bottom = ChartBuilder::on(&lower)
+        .margin(16)
+        .margin_top(4)
+        .x_label_area_size(58)
+        .y_label_area_size(95)
+        .build_cartesian_2d(t0..t1, (q_lo..q_hi).log_scale())
+        .map_err(|e| draw_err(&e))?;
+    bottom
+        .configure_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_labels(((t1 - t0) / t_step) as usize + 1)
+        .x_label_formatter(&|t| format!("{t:.t_dec$}"))
+        .y_label_formatter(&|q| format_q(*q))
+        .x_desc("simulated time [s]")
+        .y_desc("Q(t) = E_kin(t) / E_kin(0)")
+        .axis_desc_style(label_font)
+        .label_style(tick_font.clone())
+        .draw()
+        .map_err(|e| draw_err(&e))?;
+    bottom
+        .draw_series(LineSeries::new(
+            pts.iter().filter(|p| p.2.is_finite() && p.2 > 0.0).map(|p| (p.0, p.2.max(q_lo))),
+            Q_COLOUR.stroke_width(2),
+        ))
+        .map_err(|e| draw_err(&e))?
+        .label("Q(t)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], Q_COLOUR.stroke_width(2)));
+    if let Some(tc) = contact {
+        bottom
+            .draw_series(DashedLineSeries::new(vec![(tc, q_lo), (tc, q_hi)], 6, 4, CONTACT_COLOUR.stroke_width(1)))
+            .map_err(|e| draw_err(&e))?;
+    }
+    let q_end = pts[pts.len() - 1].2;
+    if q_end.is_finite() {
+        bottom
+            .draw_series(std::iter::once(Circle::new((t1, q_end.max(q_lo)), 4, Q_COLOUR.filled())))
+            .map_err(|e| draw_err(&e))?
+            .label(format!("Q(end) = {}", format_q_value(q_end)))
+            .legend(|(x, y)| Circle::new((x + 12, y), 4, Q_COLOUR.filled()));
+    }
+    bottom
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font(tick_font)
+        .draw()
+        .map_err(|e| draw_err(&e))?;
+    root.present().map_err(|e| draw_err(&e))?;
+    Ok(())
+}
+
+fn format_energy(e: f64) -> String {
+    if e == 0.0 {
+        "0".into()
+    } else if (1e-2..1e5).contains(&e.abs()) {
+        let dec = if e.abs() >= 100.0 {
+            0
+        } else if e.abs() >= 1.0 {
+            1
+        } else {
+            3
+        };
+        format!("{e:.dec$}")
+    } else {
+        format!("{e:.1e}")
+    }
+}
+
+/// Log-axis tick labels: decades as 1, 0.1, 0.01 …, 1e-4 and below in exponent form.
+fn format_q(q: f64) -> String {
+    if q >= 1e-3 {
+        let dec = (-q.log10().floor()).max(0.0) as usize;
+        format!("{q:.dec$}")
+    } else {
+        format!("{q:.0e}")
+    }
+}
+
+fn format_q_value(q: f64) -> String {
+    if q >= 0.01 {
+        format!("{q:.3}")
+    } else {
+        format!("{q:.2e}")
+    }
+}
