@@ -1,0 +1,297 @@
+//! Collision analysis: turns the particle arrays of a finished (or running) simulation into
+//! the numbers a planetary scientist reads — the dissipated energy Q, friends-of-friends
+//! fragments with their mass, composition, density, porosity, motion, spin and shape, the
+//! fragment census, and the outcome class (sticking / bouncing / fragmentation with a finer
+//! sub-label and its evidence). It owns no I/O and knows nothing of the SPH kernel's types:
+//! it works on plain slices ([`ParticleState`]), so any particle source can be analysed.
+
+mod energy;
+mod fof;
+mod fragment;
+mod grid;
+mod outcome;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+pub use energy::{centre_of_mass_kinetic_energy, dissipation_q, energy_ratio, mass_weighted_mean, Restitution};
+pub use fof::{friends_of_friends, friends_of_friends_brute_force, Groups};
+pub use fragment::{measure, Fragment};
+pub use grid::closest_approach;
+pub use outcome::{classify, ClassificationThresholds, Outcome, OutcomeClass, OutcomeEvidence, PairContext, SubLabel};
+
+/// One particle state as plain slices of equal length.
+#[derive(Clone, Copy, Debug)]
+pub struct ParticleState<'a> {
+    pub position: &'a [Vector3<f64>],
+    pub velocity: &'a [Vector3<f64>],
+    pub mass: &'a [f64],
+    pub density: &'a [f64],
+    /// Parent body of each particle (index into the body masses).
+    pub body: &'a [u32],
+}
+
+/// Why a state cannot be analysed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnalysisError {
+    /// The slices differ in length.
+    Length { field: &'static str, expected: usize, found: usize },
+    /// A value that must be finite (and for mass and density, positive) is not.
+    BadValue { field: &'static str, index: usize },
+    /// A particle names a parent body without a mass.
+    UnknownBody { index: usize, body: u32, bodies: usize },
+    /// A parameter is out of range.
+    Parameter { field: &'static str, problem: String },
+}
+
+impl std::fmt::Display for AnalysisError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnalysisError::Length { field, expected, found } => {
+                write!(f, "{field}: expected {expected} values (one per particle), found {found}")
+            }
+            AnalysisError::BadValue { field, index } => write!(f, "{field}[{index}]: not a finite (positive) number"),
+            AnalysisError::UnknownBody { index, body, bodies } => {
+                write!(f, "body[{index}] = {body}, but only {bodies} body masses were given")
+            }
+            AnalysisError::Parameter { field, problem } => write!(f, "{field}: {problem}"),
+        }
+    }
+}
+
+impl std::error::Error for AnalysisError {}
+
+impl<'a> ParticleState<'a> {
+    /// Check lengths and values: positions and velocities finite, masses and densities
+    /// finite and positive.
+    pub fn new(
+        position: &'a [Vector3<f64>],
+        velocity: &'a [Vector3<f64>],
+        mass: &'a [f64],
+        density: &'a [f64],
+        body: &'a [u32],
+    ) -> Result<Self, AnalysisError> {
+        let n = position.len();
+        for (field, len) in [("velocity", velocity.len()), ("mass", mass.len()), ("density", density.len()), ("body", body.len())] {
+            if len != n {
+                return Err(AnalysisError::Length { field, expected: n, found: len });
+            }
+        }
+        let finite3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        let positive = |x: &f64| x.is_finite() && *x > 0.0;
+        if let Some(index) = position.iter().position(|x| !finite3(x)) {
+            return Err(AnalysisError::BadValue { field: "position", index });
+        }
+        if let Some(index) = velocity.iter().position(|x| !finite3(x)) {
+            return Err(AnalysisError::BadValue { field: "velocity", index });
+        }
+        if let Some(index) = mass.iter().position(|x| !positive(x)) {
+            return Err(AnalysisError::BadValue { field: "mass", index });
+        }
+        if let Some(index) = density.iter().position(|x| !positive(x)) {
+            return Err(AnalysisError::BadValue { field: "density", index });
+        }
+        Ok(ParticleState { position, velocity, mass, density, body })
+    }
+
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Kinetic energy in the centre-of-mass frame [J].
+    pub fn kinetic_energy(&self) -> f64 {
+        centre_of_mass_kinetic_energy(self.velocity, self.mass)
+    }
+
+    /// Mass, centre of mass and centre-of-mass velocity of each body `0..n_bodies`.
+    pub fn body_centres(&self, n_bodies: usize) -> Vec<(f64, Vector3<f64>, Vector3<f64>)> {
+        let mut out = vec![(0.0, Vector3::zeros(), Vector3::zeros()); n_bodies];
+        for i in 0..self.len() {
+            if let Some(o) = out.get_mut(self.body[i] as usize) {
+                o.0 += self.mass[i];
+                o.1 += self.position[i] * self.mass[i];
+                o.2 += self.velocity[i] * self.mass[i];
+            }
+        }
+        for o in &mut out {
+            if o.0 > 0.0 {
+                o.1 /= o.0;
+                o.2 /= o.0;
+            }
+        }
+        out
+    }
+}
+
+/// Parameters of [`analyse`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AnalysisParams {
+    /// Nearest-neighbour spacing d of the initial lattice [m].
+    pub spacing: f64,
+    /// Friends-of-friends linking length over d. Default 1.5: on the close-packed lattice
+    /// the nearest shell sits at d and the next at √2 d ≈ 1.41 d, so 1.5 d links each
+    /// particle to its first two shells with room for the local stretching of a strained or
+    /// dilated remnant (tensile yield happens at ~1 % strain, plastic dilation is limited by
+    /// the tensile cap), yet stays below √3 d ≈ 1.73 d and well below the kernel support
+    /// 2h = 2.2 d. Two bodies therefore count as separate as soon as a gap of half a spacing
+    /// opens between their surface layers — a flattened remnant that lies at rest beside
+    /// another is not merged with it — while a body keeps its identity through its own
+    /// deformation.
+    pub linking_factor: f64,
+    /// Range within which two fragments still interact (touching), over d. Default 2.2, the
+    /// kernel support 2h for h = 1.1 d; a caller that knows h should pass 2h/d.
+    pub interaction_range_factor: f64,
+    /// Density of the solid matrix ρ_s for porosity 1 − ρ/ρ_s [kg/m³].
+    pub solid_density: Option<f64>,
+    /// Fragments with at least this many particles count as resolved fragments. Default
+    /// 10: smaller clumps hold a fifth of one kernel's neighbour set or less, so their
+    /// internal stress is not resolved and they are debris in all but name.
+    pub large_fragment_min_particles: usize,
+    pub thresholds: ClassificationThresholds,
+}
+
+impl AnalysisParams {
+    /// Defaults for a lattice of spacing `spacing`.
+    pub fn for_spacing(spacing: f64) -> Self {
+        AnalysisParams {
+            spacing,
+            linking_factor: 1.5,
+            interaction_range_factor: 2.2,
+            solid_density: None,
+            large_fragment_min_particles: 10,
+            thresholds: ClassificationThresholds::default(),
+        }
+    }
+
+    pub fn linking_length(&self) -> f64 {
+        self.linking_factor * self.spacing
+    }
+
+    pub fn interaction_range(&self) -> f64 {
+        self.interaction_range_factor * self.spacing
+    }
+
+    fn validate(&self) -> Result<(), AnalysisError> {
+        let positive = |field: &'static str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(AnalysisError::Parameter { field, problem: format!("must be finite and > 0, got {x}") })
+            }
+        };
+        positive("spacing", self.spacing)?;
+        positive("linking_factor", self.linking_factor)?;
+        positive("interaction_range_factor", self.interaction_range_factor)?;
+        if let Some(rho_s) = self.solid_density {
+            positive("solid_density", rho_s)?;
+        }
+        Ok(())
+    }
+}
+
+/// What is known about the collision besides its final state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CollisionContext {
+    /// Initial mass of each parent body [kg]; body indices in the state index this.
+    pub body_masses: Vec<f64>,
+    /// Relative speed of approach of the two bodies before contact [m/s].
+    pub impact_speed: Option<f64>,
+}
+
+/// Fragment census.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FragmentCounts {
+    pub total: usize,
+    /// Fragments with at least `min_particles` particles.
+    pub large: usize,
+    pub min_particles: usize,
+    /// Fragments of a single particle.
+    pub single_particle: usize,
+    /// Mass in single-particle fragments [kg] and over the total.
+    pub single_particle_mass: f64,
+    pub single_particle_mass_fraction: f64,
+    /// Mass in fragments below `min_particles` (single particles included) [kg], and over
+    /// the total: the debris.
+    pub debris_mass: f64,
+    pub debris_mass_fraction: f64,
+}
+
+/// Everything [`analyse`] finds in one state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Analysis {
+    pub linking_length: f64,
+    /// Kinetic energy in the centre-of-mass frame [J].
+    pub kinetic_energy: f64,
+    /// All fragments, most massive first.
+    pub fragments: Vec<Fragment>,
+    pub counts: FragmentCounts,
+    pub outcome: Outcome,
+    /// Restitution of the two largest fragments, when both have at least
+    /// `large_fragment_min_particles` particles and the impact speed is known.
+    pub restitution: Option<Restitution>,
+}
+
+/// Find the fragments of `state`, measure them, count them and classify the outcome.
+pub fn analyse(state: &ParticleState, params: &AnalysisParams, ctx: &CollisionContext) -> Result<Analysis, AnalysisError> {
+    params.validate()?;
+    let bodies = ctx.body_masses.len();
+    if let Some(index) = state.body.iter().position(|b| *b as usize >= bodies) {
+        return Err(AnalysisError::UnknownBody { index, body: state.body[index], bodies });
+    }
+    let groups = friends_of_friends(state.position, params.linking_length());
+    let mut measured: Vec<(Fragment, &[u32])> =
+        groups.members.iter().map(|m| (measure(state, m, bodies, params.solid_density), m.as_slice())).collect();
+    // Most massive first; the stable sort keeps the canonical group order on ties, so the
+    // result is deterministic.
+    measured.sort_by(|a, b| b.0.mass.total_cmp(&a.0.mass));
+    let (fragments, members): (Vec<Fragment>, Vec<&[u32]>) = measured.into_iter().unzip();
+
+    let counts = census(&fragments, params.large_fragment_min_particles);
+    let range = params.interaction_range();
+    let gap = match (members.first(), members.get(1)) {
+        (Some(a), Some(b)) => closest_approach(state.position, a, b, range),
+        _ => None,
+    };
+    let pair = PairContext { body_masses: &ctx.body_masses, impact_speed: ctx.impact_speed, gap, interaction_range: range };
+    let outcome = classify(&fragments, &pair, &params.thresholds);
+    let restitution = match (fragments.first(), fragments.get(1), ctx.impact_speed) {
+        (Some(f1), Some(f2), Some(v)) if f2.particles >= params.large_fragment_min_particles => Restitution::new(
+            f1.position_vector(),
+            f1.velocity_vector(),
+            f2.position_vector(),
+            f2.velocity_vector(),
+            v,
+        ),
+        _ => None,
+    };
+    Ok(Analysis {
+        linking_length: params.linking_length(),
+        kinetic_energy: state.kinetic_energy(),
+        fragments,
+        counts,
+        outcome,
+        restitution,
+    })
+}
+
+fn census(fragments: &[Fragment], min_particles: usize) -> FragmentCounts {
+    let total_mass: f64 = fragments.iter().map(|f| f.mass).sum();
+    let singles = fragments.iter().filter(|f| f.particles == 1);
+    let single_particle_mass: f64 = singles.clone().map(|f| f.mass).sum();
+    let debris_mass: f64 = fragments.iter().filter(|f| f.particles < min_particles).map(|f| f.mass).sum();
+    let frac = |m: f64| if total_mass > 0.0 { m / total_mass } else { 0.0 };
+    FragmentCounts {
+        total: fragments.len(),
+        large: fragments.iter().filter(|f| f.particles >= min_particles).count(),
+        min_particles,
+        single_particle: singles.count(),
+        single_particle_mass,
+        single_particle_mass_fraction: frac(single_particle_mass),
+        debris_mass,
+        debris_mass_fraction: frac(debris_mass),
+    }
+}

@@ -1,0 +1,310 @@
+//! Outcome classification: sticking, bouncing or fragmentation, with a finer sub-label and
+//! the evidence behind it.
+//!
+//! # The rule
+//!
+//! Let m_L ≥ m_S be the masses of the two most massive parent bodies (the larger and the
+//! smaller body; further bodies only add to the total), M₁ ≥ M₂ the masses of the two
+//! largest fragments, and d₁, d₂ the parent bodies that contributed most of each. The
+//! published rule for equal masses m (Planes et al. 2023) is: sticking if M₁ > 1.5 m,
+//! bouncing if M₁ > 0.75 m and M₂ > 0.75 m, fragmentation otherwise. Generalised to unequal
+//! masses, in this order:
+//!
+//! 1. **sticking** if M₁ > m_L + f_stick · m_S (f_stick = ½): the largest fragment holds all
+//!    of the larger body's mass plus at least half of the smaller one's — the projectile
+//!    was mostly accreted. For m_L = m_S = m this is Planes' 1.5 m.
+//! 2. **bouncing** if d₁ ≠ d₂ are the two bodies, M₁ ≥ f_bounce · m_{d₁} and
+//!    M₂ ≥ f_bounce · m_{d₂} (f_bounce = ¾): two separate fragments remain and each keeps
+//!    most of the mass of the body it came from. For equal masses this is Planes' rule; the
+//!    parent check keeps a large shard of the target from passing for the projectile's
+//!    remnant when the masses differ a lot.
+//! 3. **fragmentation** otherwise.
+//!
+//! Sub-labels (after the taxonomy of Güttler et al. 2010):
+//! - sticking → `perfect_sticking` when the mass outside the largest fragment is at most
+//!   f_perfect · m_S (5 %, Güttler's S1: the projectile sticks with no mass loss), else
+//!   `partial_sticking`;
+//! - bouncing → `at_rest_without_sticking` when the relative speed of the two remnants is
+//!   at most f_rest · v_impact (5 %: their relative motion then carries at most 0.25 % of
+//!   the impact energy, the study's "vanishing relative velocity" with Q < 0.003), else
+//!   `bouncing_with_mass_transfer` when the two remnants hold, between them, at least
+//!   f_transfer · m_S of each other's material (Güttler's B2), else `bouncing`;
+//! - fragmentation, judged by the largest fragment and its parent body p (the body that
+//!   contributed most to it): `mass_transfer` when it holds at least f_transfer · m_S of the
+//!   other bodies' material (the projectile was destroyed and part of it stuck — Güttler's
+//!   S4 growth mode, but with less than f_stick of it accreted); else `one_body_disrupted`
+//!   when it kept at least 1 − f_transfer of p (one body survived intact, the other broke
+//!   up); else `erosion` when it kept at least f_disrupt (½) of p (Güttler's F2: the
+//!   survivor lost a notable part of itself); else `fragmentation` (both bodies disrupted,
+//!   Güttler's F1).
+//!
+//! Whether the two largest fragments touch is reported as evidence, not used by the rule:
+//! fragments closer than the kernel support still interact through the material, so a
+//! `bouncing`/`at_rest_without_sticking` pair that `touching` may yet be held together by
+//! tension.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Fragment;
+
+/// The thresholds of the rule (module documentation); defaults as given there.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ClassificationThresholds {
+    /// f_stick: fraction of the smaller body the largest fragment must hold beyond the larger.
+    pub sticking_smaller_fraction: f64,
+    /// f_bounce: fraction of its parent's mass each of two remnants must keep to bounce.
+    pub bouncing_retained_fraction: f64,
+    /// f_perfect: largest mass outside the merged body, over the smaller body's mass.
+    pub perfect_sticking_loss: f64,
+    /// f_rest: relative speed over impact speed below which bounced bodies are at rest.
+    pub rest_speed_fraction: f64,
+    /// f_transfer: exchanged or gained mass over the smaller body's mass for mass transfer;
+    /// also the loss below which a survivor counts as intact.
+    pub mass_transfer_fraction: f64,
+    /// f_disrupt: fraction of its parent the largest fragment keeps at least in erosion.
+    pub disruption_fraction: f64,
+}
+
+impl Default for ClassificationThresholds {
+    fn default() -> Self {
+        ClassificationThresholds {
+            sticking_smaller_fraction: 0.5,
+            bouncing_retained_fraction: 0.75,
+            perfect_sticking_loss: 0.05,
+            rest_speed_fraction: 0.05,
+            mass_transfer_fraction: 0.05,
+            disruption_fraction: 0.5,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutcomeClass {
+    Sticking,
+    Bouncing,
+    Fragmentation,
+    /// Fewer than two parent bodies: there was no collision to classify.
+    NotACollision,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SubLabel {
+    PerfectSticking,
+    PartialSticking,
+    AtRestWithoutSticking,
+    BouncingWithMassTransfer,
+    Bouncing,
+    MassTransfer,
+    OneBodyDisrupted,
+    Erosion,
+    Fragmentation,
+    SingleBody,
+}
+
+/// The numbers the rule looked at. Mass fractions are of the total mass.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeEvidence {
+    pub total_mass: f64,
+    /// m_L / M_total and m_S / M_total.
+    pub larger_body_fraction: f64,
+    pub smaller_body_fraction: f64,
+    /// M₁ / M_total and M₂ / M_total (0 when only one fragment exists).
+    pub largest_fraction: f64,
+    pub second_fraction: f64,
+    /// (m_L + f_stick · m_S) / M_total: what M₁ / M_total must exceed for sticking.
+    pub sticking_threshold: f64,
+    /// Parent bodies that contributed most to the largest and the second fragment.
+    pub largest_parent: Option<usize>,
+    pub second_parent: Option<usize>,
+    /// Mass each of the two largest holds from the other's parent, summed, over m_S.
+    pub exchanged_fraction: f64,
+    /// Mass outside the two largest fragments over M_total.
+    pub debris_fraction: f64,
+    /// |v₁ − v₂| of the two largest fragments [m/s].
+    pub relative_speed: Option<f64>,
+    /// (v₁ − v₂)·n̂ along the line of centres, positive while separating [m/s].
+    pub normal_speed: Option<f64>,
+    pub impact_speed: Option<f64>,
+    /// relative_speed / impact_speed.
+    pub relative_speed_ratio: Option<f64>,
+    /// Closest distance between particles of the two largest fragments [m], when within
+    /// the interaction range; `None` when farther apart.
+    pub gap: Option<f64>,
+    /// The two largest fragments are within the interaction range (kernel support).
+    pub touching: bool,
+    pub interaction_range: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    pub class: OutcomeClass,
+    pub sub_label: SubLabel,
+    /// One sentence: which condition decided.
+    pub reason: String,
+    pub evidence: OutcomeEvidence,
+}
+
+/// What the classifier needs besides the fragments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairContext<'a> {
+    /// Initial mass of each parent body [kg].
+    pub body_masses: &'a [f64],
+    /// Relative speed of approach before contact [m/s].
+    pub impact_speed: Option<f64>,
+    /// Closest distance of the two largest fragments, if within `interaction_range`.
+    pub gap: Option<f64>,
+    pub interaction_range: f64,
+}
+
+/// Classify the outcome from `fragments` sorted by mass, largest first.
+pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThresholds) -> Outcome {
+    let total_mass: f64 = fragments.iter().map(|f| f.mass).sum();
+    let (b_large, b_small) = two_largest_bodies(ctx.body_masses);
+    let m_large = b_large.map_or(0.0, |b| ctx.body_masses[b]);
+    let m_small = b_small.map_or(0.0, |b| ctx.body_masses[b]);
+    let first = fragments.first();
+    let second = fragments.get(1);
+    let m1 = first.map_or(0.0, |f| f.mass);
+    let m2 = second.map_or(0.0, |f| f.mass);
+    let d1 = first.and_then(Fragment::dominant_body);
+    let d2 = second.and_then(Fragment::dominant_body);
+
+    let exchanged = match (first, second, d1, d2) {
+        (Some(f1), Some(f2), Some(p1), Some(p2)) if p1 != p2 => f1.mass_by_body[p2] + f2.mass_by_body[p1],
+        _ => 0.0,
+    };
+    let (relative_speed, normal_speed) = match (first, second) {
+        (Some(f1), Some(f2)) => {
+            let dv = f1.velocity_vector() - f2.velocity_vector();
+            let n = (f1.position_vector() - f2.position_vector()).try_normalize(0.0);
+            (Some(dv.norm()), n.map(|n| dv.dot(&n)))
+        }
+        _ => (None, None),
+    };
+    let impact_speed = ctx.impact_speed.filter(|v| *v > 0.0);
+    let relative_speed_ratio = relative_speed.zip(impact_speed).map(|(r, v)| r / v);
+    let frac = |m: f64| if total_mass > 0.0 { m / total_mass } else { 0.0 };
+    let sticking_mass = m_large + t.sticking_smaller_fraction * m_small;
+
+    let evidence = OutcomeEvidence {
+        total_mass,
+        larger_body_fraction: frac(m_large),
+        smaller_body_fraction: frac(m_small),
+        largest_fraction: frac(m1),
+        second_fraction: frac(m2),
+        sticking_threshold: frac(sticking_mass),
+        largest_parent: d1,
+        second_parent: d2,
+        exchanged_fraction: if m_small > 0.0 { exchanged / m_small } else { 0.0 },
+        debris_fraction: frac((total_mass - m1 - m2).max(0.0)),
+        relative_speed,
+        normal_speed,
+        impact_speed,
+        relative_speed_ratio,
+        gap: ctx.gap,
+        touching: ctx.gap.is_some(),
+        interaction_range: ctx.interaction_range,
+    };
+    let pct = |x: f64| format!("{:.1} %", 100.0 * x);
+
+    let Some(b_small) = b_small else {
+        return Outcome {
+            class: OutcomeClass::NotACollision,
+            sub_label: SubLabel::SingleBody,
+            reason: "fewer than two parent bodies".into(),
+            evidence,
+        };
+    };
+    let b_large = b_large.expect("a second body implies a first");
+
+    if m1 > sticking_mass {
+        let lost = total_mass - m1;
+        let perfect = lost <= t.perfect_sticking_loss * m_small;
+        return Outcome {
+            class: OutcomeClass::Sticking,
+            sub_label: if perfect { SubLabel::PerfectSticking } else { SubLabel::PartialSticking },
+            reason: format!(
+                "largest fragment holds {} of the mass, above the sticking threshold {} (larger body + {} of the smaller); \
+                 mass outside it is {} of the smaller body",
+                pct(evidence.largest_fraction),
+                pct(evidence.sticking_threshold),
+                t.sticking_smaller_fraction,
+                pct(lost / m_small),
+            ),
+            evidence,
+        };
+    }
+
+    let pair_of_bodies = matches!((d1, d2), (Some(p1), Some(p2))
+        if p1 != p2 && [p1, p2].contains(&b_large) && [p1, p2].contains(&b_small));
+    let kept = |m: f64, parent: Option<usize>| parent.is_some_and(|p| m >= t.bouncing_retained_fraction * ctx.body_masses[p]);
+    if pair_of_bodies && kept(m1, d1) && kept(m2, d2) {
+        let (sub_label, why) = if relative_speed_ratio.is_some_and(|r| r <= t.rest_speed_fraction) {
+            (
+                SubLabel::AtRestWithoutSticking,
+                format!("relative speed {} of the impact speed ≤ {}", pct(relative_speed_ratio.unwrap_or(0.0)), pct(t.rest_speed_fraction)),
+            )
+        } else if evidence.exchanged_fraction >= t.mass_transfer_fraction {
+            (
+                SubLabel::BouncingWithMassTransfer,
+                format!("they exchanged {} of the smaller body's mass", pct(evidence.exchanged_fraction)),
+            )
+        } else {
+            (SubLabel::Bouncing, "they move apart without notable exchange of mass".to_string())
+        };
+        return Outcome {
+            class: OutcomeClass::Bouncing,
+            sub_label,
+            reason: format!(
+                "two separate remnants of bodies {} and {} each keep at least {} of their parent's mass \
+                 ({} and {} of the total); {why}",
+                d1.unwrap_or(0),
+                d2.unwrap_or(0),
+                pct(t.bouncing_retained_fraction),
+                pct(evidence.largest_fraction),
+                pct(evidence.second_fraction),
+            ),
+            evidence,
+        };
+    }
+
+    let (sub_label, why) = match (first, d1) {
+        (Some(f1), Some(p1)) => {
+            let parent_mass = ctx.body_masses[p1];
+            let own = f1.mass_by_body[p1];
+            let gained = f1.mass - own;
+            let kept = own / parent_mass;
+            if gained >= t.mass_transfer_fraction * m_small {
+                (SubLabel::MassTransfer, format!("the largest fragment gained {} of the smaller body's mass", pct(gained / m_small)))
+            } else if kept >= 1.0 - t.mass_transfer_fraction {
+                (SubLabel::OneBodyDisrupted, format!("the largest fragment kept {} of its parent, the other body broke up", pct(kept)))
+            } else if kept >= t.disruption_fraction {
+                (SubLabel::Erosion, format!("the largest fragment kept {} of its parent's mass", pct(kept)))
+            } else {
+                (SubLabel::Fragmentation, format!("the largest fragment kept only {} of its parent's mass", pct(kept)))
+            }
+        }
+        _ => (SubLabel::Fragmentation, "no fragment remains".to_string()),
+    };
+    Outcome {
+        class: OutcomeClass::Fragmentation,
+        sub_label,
+        reason: format!(
+            "neither sticking (largest {} ≤ {}) nor two remnants that each keep {} of their parent; {why}",
+            pct(evidence.largest_fraction),
+            pct(evidence.sticking_threshold),
+            pct(t.bouncing_retained_fraction),
+        ),
+        evidence,
+    }
+}
+
+/// Indices of the most and second most massive bodies (lowest index first on ties).
+fn two_largest_bodies(masses: &[f64]) -> (Option<usize>, Option<usize>) {
+    let mut order: Vec<usize> = (0..masses.len()).filter(|&b| masses[b] > 0.0).collect();
+    order.sort_by(|&a, &b| masses[b].total_cmp(&masses[a]).then(a.cmp(&b)));
+    (order.first().copied(), order.get(1).copied())
+}

@@ -1,0 +1,3 @@
+//! accrete-service: the sweep service.
+
+pub mod storage;

@@ -1,0 +1,109 @@
+//! Storage: every SQL statement of the service lives under this module, behind the
+//! [`Store`] trait, so the API and the workers never see a database type. SQLite is the
+//! default backend; PostgreSQL serves deployments with workers on several machines.
+
+mod model;
+// TEMP pub mod postgres;
+pub mod sqlite;
+
+use std::sync::Arc;
+
+pub use model::*;
+
+/// Why a storage operation failed. Only database trouble: "not found" and state conflicts
+/// are ordinary return values.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("database: {0}")]
+    Database(#[from] sqlx::Error),
+    #[error("migration: {0}")]
+    Migrate(#[from] sqlx::migrate::MigrateError),
+    #[error("stored data is corrupt: {0}")]
+    Corrupt(String),
+    #[error("unsupported database URL {0:?} (use sqlite://PATH or postgres://...)")]
+    UnsupportedUrl(String),
+}
+
+pub type StoreResult<T> = Result<T, StoreError>;
+
+/// The storage interface of the service. Queue operations that act on a claimed run take a
+/// [`Lease`]: they only change the run while its attempt counter still equals the lease's
+/// attempt, so a stale worker can never overwrite the outcome of a newer attempt.
+#[async_trait::async_trait]
+pub trait Store: Send + Sync + 'static {
+    /// Cheap round trip, for readiness checks.
+    async fn ping(&self) -> StoreResult<()>;
+
+    /// Store a sweep and all its runs in one transaction. Runs whose scenario hash already
+    /// has a result are stored as succeeded with that result. An idempotency key that is
+    /// already known returns the existing sweep instead.
+    async fn create_sweep(&self, sweep: NewSweep) -> StoreResult<Created>;
+    /// Newest first; `before` is a sweep id cursor.
+    async fn list_sweeps(&self, limit: u32, before: Option<i64>) -> StoreResult<Vec<SweepRow>>;
+    async fn get_sweep(&self, id: i64) -> StoreResult<Option<SweepRow>>;
+    /// In id order; `after` is a run id cursor.
+    async fn list_runs(
+        &self,
+        sweep_id: i64,
+        state: Option<RunState>,
+        limit: u32,
+        after: Option<i64>,
+    ) -> StoreResult<Vec<RunRow>>;
+    async fn get_run(&self, id: i64) -> StoreResult<Option<RunRow>>;
+    /// Every run of the sweep with the typed result columns, for outcome maps.
+    async fn outcome_cells(&self, sweep_id: i64) -> StoreResult<Vec<OutcomeCell>>;
+    /// Pending runs become cancelled; running runs are flagged and stop at their next step.
+    async fn cancel_sweep(&self, id: i64, now: Millis) -> StoreResult<Option<CancelCounts>>;
+    /// A failed or cancelled run goes back to the queue with a fresh retry budget.
+    async fn retry_run(&self, id: i64, now: Millis) -> StoreResult<RetryOutcome>;
+    /// Every failed run of the sweep goes back to the queue; `None` if no such sweep.
+    async fn retry_failed(&self, sweep_id: i64, now: Millis) -> StoreResult<Option<u64>>;
+
+    /// Claim the oldest available pending run in one statement, leasing it until
+    /// `lease_until`. Increments the attempt counter (the fencing token).
+    async fn claim(&self, worker_id: &str, now: Millis, lease_until: Millis) -> StoreResult<Option<Claim>>;
+    /// Extend the lease and record progress. `Lost` when the lease is no longer ours.
+    async fn heartbeat(
+        &self,
+        lease: Lease,
+        now: Millis,
+        lease_until: Millis,
+        progress: f64,
+    ) -> StoreResult<HeartbeatReply>;
+    /// Id of the result computed for this scenario hash, if any.
+    async fn find_result(&self, scenario_hash: &str) -> StoreResult<Option<i64>>;
+    /// Record success. `false` (and nothing written) if the lease is stale.
+    async fn complete(&self, lease: Lease, now: Millis, outcome: Completion) -> StoreResult<bool>;
+    /// Record a failed attempt: back to pending at `retry_at`, or failed for good if `None`.
+    async fn fail(
+        &self,
+        lease: Lease,
+        now: Millis,
+        failure: &FailureRecord,
+        retry_at: Option<Millis>,
+    ) -> StoreResult<bool>;
+    /// The run stopped because its cancellation was requested.
+    async fn mark_cancelled(&self, lease: Lease, now: Millis) -> StoreResult<bool>;
+    /// Give the claim back without counting a failure (graceful shutdown).
+    async fn release(&self, lease: Lease, now: Millis) -> StoreResult<bool>;
+    /// Running runs whose lease expired before `now` (their worker died or hangs).
+    async fn expired_leases(&self, now: Millis) -> StoreResult<Vec<LeaseInfo>>;
+    /// Running runs held by workers whose id starts with `worker_prefix` (this node's
+    /// previous process, at start-up).
+    async fn leases_of(&self, worker_prefix: &str) -> StoreResult<Vec<LeaseInfo>>;
+
+    async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
+}
+
+pub type DynStore = Arc<dyn Store>;
+
+/// Open (creating if needed) and migrate the database named by `url`.
+pub async fn connect(url: &str) -> StoreResult<DynStore> {
+    if url.starts_with("postgres://") || url.starts_with("postgresql://") {
+        Err(StoreError::UnsupportedUrl(url.to_string())) // TEMP
+    } else if url.starts_with("sqlite:") {
+        Ok(Arc::new(sqlite::SqliteStore::connect(url).await?))
+    } else {
+        Err(StoreError::UnsupportedUrl(url.to_string()))
+    }
+}

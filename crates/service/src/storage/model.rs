@@ -1,0 +1,265 @@
+//! Plain data passed across the [`Store`](super::Store) interface.
+
+use serde::{Deserialize, Serialize};
+
+/// Milliseconds since the Unix epoch.
+pub type Millis = i64;
+
+/// Current wall-clock time in [`Millis`].
+pub fn now_millis() -> Millis {
+    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+    d.as_millis() as Millis
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunState {
+    Pending,
+    Running,
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+impl RunState {
+    pub const ALL: [RunState; 5] =
+        [RunState::Pending, RunState::Running, RunState::Succeeded, RunState::Failed, RunState::Cancelled];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunState::Pending => "pending",
+            RunState::Running => "running",
+            RunState::Succeeded => "succeeded",
+            RunState::Failed => "failed",
+            RunState::Cancelled => "cancelled",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<RunState> {
+        RunState::ALL.into_iter().find(|st| st.as_str() == s)
+    }
+
+    pub fn is_terminal(self) -> bool {
+        matches!(self, RunState::Succeeded | RunState::Failed | RunState::Cancelled)
+    }
+}
+
+/// A validated sweep with its expanded grid, ready to store.
+#[derive(Clone, Debug)]
+pub struct NewSweep {
+    pub name: String,
+    pub request_json: String,
+    pub base_json: String,
+    pub axes_json: String,
+    pub idempotency_key: Option<String>,
+    pub request_hash: String,
+    pub max_attempts: u32,
+    pub created_at: Millis,
+    pub runs: Vec<NewRun>,
+}
+
+#[derive(Clone, Debug)]
+pub struct NewRun {
+    pub point_index: u32,
+    pub params_json: String,
+    pub scenario_json: String,
+    pub scenario_hash: String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Created {
+    /// Stored now.
+    New { sweep_id: i64, runs: u64, reused: u64 },
+    /// The idempotency key was seen before with the same request.
+    Existing { sweep_id: i64 },
+    /// The idempotency key was seen before with a different request.
+    KeyConflict { sweep_id: i64 },
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct StateCounts {
+    pub pending: u64,
+    pub running: u64,
+    pub succeeded: u64,
+    pub failed: u64,
+    pub cancelled: u64,
+}
+
+impl StateCounts {
+    pub fn total(&self) -> u64 {
+        self.pending + self.running + self.succeeded + self.failed + self.cancelled
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct SweepRow {
+    pub id: i64,
+    pub name: String,
+    pub base_json: String,
+    pub axes_json: String,
+    pub max_attempts: u32,
+    pub created_at: Millis,
+    pub cancelled_at: Option<Millis>,
+    pub counts: StateCounts,
+    /// Σ progress of runs computed here (not reused), each in [0, 1].
+    pub work_done: f64,
+    /// Σ (1 − progress) over pending and running runs.
+    pub work_left: f64,
+    pub first_started_at: Option<Millis>,
+    pub last_finished_at: Option<Millis>,
+}
+
+#[derive(Clone, Debug)]
+pub struct ResultRow {
+    pub id: i64,
+    pub scenario_hash: String,
+    pub code_version: String,
+    pub class: String,
+    pub q: f64,
+    pub fragment_count: i64,
+    pub largest_remnant_mass_fraction: f64,
+    pub largest_remnant_density: f64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub result_json: String,
+    pub run_id: i64,
+    pub attempt: i64,
+    pub created_at: Millis,
+}
+
+#[derive(Clone, Debug)]
+pub struct RunRow {
+    pub id: i64,
+    pub sweep_id: i64,
+    pub point_index: i64,
+    pub params_json: String,
+    pub scenario_json: String,
+    pub scenario_hash: String,
+    pub state: RunState,
+    pub attempt: i64,
+    pub failures: i64,
+    pub max_attempts: i64,
+    pub available_at: Millis,
+    pub lease_until: Option<Millis>,
+    pub worker_id: Option<String>,
+    pub heartbeat_at: Option<Millis>,
+    pub cancel_requested: bool,
+    pub progress: f64,
+    pub started_at: Option<Millis>,
+    pub finished_at: Option<Millis>,
+    pub reused: bool,
+    pub error_kind: Option<String>,
+    pub error_message: Option<String>,
+    pub error_json: Option<String>,
+    pub result: Option<ResultRow>,
+}
+
+/// One grid point of an outcome map.
+#[derive(Clone, Debug)]
+pub struct OutcomeCell {
+    pub run_id: i64,
+    pub point_index: i64,
+    pub params_json: String,
+    pub state: RunState,
+    pub class: Option<String>,
+    pub q: Option<f64>,
+    pub fragment_count: Option<i64>,
+    pub largest_remnant_mass_fraction: Option<f64>,
+    pub largest_remnant_density: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct CancelCounts {
+    /// Pending runs now cancelled.
+    pub cancelled: u64,
+    /// Running runs asked to stop.
+    pub stopping: u64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum RetryOutcome {
+    NotFound,
+    /// Only failed and cancelled runs can be retried.
+    NotRetryable(RunState),
+    Requeued,
+}
+
+/// A run handed to a worker.
+#[derive(Clone, Debug)]
+pub struct Claim {
+    pub run_id: i64,
+    pub sweep_id: i64,
+    pub attempt: i64,
+    pub failures: i64,
+    pub max_attempts: i64,
+    pub scenario_json: String,
+    pub scenario_hash: String,
+}
+
+impl Claim {
+    pub fn lease(&self) -> Lease {
+        Lease { run_id: self.run_id, attempt: self.attempt }
+    }
+}
+
+/// The fencing pair: a run and the attempt that holds it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Lease {
+    pub run_id: i64,
+    pub attempt: i64,
+}
+
+/// A running run found by the rescuer or start-up recovery.
+#[derive(Clone, Debug)]
+pub struct LeaseInfo {
+    pub lease: Lease,
+    pub failures: i64,
+    pub max_attempts: i64,
+    pub worker_id: Option<String>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeartbeatReply {
+    Held { cancel_requested: bool },
+    Lost,
+}
+
+/// A result to store, typed columns plus the full JSON.
+#[derive(Clone, Debug)]
+pub struct NewResult {
+    pub scenario_hash: String,
+    pub code_version: String,
+    pub class: String,
+    pub q: f64,
+    pub fragment_count: i64,
+    pub largest_remnant_mass_fraction: f64,
+    pub largest_remnant_density: f64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub result_json: String,
+}
+
+#[derive(Clone, Debug)]
+pub enum Completion {
+    Computed(NewResult),
+    /// Another run already computed this scenario hash.
+    Reused { result_id: i64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct FailureRecord {
+    pub kind: String,
+    pub message: String,
+    pub diagnostics_json: Option<String>,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct MetricsSnapshot {
+    pub counts: StateCounts,
+    /// Pending runs available to claim now.
+    pub queue_depth: u64,
+    /// Wall time of every computed result [s].
+    pub run_seconds: Vec<f64>,
+    /// Particle-steps per second of every computed result.
+    pub particle_steps_per_second: Vec<f64>,
+}

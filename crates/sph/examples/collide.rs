@@ -1,0 +1,50 @@
+//! Quick look at a head-on collision: `cargo run --release -p accrete-sph --example collide -- 2000 0.1 [b] [v]`
+//! (particles per body, simulated time after contact, impact parameter, speed).
+
+use std::sync::atomic::AtomicBool;
+
+use accrete_sph::scenario::{Collision, MaterialSpec, Resolution, Setup};
+use accrete_sph::{material::SironoPorous, Observer, Scenario, Simulation};
+
+struct Log(u64);
+impl Observer for Log {
+    fn on_step(&mut self, sim: &Simulation) {
+        if sim.step_count() % self.0 == 0 {
+            let d = sim.diagnostics();
+            println!(
+                "step {:6} t {:.4} dt {:.2e} Ekin {:.4e} P [{:.1e} {:.1e} {:.1e}] L {:.2e} rho [{:.1}, {:.1}] |S|max {:.3e} nb {}/{:.1}/{}",
+                d.step, d.time, d.dt, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2],
+                d.angular_momentum[2], d.density_min, d.density_max, d.deviatoric_stress_max,
+                d.neighbours_min, d.neighbours_mean, d.neighbours_max
+            );
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: u64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(2000);
+    let t_end: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.1);
+    let b: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(0.0);
+    let v: f64 = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(20.0);
+    let scenario = Scenario {
+        name: "example".into(),
+        t_end,
+        material: MaterialSpec::Sirono(SironoPorous::default()),
+        setup: Setup::Collision(Collision { radii: [1.0, 1.0], relative_speed: v, impact_parameter: b, gap_spacings: 1.0 }),
+        resolution: Resolution { particles: Some(n), ..Resolution::default() },
+        numerics: Default::default(),
+    };
+    let mut sim = Simulation::new(&scenario).unwrap();
+    println!("{} particles, spacing {:.4}, h {:.4}", sim.particles().len(), sim.spacing(), sim.smoothing_length());
+    let started = std::time::Instant::now();
+    let result = sim.run(&mut Log(50), &AtomicBool::new(false));
+    let wall = started.elapsed().as_secs_f64();
+    match result {
+        Ok(s) => {
+            println!("done: {} steps, Q = {:.4e}, {:.0} particle-steps/s", s.steps, s.last.kinetic_energy / s.initial.kinetic_energy, (s.steps as f64 * sim.particles().len() as f64) / wall);
+            println!("timings {:?}", s.timings);
+        }
+        Err(e) => println!("failed: {e}"),
+    }
+}

@@ -1,0 +1,208 @@
+//! Explicit second-order time integration with an adaptive step.
+//!
+//! Both integrators evaluate the equation of state at an intermediate stage with the
+//! reference density of the start of the step (a tentative history), and commit the
+//! history ρ′₀ and the von Mises limiter only once, on the final state of the step.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+use std::time::Instant;
+
+use crate::material::Material;
+use crate::scenario::IntegratorKind;
+use crate::simulation::Simulation;
+use crate::terms::{evaluate_rates, plasticity, ParticleRates, StageInput};
+
+/// A trial state at which rates are evaluated.
+struct Stage {
+    position: Option<Vec<Vector3<f64>>>,
+    velocity: Vec<Vector3<f64>>,
+    density: Vec<f64>,
+    stress: Vec<Matrix3<f64>>,
+    pressure: Vec<f64>,
+    sound_speed: Vec<f64>,
+    shear_modulus: Vec<f64>,
+}
+
+impl Stage {
+    /// Tentative equation of state and yield limit at the stage, from the committed ρ′₀.
+    fn new(sim: &Simulation, position: Option<Vec<Vector3<f64>>>, velocity: Vec<Vector3<f64>>, density: Vec<f64>, mut stress: Vec<Matrix3<f64>>) -> Self {
+        let m = &sim.material;
+        let convention = sim.numerics.j2_convention;
+        let reference = &sim.particles.reference_density;
+        let eos: Vec<(f64, f64, f64)> = density
+            .par_iter()
+            .zip(reference)
+            .zip(stress.par_iter_mut())
+            .map(|((&rho, &r), s)| {
+                let e = m.equation_of_state(rho, r);
+                *s *= plasticity::yield_factor(s, m.yield_strength(rho), convention);
+                (e.pressure, e.sound_speed, m.shear_modulus(e.reference_density))
+            })
+            .collect();
+        let (pressure, rest): (Vec<f64>, Vec<(f64, f64)>) = eos.into_iter().map(|(p, c, mu)| (p, (c, mu))).unzip();
+        let (sound_speed, shear_modulus) = rest.into_iter().unzip();
+        Stage { position, velocity, density, stress, pressure, sound_speed, shear_modulus }
+    }
+
+    fn rates(&self, sim: &mut Simulation) -> Vec<ParticleRates> {
+        let started = Instant::now();
+        let p = &sim.particles;
+        let input = StageInput {
+            position: self.position.as_deref().unwrap_or(&p.position),
+            velocity: &self.velocity,
+            mass: &p.mass,
+            density: &self.density,
+            deviatoric_stress: &self.stress,
+            pressure: &self.pressure,
+            sound_speed: &self.sound_speed,
+            shear_modulus: &self.shear_modulus,
+            body: &p.body,
+        };
+        let mut out = Vec::new();
+        evaluate_rates(&sim.kernel, &sim.config, &input, &sim.neighbours, &mut out);
+        sim.timings.rates += started.elapsed().as_secs_f64();
+        out
+    }
+}
+
+/// Advance the committed state by `dt` with the scenario's integrator.
+pub(crate) fn advance(sim: &mut Simulation, dt: f64) {
+    match sim.numerics.integrator {
+        IntegratorKind::Leapfrog => leapfrog(sim, dt),
+        IntegratorKind::Rk2 => heun(sim, dt),
+    }
+}
+
+/// Kick–drift–kick with a velocity predictor for the velocity-dependent terms. The rates of
+/// the predicted end state serve as the first kick of the next step: one evaluation a step.
+fn leapfrog(sim: &mut Simulation, dt: f64) {
+    let half = 0.5 * dt;
+    let started = Instant::now();
+    let p = &mut sim.particles;
+    (&mut p.velocity, &mut p.density, &mut p.deviatoric_stress, &mut p.position, &sim.rates)
+        .into_par_iter()
+        .for_each(|(v, rho, s, x, r)| {
+            *v += half * r.acceleration;
+            *rho += half * r.density_rate;
+            *s += half * r.stress_rate;
+            *x += dt * *v;
+        });
+    let velocity = p.velocity.par_iter().zip(&sim.rates).map(|(v, r)| v + half * r.acceleration).collect();
+    let density = p.density.par_iter().zip(&sim.rates).map(|(d, r)| d + half * r.density_rate).collect();
+    let stress = p.deviatoric_stress.par_iter().zip(&sim.rates).map(|(s, r)| s + half * r.stress_rate).collect();
+    sim.timings.integration += started.elapsed().as_secs_f64();
+    let stage = Stage::new(sim, None, velocity, density, stress);
+    let rates = stage.rates(sim);
+    let started = Instant::now();
+    let p = &mut sim.particles;
+    (&mut p.velocity, &mut p.density, &mut p.deviatoric_stress, &rates).into_par_iter().for_each(|(v, rho, s, r)| {
+        *v += half * r.acceleration;
+        *rho += half * r.density_rate;
+        *s += half * r.stress_rate;
+    });
+    sim.rates = rates;
+    commit_equation_of_state(sim);
+    sim.timings.integration += started.elapsed().as_secs_f64();
+}
+
+/// Heun's predictor–corrector (RK2): Euler predictor, trapezoidal corrector, and a fresh
+/// evaluation at the committed end state. Two evaluations a step.
+fn heun(sim: &mut Simulation, dt: f64) {
+    let p = &sim.particles;
+    let r0 = &sim.rates;
+    let position = p.position.par_iter().zip(&p.velocity).map(|(x, v)| x + dt * v).collect();
+    let velocity = p.velocity.par_iter().zip(r0).map(|(v, r)| v + dt * r.acceleration).collect();
+    let density = p.density.par_iter().zip(r0).map(|(d, r)| d + dt * r.density_rate).collect();
+    let stress = p.deviatoric_stress.par_iter().zip(r0).map(|(s, r)| s + dt * r.stress_rate).collect();
+    let stage = Stage::new(sim, Some(position), velocity, density, stress);
+    let r1 = stage.rates(sim);
+    let half = 0.5 * dt;
+    let p = &mut sim.particles;
+    (&mut p.position, &mut p.velocity, &mut p.density, &mut p.deviatoric_stress, &sim.rates, &r1, &stage.velocity)
+        .into_par_iter()
+        .for_each(|(x, v, rho, s, a, b, v1)| {
+            *x += half * (*v + v1);
+            *v += half * (a.acceleration + b.acceleration);
+            *rho += half * (a.density_rate + b.density_rate);
+            *s += half * (a.stress_rate + b.stress_rate);
+        });
+    commit_equation_of_state(sim);
+    sim.evaluate_committed_rates();
+}
+
+/// Evaluate the equation of state on the committed state, move ρ′₀ where the particle
+/// flowed plastically, and scale the deviator back to the yield surface.
+pub(crate) fn commit_equation_of_state(sim: &mut Simulation) {
+    let m = &sim.material;
+    let convention = sim.numerics.j2_convention;
+    let p = &mut sim.particles;
+    let n = p.len();
+    sim.shear_modulus.resize(n, 0.0);
+    (
+        &p.density,
+        &mut p.reference_density,
+        &mut p.pressure,
+        &mut p.sound_speed,
+        &mut p.branch,
+        &mut p.deviatoric_stress,
+        &mut p.yield_factor,
+        &mut sim.shear_modulus,
+    )
+        .into_par_iter()
+        .for_each(|(&rho, reference, pressure, c, branch, s, f, mu)| {
+            let e = m.equation_of_state(rho, *reference);
+            *reference = e.reference_density;
+            *pressure = e.pressure;
+            *c = e.sound_speed;
+            *branch = e.branch;
+            *f = plasticity::yield_factor(s, m.yield_strength(rho), convention);
+            *s *= *f;
+            *mu = m.shear_modulus(e.reference_density);
+        });
+}
+
+/// Bound on how far any particle moves in a step of `dt` (for the Verlet skin).
+pub(crate) fn drift_bound(sim: &Simulation, dt: f64) -> f64 {
+    sim.particles
+        .velocity
+        .par_iter()
+        .zip(&sim.rates)
+        .map(|(v, r)| dt * (v.norm() + dt * r.acceleration.norm()))
+        .reduce(|| 0.0, f64::max)
+}
+
+/// The largest stable step: Courant on the longitudinal wave speed plus the viscous signal
+/// speed, and limits on acceleration, density rate and stress rate.
+pub(crate) fn stable_time_step(sim: &Simulation) -> f64 {
+    let h = sim.config.smoothing_length;
+    let n = &sim.numerics;
+    let av = &n.artificial_viscosity;
+    let m = &sim.material;
+    let p = &sim.particles;
+    let dt = (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            let r = &sim.rates[i];
+            let mut signal = m.longitudinal_wave_speed(p.density[i], p.reference_density[i]);
+            if av.enabled {
+                signal += 1.2 * (av.alpha * p.sound_speed[i] + av.beta * r.max_viscous_mu);
+            }
+            let mut dt = n.courant * h / signal;
+            let a = r.acceleration.norm();
+            if a > 0.0 {
+                dt = dt.min(n.acceleration_factor * (h / a).sqrt());
+            }
+            let drho = r.density_rate.abs();
+            if drho > 0.0 {
+                dt = dt.min(n.rate_factor * p.density[i] / drho);
+            }
+            let ds = r.stress_rate.norm();
+            if ds > 0.0 {
+                dt = dt.min(n.rate_factor * (p.deviatoric_stress[i].norm() + sim.shear_modulus[i]) / ds);
+            }
+            dt
+        })
+        .reduce(|| f64::INFINITY, f64::min);
+    dt.min(n.dt_max)
+}

@@ -1,0 +1,92 @@
+//! Smoothing kernels. The kernel is a small trait so that a Wendland kernel can be added
+//! without touching the physical terms.
+
+use std::f64::consts::PI;
+
+/// A radially symmetric 3-D smoothing kernel W(r, h) with compact support.
+pub trait SmoothingKernel: Sync + Send {
+    /// Support radius in units of h (W = 0 for r ≥ support · h).
+    fn support(&self) -> f64;
+    /// W(r, h) [1/m³].
+    fn value(&self, r: f64, h: f64) -> f64;
+    /// dW/dr (r, h) [1/m⁴].
+    fn derivative(&self, r: f64, h: f64) -> f64;
+}
+
+/// The cubic B-spline (M4) of Monaghan & Lattanzio (1985), support 2h.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CubicSpline;
+
+impl SmoothingKernel for CubicSpline {
+    #[inline]
+    fn support(&self) -> f64 {
+        2.0
+    }
+
+    #[inline]
+    fn value(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        let sigma = 1.0 / (PI * h * h * h);
+        if q < 1.0 {
+            sigma * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
+        } else if q < 2.0 {
+            let t = 2.0 - q;
+            sigma * 0.25 * t * t * t
+        } else {
+            0.0
+        }
+    }
+
+    #[inline]
+    fn derivative(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        let sigma = 1.0 / (PI * h * h * h * h);
+        if q < 1.0 {
+            sigma * (-3.0 * q + 2.25 * q * q)
+        } else if q < 2.0 {
+            let t = 2.0 - q;
+            -sigma * 0.75 * t * t
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∫W dV = 1: midpoint rule on 4πr²W(r) with 20 000 intervals; the integrand is C²,
+    /// so the quadrature error is far below the 1e-8 tolerance.
+    #[test]
+    fn cubic_spline_is_normalised() {
+        let h = 0.37;
+        let n = 20_000;
+        let dr = 2.0 * h / n as f64;
+        let integral: f64 =
+            (0..n).map(|k| (k as f64 + 0.5) * dr).map(|r| 4.0 * PI * r * r * CubicSpline.value(r, h) * dr).sum();
+        assert!((integral - 1.0).abs() < 1e-8, "∫W = {integral}");
+    }
+
+    /// dW/dr against a central difference; step 1e-6 h gives truncation error ~1e-12 h²
+    /// relative and round-off ~1e-10, so 1e-6 relative to the kernel's slope scale is safe.
+    #[test]
+    fn cubic_spline_derivative_matches_finite_difference() {
+        let h = 0.8;
+        let scale = 1.0 / (PI * h.powi(4));
+        for k in 1..200 {
+            let r = k as f64 * 2.0 * h / 200.0;
+            let e = 1e-6 * h;
+            let fd = (CubicSpline.value(r + e, h) - CubicSpline.value(r - e, h)) / (2.0 * e);
+            let an = CubicSpline.derivative(r, h);
+            assert!((fd - an).abs() < 1e-6 * scale, "r = {r}: fd {fd} vs {an}");
+        }
+    }
+
+    #[test]
+    fn cubic_spline_vanishes_outside_support() {
+        assert_eq!(CubicSpline.value(2.0, 1.0), 0.0);
+        assert_eq!(CubicSpline.derivative(2.5, 1.0), 0.0);
+        assert!(CubicSpline.value(1.999, 1.0) > 0.0);
+    }
+}

@@ -1,0 +1,190 @@
+//! Neighbour search: a sparse cell list and Verlet neighbour lists with a skin.
+//!
+//! Cells of size equal to the search radius are keyed by their integer coordinates and
+//! stored only where particles are (a sorted list plus a hash map), so debris flying far
+//! away costs one cell each instead of a grid over the empty space between.
+
+use std::collections::HashMap;
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+type CellKey = (i32, i32, i32);
+
+fn cell_key(x: &Vector3<f64>, inv_size: f64) -> CellKey {
+    // `as` saturates, so particles at absurd distances share an edge cell instead of
+    // overflowing; they are then simply checked against more candidates.
+    ((x.x * inv_size).floor() as i32, (x.y * inv_size).floor() as i32, (x.z * inv_size).floor() as i32)
+}
+
+/// Occupied cells, particles sorted by cell.
+pub struct CellList {
+    /// Particle indices sorted by (cell key, index).
+    pub order: Vec<u32>,
+    /// Cell `c` holds `order[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    keys: Vec<CellKey>,
+    lookup: HashMap<CellKey, u32>,
+}
+
+impl CellList {
+    pub fn build(positions: &[Vector3<f64>], cell_size: f64) -> Self {
+        let inv = 1.0 / cell_size;
+        let mut keyed: Vec<(CellKey, u32)> =
+            positions.par_iter().enumerate().map(|(i, x)| (cell_key(x, inv), i as u32)).collect();
+        keyed.par_sort_unstable();
+        let mut order = Vec::with_capacity(keyed.len());
+        let mut start = Vec::new();
+        let mut keys = Vec::new();
+        for (k, (key, i)) in keyed.iter().enumerate() {
+            if keys.last() != Some(key) {
+                keys.push(*key);
+                start.push(k as u32);
+            }
+            order.push(*i);
+        }
+        start.push(keyed.len() as u32);
+        let lookup = keys.iter().enumerate().map(|(c, k)| (*k, c as u32)).collect();
+        CellList { order, start, keys, lookup }
+    }
+
+    pub fn cell_count(&self) -> usize {
+        self.keys.len()
+    }
+
+    fn members(&self, cell: u32) -> &[u32] {
+        &self.order[self.start[cell as usize] as usize..self.start[cell as usize + 1] as usize]
+    }
+
+    /// The occupied cells among the 27 around (and including) `cell`.
+    fn surrounding(&self, cell: usize) -> Vec<u32> {
+        let (x, y, z) = self.keys[cell];
+        let mut out = Vec::with_capacity(27);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = (x.saturating_add(dx), y.saturating_add(dy), z.saturating_add(dz));
+                    if let Some(&c) = self.lookup.get(&key) {
+                        out.push(c);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Neighbour lists in compressed rows: the neighbours of `i` are
+/// `indices[offsets[i]..offsets[i + 1]]`, sorted, without `i` itself.
+pub struct NeighbourList {
+    pub offsets: Vec<u32>,
+    pub indices: Vec<u32>,
+    /// Search radius used (kernel support plus skin).
+    pub radius: f64,
+    /// Positions at build time, to decide when the skin is used up.
+    anchor: Vec<Vector3<f64>>,
+}
+
+impl NeighbourList {
+    /// All pairs closer than `radius`.
+    pub fn build(positions: &[Vector3<f64>], radius: f64) -> Self {
+        let cells = CellList::build(positions, radius);
+        Self::from_cells(positions, radius, &cells)
+    }
+
+    pub fn from_cells(positions: &[Vector3<f64>], radius: f64, cells: &CellList) -> Self {
+        let r2 = radius * radius;
+        // Candidates are gathered per cell so each hash lookup serves a whole cell.
+        let per_cell: Vec<Vec<(u32, Vec<u32>)>> = (0..cells.cell_count())
+            .into_par_iter()
+            .map(|c| {
+                let around = cells.surrounding(c);
+                cells
+                    .members(c as u32)
+                    .iter()
+                    .map(|&i| {
+                        let xi = positions[i as usize];
+                        let mut list: Vec<u32> = around
+                            .iter()
+                            .flat_map(|&n| cells.members(n).iter().copied())
+                            .filter(|&j| j != i && (positions[j as usize] - xi).norm_squared() < r2)
+                            .collect();
+                        list.sort_unstable();
+                        (i, list)
+                    })
+                    .collect()
+            })
+            .collect();
+        let n = positions.len();
+        let mut counts = vec![0u32; n];
+        for cell in &per_cell {
+            for (i, list) in cell {
+                counts[*i as usize] = list.len() as u32;
+            }
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        for c in &counts {
+            offsets.push(offsets.last().unwrap() + c);
+        }
+        let mut indices = vec![0u32; *offsets.last().unwrap() as usize];
+        for cell in per_cell {
+            for (i, list) in cell {
+                let at = offsets[i as usize] as usize;
+                indices[at..at + list.len()].copy_from_slice(&list);
+            }
+        }
+        NeighbourList { offsets, indices, radius, anchor: positions.to_vec() }
+    }
+
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.anchor.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.anchor.is_empty()
+    }
+
+    /// Largest displacement of any particle since the list was built.
+    pub fn max_displacement(&self, positions: &[Vector3<f64>]) -> f64 {
+        if positions.len() != self.anchor.len() {
+            return f64::INFINITY;
+        }
+        positions.par_iter().zip(&self.anchor).map(|(x, a)| (x - a).norm_squared()).reduce(|| 0.0, f64::max).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cell list finds exactly the pairs a brute-force O(N²) search finds, also with a
+    /// particle far away (debris) that must not blow up the grid.
+    #[test]
+    fn matches_brute_force() {
+        let mut pts = Vec::new();
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..600 {
+            pts.push(Vector3::new(rnd(), rnd(), rnd()));
+        }
+        pts.push(Vector3::new(1e7, -3e6, 2.0));
+        let radius = 0.13;
+        let list = NeighbourList::build(&pts, radius);
+        for i in 0..pts.len() {
+            let brute: Vec<u32> = (0..pts.len())
+                .filter(|&j| j != i && (pts[j] - pts[i]).norm() < radius)
+                .map(|j| j as u32)
+                .collect();
+            assert_eq!(list.of(i), &brute[..], "particle {i}");
+        }
+    }
+}

@@ -1,0 +1,374 @@
+//! The simulation: state, run loop, progress, cancellation and failure detection.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::diagnostics::{self, Diagnostics};
+use crate::integrator;
+use crate::kernel::{CubicSpline, SmoothingKernel};
+use crate::material::{Material, MaterialModel};
+use crate::neighbours::{CellList, NeighbourList};
+use crate::particles::Particles;
+use crate::scenario::{Numerics, Scenario, ScenarioError};
+use crate::setup;
+use crate::terms::{evaluate_rates, ParticleRates, StageInput, TermsConfig};
+
+/// Why a run stopped early.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// NaN or infinity in the state.
+    NonFinite,
+    /// The adaptive step fell below `numerics.dt_floor`.
+    TimeStepCollapse,
+    /// A density left the admissible range (≤ 0 or beyond the runaway factor).
+    RunawayDensity,
+    /// The caller's cancellation flag was set.
+    Cancelled,
+}
+
+/// A run that stopped early, with the diagnostics of the last state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[error("{kind:?} at step {step} (t = {time:.6e} s): {message}")]
+pub struct SimulationError {
+    pub kind: FailureKind,
+    pub message: String,
+    pub step: u64,
+    pub time: f64,
+    pub diagnostics: Diagnostics,
+}
+
+/// Reported after every step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    pub step: u64,
+    /// Simulated time since the start [s].
+    pub time: f64,
+    /// Time of first contact, once it happened [s].
+    pub contact_time: Option<f64>,
+    /// Simulated time after contact at which the run ends [s].
+    pub t_end: f64,
+    /// Fraction of `t_end` done after contact (0 before contact).
+    pub fraction: f64,
+    pub dt: f64,
+}
+
+/// Hooks a driver passes to [`Simulation::run`]; both are called after every step.
+pub trait Observer {
+    fn on_progress(&mut self, _progress: &Progress) {}
+    fn on_step(&mut self, _simulation: &Simulation) {}
+}
+
+/// An observer that ignores everything.
+impl Observer for () {}
+
+/// How a completed run went.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub final_time: f64,
+    pub contact_time: Option<f64>,
+    pub initial: Diagnostics,
+    pub last: Diagnostics,
+    pub timings: StageTimings,
+}
+
+/// Wall time spent per stage [s].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageTimings {
+    pub neighbours: f64,
+    pub rates: f64,
+    pub integration: f64,
+    pub diagnostics: f64,
+    pub neighbour_rebuilds: u64,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    pub(crate) particles: Particles,
+    pub(crate) material: MaterialModel,
+    pub(crate) numerics: Numerics,
+    pub(crate) kernel: CubicSpline,
+    pub(crate) config: TermsConfig,
+    pub(crate) spacing: f64,
+    pub(crate) neighbours: NeighbourList,
+    pub(crate) rates: Vec<ParticleRates>,
+    pub(crate) shear_modulus: Vec<f64>,
+    pub(crate) time: f64,
+    pub(crate) step: u64,
+    /// Step the next call of `step` will take (before clipping to the end time).
+    pub(crate) dt: f64,
+    rebuilds: u64,
+    contact_time: Option<f64>,
+    t_end: f64,
+    no_contact_deadline: f64,
+    body_masses: Vec<f64>,
+    initial: Diagnostics,
+    latest: Diagnostics,
+    pub(crate) timings: StageTimings,
+}
+
+impl Simulation {
+    /// Validate the scenario, build the bodies and evaluate the initial rates.
+    pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
+        scenario.validate()?;
+        let built = setup::build(scenario);
+        if built.particles.is_empty() {
+            return Err(ScenarioError::new("resolution", "the bodies contain no lattice site: refine the resolution"));
+        }
+        let h = scenario.numerics.smoothing_length_factor * built.spacing;
+        let numerics = scenario.numerics.clone();
+        let config = TermsConfig {
+            smoothing_length: h,
+            correction_tensor: numerics.correction_tensor,
+            artificial_viscosity: numerics.artificial_viscosity.clone(),
+        };
+        let mut body_masses = vec![0.0; built.body_count];
+        for (b, m) in built.particles.body.iter().zip(&built.particles.mass) {
+            body_masses[*b as usize] += m;
+        }
+        let kernel = CubicSpline;
+        let radius = kernel.support() * h * (1.0 + numerics.neighbour_skin);
+        let mut sim = Simulation {
+            neighbours: NeighbourList::build(&built.particles.position, radius),
+            particles: built.particles,
+            material: MaterialModel::from(&scenario.material),
+            numerics,
+            kernel,
+            config,
+            spacing: built.spacing,
+            rates: Vec::new(),
+            shear_modulus: Vec::new(),
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+            rebuilds: 0,
+            contact_time: if built.body_count <= 1 { Some(0.0) } else { None },
+            t_end: scenario.t_end,
+            no_contact_deadline: scenario.t_end + 2.0 * built.approach_time,
+            body_masses,
+            initial: Diagnostics::default(),
+            latest: Diagnostics::default(),
+            timings: StageTimings::default(),
+        };
+        sim.rebuild_neighbours(true);
+        integrator::commit_equation_of_state(&mut sim);
+        sim.evaluate_committed_rates();
+        sim.note_contact();
+        sim.dt = integrator::stable_time_step(&sim);
+        let counts: Vec<u32> = sim.rates.iter().map(|r| r.neighbours).collect();
+        sim.initial = diagnostics::measure(&sim.particles, &counts, 0, 0.0, 0.0);
+        sim.latest = sim.initial.clone();
+        Ok(sim)
+    }
+
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// Simulated time since the start [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Time of first contact between different bodies (0 for single-body scenes).
+    pub fn contact_time(&self) -> Option<f64> {
+        self.contact_time
+    }
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Nearest-neighbour lattice spacing of the initial bodies [m].
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+    pub fn smoothing_length(&self) -> f64 {
+        self.config.smoothing_length
+    }
+    /// Mass of each body at the start, by body index [kg].
+    pub fn body_masses(&self) -> &[f64] {
+        &self.body_masses
+    }
+    pub fn material(&self) -> &MaterialModel {
+        &self.material
+    }
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.latest
+    }
+    pub fn initial_diagnostics(&self) -> &Diagnostics {
+        &self.initial
+    }
+    pub fn timings(&self) -> &StageTimings {
+        &self.timings
+    }
+    /// The latest rates (acceleration, velocity gradient, ...) of every particle.
+    pub fn rates(&self) -> &[ParticleRates] {
+        &self.rates
+    }
+
+    /// Simulated time at which the run ends, once known.
+    fn stop_time(&self) -> f64 {
+        match self.contact_time {
+            Some(t) => t + self.t_end,
+            None => self.no_contact_deadline,
+        }
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.time >= self.stop_time() * (1.0 - 1e-12)
+    }
+
+    pub fn progress(&self) -> Progress {
+        let fraction = match self.contact_time {
+            Some(t) => ((self.time - t) / self.t_end).clamp(0.0, 1.0),
+            None => 0.0,
+        };
+        Progress {
+            step: self.step,
+            time: self.time,
+            contact_time: self.contact_time,
+            t_end: self.t_end,
+            fraction,
+            dt: self.latest.dt,
+        }
+    }
+
+    /// Run until `t_end` after first contact, calling the observer after every step and
+    /// checking `cancel` before every step.
+    pub fn run(&mut self, observer: &mut dyn Observer, cancel: &AtomicBool) -> Result<RunSummary, SimulationError> {
+        while !self.is_finished() {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(self.failure(FailureKind::Cancelled, "cancelled by the caller".into()));
+            }
+            self.step()?;
+            observer.on_step(self);
+            observer.on_progress(&self.progress());
+        }
+        Ok(RunSummary {
+            steps: self.step,
+            final_time: self.time,
+            contact_time: self.contact_time,
+            initial: self.initial.clone(),
+            last: self.latest.clone(),
+            timings: self.timings.clone(),
+        })
+    }
+
+    /// Take one adaptive step.
+    pub fn step(&mut self) -> Result<&Diagnostics, SimulationError> {
+        let natural = self.dt;
+        if !natural.is_finite() {
+            return Err(self.failure(FailureKind::NonFinite, format!("time step is {natural}")));
+        }
+        if natural < self.numerics.dt_floor {
+            return Err(self.failure(
+                FailureKind::TimeStepCollapse,
+                format!("time step {natural:.3e} s fell below the floor {:.3e} s", self.numerics.dt_floor),
+            ));
+        }
+        let dt = natural.min((self.stop_time() - self.time).max(0.0)).max(f64::MIN_POSITIVE);
+        let drift = integrator::drift_bound(self, dt);
+        if self.neighbours.max_displacement(&self.particles.position) + drift > self.skin_distance() / 2.0 {
+            let reorder = self.rebuilds % self.numerics.reorder_interval as u64 == 0;
+            self.rebuild_neighbours(reorder);
+        }
+        integrator::advance(self, dt);
+        self.time += dt;
+        self.step += 1;
+        self.note_contact();
+        self.dt = integrator::stable_time_step(self);
+        let started = Instant::now();
+        let counts: Vec<u32> = self.rates.iter().map(|r| r.neighbours).collect();
+        self.latest = diagnostics::measure(&self.particles, &counts, self.step, self.time, dt);
+        self.timings.diagnostics += started.elapsed().as_secs_f64();
+        self.check_health()?;
+        Ok(&self.latest)
+    }
+
+    fn skin_distance(&self) -> f64 {
+        self.neighbours.radius - self.kernel.support() * self.config.smoothing_length
+    }
+
+    fn note_contact(&mut self) {
+        if self.contact_time.is_none() && self.rates.par_iter().any(|r| r.touches_other_body) {
+            self.contact_time = Some(self.time);
+        }
+    }
+
+    /// Rebuild the neighbour lists; with `reorder`, first sort the particles by cell.
+    fn rebuild_neighbours(&mut self, reorder: bool) {
+        let started = Instant::now();
+        let radius = self.neighbours.radius;
+        let cells = CellList::build(&self.particles.position, radius);
+        if reorder {
+            let order = cells.order.clone();
+            self.particles.permute(&order);
+            if self.rates.len() == order.len() {
+                let old = std::mem::take(&mut self.rates);
+                self.rates = order.iter().map(|&k| old[k as usize]).collect();
+            }
+            if self.shear_modulus.len() == order.len() {
+                let old = std::mem::take(&mut self.shear_modulus);
+                self.shear_modulus = order.iter().map(|&k| old[k as usize]).collect();
+            }
+            self.neighbours = NeighbourList::build(&self.particles.position, radius);
+        } else {
+            self.neighbours = NeighbourList::from_cells(&self.particles.position, radius, &cells);
+        }
+        self.rebuilds += 1;
+        self.timings.neighbour_rebuilds = self.rebuilds;
+        self.timings.neighbours += started.elapsed().as_secs_f64();
+    }
+
+    /// Rates at the committed particle state (start of a step).
+    pub(crate) fn evaluate_committed_rates(&mut self) {
+        let started = Instant::now();
+        let p = &self.particles;
+        let input = StageInput {
+            position: &p.position,
+            velocity: &p.velocity,
+            mass: &p.mass,
+            density: &p.density,
+            deviatoric_stress: &p.deviatoric_stress,
+            pressure: &p.pressure,
+            sound_speed: &p.sound_speed,
+            shear_modulus: &self.shear_modulus,
+            body: &p.body,
+        };
+        evaluate_rates(&self.kernel, &self.config, &input, &self.neighbours, &mut self.rates);
+        self.timings.rates += started.elapsed().as_secs_f64();
+    }
+
+    fn check_health(&self) -> Result<(), SimulationError> {
+        let d = &self.latest;
+        let sums_finite = d.kinetic_energy.is_finite()
+            && d.momentum.iter().chain(&d.angular_momentum).all(|x| x.is_finite())
+            && d.density_max.is_finite()
+            && d.density_min.is_finite()
+            && d.deviatoric_stress_max.is_finite();
+        if !sums_finite || !self.dt.is_finite() {
+            let detail = match diagnostics::first_non_finite(&self.particles) {
+                Some((i, field)) => format!("{field} of particle {} is not finite", self.particles.id[i]),
+                None => format!("a diagnostic sum or the next time step ({}) is not finite", self.dt),
+            };
+            return Err(self.failure(FailureKind::NonFinite, detail));
+        }
+        let rho0 = self.material.initial_density();
+        let limit = self.numerics.density_runaway_factor * rho0;
+        if d.density_min <= 0.0 || d.density_max > limit {
+            return Err(self.failure(
+                FailureKind::RunawayDensity,
+                format!(
+                    "density range [{:.4e}, {:.4e}] kg/m³ left (0, {limit:.4e}] (numerics.density_runaway_factor × ρ₀)",
+                    d.density_min, d.density_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn failure(&self, kind: FailureKind, message: String) -> SimulationError {
+        SimulationError { kind, message, step: self.step, time: self.time, diagnostics: self.latest.clone() }
+    }
+}

@@ -1,0 +1,12 @@
+//! The physical terms, one file each, and the loop that evaluates them.
+
+pub mod artificial_viscosity;
+pub mod continuity;
+pub mod momentum;
+pub mod plasticity;
+pub mod stress_rate;
+pub mod velocity_gradient;
+
+mod rates;
+
+pub use rates::{evaluate_rates, ParticleRates, StageInput, TermsConfig};

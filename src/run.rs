@@ -1,0 +1,237 @@
+//! `accrete run`: one collision end to end — load a scenario file or a preset, apply the
+//! command-line overrides, run it through `accrete_runner` with progress on stderr, then
+//! write `result.json`, `timeseries.csv`, VTK snapshots (`snapshot_*.vtu`, `snapshot.pvd`),
+//! PNG images of the final density and the energy/Q(t) plot, and print a summary table.
+
+mod observer;
+mod summary;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+
+use accrete_output::{ImageOptions, PlotOptions, View};
+use accrete_sph::scenario::MaterialSpec;
+use accrete_sph::Scenario;
+
+use observer::CliObserver;
+
+/// Arguments of `accrete run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Scenario file (TOML, or JSON by extension).
+    #[arg(required_unless_present = "preset", conflicts_with = "preset")]
+    pub scenario: Option<PathBuf>,
+    /// Run a named preset instead of a file (`accrete presets` lists them).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Output directory [default: run-NAME in the current directory].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads [default: all cores]. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Particles in the larger body (replaces the scenario's resolution).
+    #[arg(long)]
+    pub particles: Option<u64>,
+    /// Simulated time after first contact at which the run ends [s].
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Simulated seconds between VTK snapshots; 0 writes none [default: t_end / 20].
+    #[arg(long = "snapshot-every")]
+    pub snapshot_every: Option<f64>,
+    /// Direction the final images are seen from: x, y, z or a vector a,b,c.
+    #[arg(long, default_value = "z")]
+    pub view: View,
+    /// No progress bar or log lines.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// A failure of the command with its message; printed as `error: ...`.
+struct CliError(String);
+
+impl<E: std::fmt::Display> From<E> for CliError {
+    fn from(e: E) -> Self {
+        CliError(e.to_string())
+    }
+}
+
+pub fn run(args: RunArgs) -> ExitCode {
+    match execute(&args) {
+        Ok(code) => code,
+        Err(CliError(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Read and validate a scenario file, then apply the overrides; errors name the file,
+/// the field and the problem.
+fn load_file(path: &Path, particles: Option<u64>, t_end: Option<f64>) -> Result<Scenario, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError(format!("cannot read {}: {e}", path.display())))?;
+    let parsed = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        Scenario::from_json_str(&text)
+    } else {
+        Scenario::from_toml_str(&text)
+    };
+    let mut scenario = parsed.map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    if scenario.name.is_empty() {
+        scenario.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    }
+    apply_overrides(&mut scenario, particles, t_end);
+    scenario.validate().map_err(|e| CliError(format!("{} (with command-line overrides): {e}", path.display())))?;
+    Ok(scenario)
+}
+
+fn apply_overrides(scenario: &mut Scenario, particles: Option<u64>, t_end: Option<f64>) {
+    if let Some(n) = particles {
+        scenario.resolution.particles = Some(n);
+        scenario.resolution.spacing = None;
+    }
+    if let Some(t) = t_end {
+        scenario.t_end = t;
+    }
+}
+
+fn load(args: &RunArgs) -> Result<Scenario, CliError> {
+    match (&args.preset, &args.scenario) {
+        (Some(name), _) => {
+            let scenario = accrete_runner::presets::resolve(name, args.particles, args.t_end)
+                .map_err(|e| CliError(format!("preset {name:?}: {e}")))?;
+            Ok(scenario)
+        }
+        (None, Some(path)) => load_file(path, args.particles, args.t_end),
+        (None, None) => Err(CliError("give a scenario file or --preset NAME".into())),
+    }
+}
+
+fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
+    if let Some(t) = args.snapshot_every {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(CliError(format!("--snapshot-every: must be a number >= 0, got {t}")));
+        }
+    }
+    if args.threads == Some(0) {
+        return Err(CliError("--threads: must be at least 1".into()));
+    }
+    let scenario = load(args)?;
+    let name = if scenario.name.is_empty() { "scenario".to_string() } else { scenario.name.clone() };
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("run-{name}")));
+    std::fs::create_dir_all(&out).map_err(|e| CliError(format!("cannot create {}: {e}", out.display())))?;
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let snapshot_every = match args.snapshot_every {
+        Some(t) if t == 0.0 => None,
+        Some(t) => Some(t),
+        None => Some(scenario.t_end / 20.0),
+    };
+    let solid_density = match &scenario.material {
+        MaterialSpec::Sirono(m) => Some(m.solid_density),
+        MaterialSpec::Elastic(_) => None,
+    };
+
+    if !args.quiet {
+        eprintln!(
+            "accrete {}: running {name} for {} s after contact on {threads} thread(s), writing to {}",
+            env!("CARGO_PKG_VERSION"),
+            scenario.t_end,
+            out.display()
+        );
+    }
+    let cancel = AtomicBool::new(false);
+    let mut obs = CliObserver::new(out.clone(), scenario.t_end, snapshot_every, solid_density, &cancel);
+    if args.quiet {
+        obs = obs.quiet();
+    }
+    let options = accrete_runner::RunOptions { threads };
+    let outcome = accrete_runner::run(&scenario, &options, &mut obs, &cancel);
+    obs.finish();
+
+    let mut written = vec![];
+    let figures = write_figures(&out, &name, &obs, args.view, &scenario);
+    let (code, result_value) = match outcome {
+        Ok(result) => {
+            let value = serde_json::to_value(&result)?;
+            write_json(&out.join("result.json"), &value)?;
+            written.push("result.json".to_string());
+            (ExitCode::SUCCESS, value)
+        }
+        Err(failure) => {
+            let value = serde_json::to_value(&failure)?;
+            write_json(&out.join("failure.json"), &value)?;
+            eprintln!("error: the run failed: {failure}");
+            written.push("failure.json".to_string());
+            (ExitCode::FAILURE, value)
+        }
+    };
+    match figures {
+        Ok(files) => written.extend(files),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::FAILURE);
+        }
+    }
+    if let Some(e) = &obs.error {
+        eprintln!("error: snapshots: {e}");
+        return Ok(ExitCode::FAILURE);
+    }
+    if obs.snapshot_count() > 0 {
+        written.push(format!("snapshot.pvd + {} snapshot_*.vtu", obs.snapshot_count()));
+    }
+    println!("{}", summary::table(&name, &result_value, &out, &written));
+    Ok(code)
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n").map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))
+}
+
+/// The time series (CSV and plot) and the final-state images; returns the file names.
+fn write_figures(
+    out: &Path,
+    name: &str,
+    obs: &CliObserver,
+    view: View,
+    scenario: &Scenario,
+) -> Result<Vec<String>, CliError> {
+    let mut files = vec![];
+    if let Some(ts) = &obs.series {
+        ts.write_csv(&out.join("timeseries.csv"))?;
+        files.push("timeseries.csv".to_string());
+        if ts.samples.len() >= 2 {
+            let opts = PlotOptions { title: format!("{name}: kinetic energy and Q(t)"), ..Default::default() };
+            accrete_output::render_energy_png(&out.join("energy.png"), ts, &opts)?;
+            files.push("energy.png".to_string());
+        }
+    }
+    let Some(state) = &obs.final_state else { return Ok(files) };
+    let rho0 = scenario.material.initial_density();
+    let (lo, hi) = state.density.iter().fold((rho0, rho0 * 1.1), |(a, b), &d| (a.min(d), b.max(d)));
+    let contact = obs.series.as_ref().and_then(|s| s.contact_time);
+    let subtitle = match contact {
+        Some(tc) => format!("t − t_contact = {:.3} s", state.time - tc),
+        None => format!("t = {:.3} s (no contact)", state.time),
+    };
+    // The chosen view as final_density.png; the other axis views beside it.
+    let mut views = vec![(view, "final_density.png".to_string())];
+    for (v, axis) in [(View::Z, "z"), (View::Y, "y"), (View::X, "x")] {
+        if v != view {
+            views.push((v, format!("final_density_{axis}.png")));
+        }
+    }
+    for (v, file) in views {
+        let opts = ImageOptions {
+            title: format!("{name}: density"),
+            subtitle: subtitle.clone(),
+            view: v,
+            particle_radius: 0.5 * obs.spacing,
+            density_range: Some((lo, hi)),
+            ..Default::default()
+        };
+        accrete_output::render_density_png(&out.join(&file), &state.view(), &opts)?;
+        files.push(file);
+    }
+    Ok(files)
+}

@@ -1,0 +1,259 @@
+//! The CLI's observer of a running simulation: progress (bar or log lines), VTK snapshots
+//! at a fixed simulated-time cadence, the energy time series, and the final state.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use accrete_output::{OutputError, OwnedSnapshot, PlasticState, SnapshotSeries, TimeSample, TimeSeries};
+use accrete_sph::{Branch, Observer, Progress, Simulation};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Steps of the progress bar (it shows the fraction of `t_end` done after contact).
+const BAR_LENGTH: u64 = 10_000;
+/// Wall time between plain log lines when stderr is not a terminal.
+const LOG_INTERVAL: Duration = Duration::from_secs(10);
+
+enum Reporter {
+    Bar(ProgressBar),
+    Log { last: Instant, last_fraction: f64 },
+    Quiet,
+}
+
+/// Watches a run; everything it writes goes under the output directory.
+pub struct CliObserver<'a> {
+    particles: usize,
+    started: Instant,
+    reporter: Reporter,
+    /// Porosity is 1 − ρ/ρ_s; `None` for a solid (non-porous) material.
+    solid_density: Option<f64>,
+    snapshots: Option<SnapshotSeries>,
+    snapshot_every: f64,
+    next_snapshot: f64,
+    pub series: Option<TimeSeries>,
+    series_interval: f64,
+    /// The state after the last step (kept when the kernel says the run is finished).
+    pub final_state: Option<OwnedSnapshot>,
+    pub spacing: f64,
+    /// First output failure; the run is cancelled through `cancel` when one happens.
+    pub error: Option<OutputError>,
+    cancel: &'a AtomicBool,
+}
+
+impl<'a> CliObserver<'a> {
+    /// `snapshot_every`: simulated seconds between `.vtu` snapshots, `None` for none.
+    pub fn new(
+        out: PathBuf,
+        t_end: f64,
+        snapshot_every: Option<f64>,
+        solid_density: Option<f64>,
+        cancel: &'a AtomicBool,
+    ) -> Self {
+        let reporter = if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::with_draw_target(Some(BAR_LENGTH), ProgressDrawTarget::stderr_with_hz(4));
+            bar.set_style(
+                ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:32.cyan/blue} {percent:>3}% {msg}  ETA {eta}")
+                    .expect("static template is valid")
+                    .progress_chars("=> "),
+            );
+            Reporter::Bar(bar)
+        } else {
+            Reporter::Log { last: Instant::now(), last_fraction: 0.0 }
+        };
+        CliObserver {
+            particles: 0,
+            started: Instant::now(),
+            reporter,
+            solid_density,
+            snapshots: snapshot_every.map(|_| SnapshotSeries::new(out, "snapshot", accrete_output::Encoding::Binary)),
+            snapshot_every: snapshot_every.unwrap_or(f64::INFINITY),
+            next_snapshot: 0.0,
+            series: None,
+            // About 2000 rows for the whole run; short runs keep every step.
+            series_interval: t_end / 2000.0,
+            final_state: None,
+            spacing: 0.0,
+            error: None,
+            cancel,
+        }
+    }
+
+    /// Turn progress output off (tests, `--quiet`).
+    pub fn quiet(mut self) -> Self {
+        self.reporter = Reporter::Quiet;
+        self
+    }
+
+    /// Snapshots written so far.
+    pub fn snapshot_count(&self) -> usize {
+        self.snapshots.as_ref().map_or(0, |s| s.entries().len())
+    }
+
+    /// Stop the progress bar so later output is not overdrawn.
+    pub fn finish(&mut self) {
+        if let Reporter::Bar(bar) = &self.reporter {
+            bar.finish_and_clear();
+        }
+    }
+
+    fn fail(&mut self, e: OutputError) {
+        if self.error.is_none() {
+            self.error = Some(e);
+        }
+        // Keep the output and the run consistent: a run whose snapshots cannot be
+        // written is stopped rather than silently finished without them.
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    fn snapshot_of(&self, sim: &Simulation) -> OwnedSnapshot {
+        let p = sim.particles();
+        OwnedSnapshot {
+            time: sim.time(),
+            position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            density: p.density.clone(),
+            porosity: match self.solid_density {
+                Some(rs) => p.density.iter().map(|d| 1.0 - d / rs).collect(),
+                None => vec![0.0; p.len()],
+            },
+            pressure: p.pressure.clone(),
+            stress_norm: p.deviatoric_stress.iter().map(|s| s.norm()).collect(),
+            plastic_state: p
+                .branch
+                .iter()
+                .map(|b| match b {
+                    Branch::Elastic => PlasticState::Elastic,
+                    Branch::Compaction => PlasticState::Compaction,
+                    Branch::Tension => PlasticState::Tension,
+                })
+                .collect(),
+            body: p.body.clone(),
+            id: p.id.clone(),
+        }
+    }
+
+    fn rate(&self, step: u64) -> f64 {
+        let wall = self.started.elapsed().as_secs_f64();
+        if wall > 0.0 {
+            step as f64 * self.particles as f64 / wall
+        } else {
+            0.0
+        }
+    }
+}
+
+fn sample(sim: &Simulation) -> TimeSample {
+    let d = sim.diagnostics();
+    TimeSample {
+        step: d.step,
+        time: d.time,
+        dt: d.dt,
+        kinetic_energy: d.kinetic_energy,
+        density_min: d.density_min,
+        density_max: d.density_max,
+        momentum: d.momentum,
+        angular_momentum: d.angular_momentum,
+    }
+}
+
+impl Observer for CliObserver<'_> {
+    fn on_step(&mut self, sim: &Simulation) {
+        if self.series.is_none() {
+            let initial = sim.initial_diagnostics();
+            let mut ts = TimeSeries::new(initial.kinetic_energy, self.series_interval);
+            ts.record(TimeSample {
+                step: initial.step,
+                time: initial.time,
+                dt: initial.dt,
+                kinetic_energy: initial.kinetic_energy,
+                density_min: initial.density_min,
+                density_max: initial.density_max,
+                momentum: initial.momentum,
+                angular_momentum: initial.angular_momentum,
+            });
+            self.series = Some(ts);
+            self.spacing = sim.spacing();
+            self.particles = sim.particles().len();
+        }
+        let finished = sim.is_finished();
+        if let Some(ts) = self.series.as_mut() {
+            ts.contact_time = sim.contact_time();
+            if finished {
+                ts.record_final(sample(sim));
+            } else {
+                ts.record(sample(sim));
+            }
+        }
+        let due = sim.time() >= self.next_snapshot || finished;
+        if due && self.snapshots.is_some() && self.error.is_none() {
+            let snap = self.snapshot_of(sim);
+            if let Err(e) = self.snapshots.as_mut().map_or(Ok(PathBuf::new()), |s| s.write(&snap.view())) {
+                self.fail(e);
+            }
+            // Cadence counted from the start; a long step may skip a slot, never bunch up.
+            while self.next_snapshot <= sim.time() {
+                self.next_snapshot += self.snapshot_every;
+            }
+            if finished {
+                self.final_state = Some(snap);
+            }
+        } else if finished {
+            self.final_state = Some(self.snapshot_of(sim));
+        }
+    }
+
+    fn on_progress(&mut self, p: &Progress) {
+        let rate = self.rate(p.step);
+        let after = match p.contact_time {
+            Some(tc) => format!("{:.4}/{:.4} s after contact", p.time - tc, p.t_end),
+            None => "before contact".to_string(),
+        };
+        match &mut self.reporter {
+            Reporter::Bar(bar) => {
+                bar.set_position((p.fraction * BAR_LENGTH as f64) as u64);
+                bar.set_message(format!(
+                    "t = {:.4} s ({after}) · step {} · {} particle-steps/s",
+                    p.time,
+                    p.step,
+                    si(rate)
+                ));
+            }
+            Reporter::Log { last, last_fraction } => {
+                let done = p.fraction >= 1.0;
+                if last.elapsed() >= LOG_INTERVAL || (done && *last_fraction < 1.0) {
+                    let wall = self.started.elapsed().as_secs_f64();
+                    let eta = if p.fraction > 0.0 && !done {
+                        format!("ETA {:.0} s", wall * (1.0 - p.fraction) / p.fraction)
+                    } else {
+                        String::new()
+                    };
+                    eprintln!(
+                        "[{wall:8.1} s] {:5.1} %  step {}  t = {:.5} s ({after})  dt = {:.2e} s  {} particle-steps/s  {eta}",
+                        100.0 * p.fraction,
+                        p.step,
+                        p.time,
+                        p.dt,
+                        si(rate)
+                    );
+                    *last = Instant::now();
+                    *last_fraction = p.fraction;
+                }
+            }
+            Reporter::Quiet => {}
+        }
+    }
+}
+
+/// 1234567 → "1.23 M".
+pub fn si(x: f64) -> String {
+    if x >= 1e9 {
+        format!("{:.2} G", x / 1e9)
+    } else if x >= 1e6 {
+        format!("{:.2} M", x / 1e6)
+    } else if x >= 1e3 {
+        format!("{:.1} k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
+}
