@@ -72,7 +72,9 @@ impl<'a> ParticleState<'a> {
         body: &'a [u32],
     ) -> Result<Self, AnalysisError> {
         let n = position.len();
-        for (field, len) in [("velocity", velocity.len()), ("mass", mass.len()), ("density", density.len()), ("body", body.len())] {
+        for (field, len) in
+            [("velocity", velocity.len()), ("mass", mass.len()), ("density", density.len()), ("body", body.len())]
+        {
             if len != n {
                 return Err(AnalysisError::Length { field, expected: n, found: len });
             }
@@ -236,7 +238,11 @@ pub struct Analysis {
 }
 
 /// Find the fragments of `state`, measure them, count them and classify the outcome.
-pub fn analyse(state: &ParticleState, params: &AnalysisParams, ctx: &CollisionContext) -> Result<Analysis, AnalysisError> {
+pub fn analyse(
+    state: &ParticleState,
+    params: &AnalysisParams,
+    ctx: &CollisionContext,
+) -> Result<Analysis, AnalysisError> {
     params.validate()?;
     let bodies = ctx.body_masses.len();
     if let Some(index) = state.body.iter().position(|b| *b as usize >= bodies) {
@@ -256,16 +262,13 @@ pub fn analyse(state: &ParticleState, params: &AnalysisParams, ctx: &CollisionCo
         (Some(a), Some(b)) => closest_approach(state.position, a, b, range),
         _ => None,
     };
-    let pair = PairContext { body_masses: &ctx.body_masses, impact_speed: ctx.impact_speed, gap, interaction_range: range };
+    let pair =
+        PairContext { body_masses: &ctx.body_masses, impact_speed: ctx.impact_speed, gap, interaction_range: range };
     let outcome = classify(&fragments, &pair, &params.thresholds);
     let restitution = match (fragments.first(), fragments.get(1), ctx.impact_speed) {
-        (Some(f1), Some(f2), Some(v)) if f2.particles >= params.large_fragment_min_particles => Restitution::new(
-            f1.position_vector(),
-            f1.velocity_vector(),
-            f2.position_vector(),
-            f2.velocity_vector(),
-            v,
-        ),
+        (Some(f1), Some(f2), Some(v)) if f2.particles >= params.large_fragment_min_particles => {
+            Restitution::new(f1.position_vector(), f1.velocity_vector(), f2.position_vector(), f2.velocity_vector(), v)
+        }
         _ => None,
     };
     Ok(Analysis {

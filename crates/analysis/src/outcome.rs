@@ -240,12 +240,17 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
 
     let pair_of_bodies = matches!((d1, d2), (Some(p1), Some(p2))
         if p1 != p2 && [p1, p2].contains(&b_large) && [p1, p2].contains(&b_small));
-    let kept = |m: f64, parent: Option<usize>| parent.is_some_and(|p| m >= t.bouncing_retained_fraction * ctx.body_masses[p]);
+    let kept =
+        |m: f64, parent: Option<usize>| parent.is_some_and(|p| m >= t.bouncing_retained_fraction * ctx.body_masses[p]);
     if pair_of_bodies && kept(m1, d1) && kept(m2, d2) {
         let (sub_label, why) = if relative_speed_ratio.is_some_and(|r| r <= t.rest_speed_fraction) {
             (
                 SubLabel::AtRestWithoutSticking,
-                format!("relative speed {} of the impact speed ≤ {}", pct(relative_speed_ratio.unwrap_or(0.0)), pct(t.rest_speed_fraction)),
+                format!(
+                    "relative speed {} of the impact speed ≤ {}",
+                    pct(relative_speed_ratio.unwrap_or(0.0)),
+                    pct(t.rest_speed_fraction)
+                ),
             )
         } else if evidence.exchanged_fraction >= t.mass_transfer_fraction {
             (
@@ -278,9 +283,15 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
             let gained = f1.mass - own;
             let kept = own / parent_mass;
             if gained >= t.mass_transfer_fraction * m_small {
-                (SubLabel::MassTransfer, format!("the largest fragment gained {} of the smaller body's mass", pct(gained / m_small)))
+                (
+                    SubLabel::MassTransfer,
+                    format!("the largest fragment gained {} of the smaller body's mass", pct(gained / m_small)),
+                )
             } else if kept >= 1.0 - t.mass_transfer_fraction {
-                (SubLabel::OneBodyDisrupted, format!("the largest fragment kept {} of its parent, the other body broke up", pct(kept)))
+                (
+                    SubLabel::OneBodyDisrupted,
+                    format!("the largest fragment kept {} of its parent, the other body broke up", pct(kept)),
+                )
             } else if kept >= t.disruption_fraction {
                 (SubLabel::Erosion, format!("the largest fragment kept {} of its parent's mass", pct(kept)))
             } else {

@@ -34,7 +34,14 @@ impl Cloud {
     }
 
     /// Add an fcc lattice sphere moving rigidly with `velocity` and spin `omega`.
-    pub fn sphere(&mut self, radius: f64, centre: Vector3<f64>, velocity: Vector3<f64>, omega: Vector3<f64>, body: u32) {
+    pub fn sphere(
+        &mut self,
+        radius: f64,
+        centre: Vector3<f64>,
+        velocity: Vector3<f64>,
+        omega: Vector3<f64>,
+        body: u32,
+    ) {
         for r in fcc_points(|p| p.norm() <= radius, radius) {
             self.push(centre + r, velocity + omega.cross(&r), body);
         }
