@@ -1,0 +1,151 @@
+//! What a run produces: the serialisable [`RunResult`] (`result.json`, the service's stored
+//! result) and [`RunFailure`].
+
+use accrete_analysis::{AnalysisParams, Fragment, FragmentCounts, Outcome, Restitution};
+use accrete_sph::Scenario;
+use serde::{Deserialize, Serialize};
+
+/// A finished run: the scenario as run, its identity, the science and the diagnostics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// The scenario after defaults (every field written out).
+    pub scenario: Scenario,
+    pub code_version: String,
+    pub scenario_hash: String,
+    /// Q = E_kin(end) / E_kin(start) in the centre-of-mass frame; NaN (`null` in JSON) when
+    /// nothing moved at the start.
+    #[serde(with = "nan_as_null")]
+    pub q: f64,
+    pub outcome: Outcome,
+    /// The largest fragments, most massive first: every fragment of at least
+    /// `AnalysisOptions::listed_fragment_min_particles` particles, at most
+    /// `AnalysisOptions::max_listed_fragments` of them. `fragment_counts` covers all.
+    pub fragments: Vec<Fragment>,
+    pub fragment_counts: FragmentCounts,
+    /// The resolved remnants (fragments with at least `analysis.large_fragment_min_particles`
+    /// particles, at most four), with their densities to show compaction.
+    pub remnants: Vec<Remnant>,
+    /// Mass of the largest fragment over the total mass.
+    pub largest_remnant_mass_fraction: f64,
+    /// Mean (mass-weighted) density of the largest fragment [kg/m³].
+    pub largest_remnant_density: f64,
+    /// |v₁ − v₂| / v_impact of the two largest fragments, when both are resolved.
+    pub restitution: Option<f64>,
+    /// The same with its normal (signed, + separating) and tangential parts.
+    pub restitution_components: Option<Restitution>,
+    /// Relative speed of the two bodies' centres of mass at the start [m/s].
+    pub impact_speed: Option<f64>,
+    /// The analysis parameters used (linking length, thresholds).
+    pub analysis: AnalysisParams,
+    pub diagnostics: RunDiagnostics,
+}
+
+/// Densities and composition of one remnant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Remnant {
+    /// 1 for the largest fragment.
+    pub rank: usize,
+    pub particles: usize,
+    pub mass: f64,
+    pub mass_fraction: f64,
+    pub mass_by_body: Vec<f64>,
+    pub mean_density: f64,
+    pub bulk_density: f64,
+    pub min_density: f64,
+    pub max_density: f64,
+    pub mean_porosity: Option<f64>,
+    /// bulk_density / ρ₀: above 1 the remnant was compacted, below 1 dilated.
+    pub compaction: f64,
+    pub axis_ratios: [f64; 2],
+}
+
+/// How the run went numerically.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunDiagnostics {
+    pub steps: u64,
+    /// Wall time of setup, time stepping and analysis [s].
+    pub wall_seconds: f64,
+    /// particles × steps / wall time of the time stepping alone.
+    pub particle_steps_per_second: f64,
+    pub particles: usize,
+    pub threads: usize,
+    /// Simulated time of first contact [s].
+    pub contact_time: Option<f64>,
+    /// Simulated time at the end [s].
+    pub final_time: f64,
+    /// Σm(end) / Σm(start) − 1.
+    pub mass_drift: f64,
+    /// P(end) − P(start) [kg m/s].
+    pub momentum_drift: [f64; 3],
+    /// |ΔP| / Σ m|v|(start): the drift against the momentum the particles carried.
+    pub momentum_drift_relative: f64,
+    /// L(end) − L(start) about the centre of mass [kg m²/s].
+    pub angular_momentum_drift: [f64; 3],
+    /// |ΔL| / Σ m|r × v|(start), r and v relative to the centre of mass.
+    pub angular_momentum_drift_relative: f64,
+    pub energy: EnergyBudget,
+    /// Density range at the end [kg/m³].
+    pub density_min: f64,
+    pub density_max: f64,
+    pub neighbours_mean: f64,
+    /// The kernel's wall time per stage.
+    pub stage_timings: serde_json::Value,
+}
+
+/// Centre-of-mass kinetic energy at the start and the end [J]. The model has no energy
+/// equation (physics-model.md §1), so what is missing went into plastic work and
+/// artificial viscosity.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnergyBudget {
+    pub initial_kinetic_energy: f64,
+    pub final_kinetic_energy: f64,
+    pub dissipated: f64,
+}
+
+/// Why a run produced no result. `kind` is one of `invalid_scenario`, `non_finite`,
+/// `time_step_collapse`, `runaway_density`, `cancelled`, `panic`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunFailure {
+    pub kind: String,
+    pub message: String,
+    /// For kernel failures: step, time and the diagnostics of the last state.
+    pub diagnostics: Option<serde_json::Value>,
+}
+
+impl RunFailure {
+    pub const INVALID_SCENARIO: &'static str = "invalid_scenario";
+    pub const NON_FINITE: &'static str = "non_finite";
+    pub const TIME_STEP_COLLAPSE: &'static str = "time_step_collapse";
+    pub const RUNAWAY_DENSITY: &'static str = "runaway_density";
+    pub const CANCELLED: &'static str = "cancelled";
+    pub const PANIC: &'static str = "panic";
+
+    pub fn new(kind: &str, message: impl Into<String>) -> Self {
+        RunFailure { kind: kind.to_string(), message: message.into(), diagnostics: None }
+    }
+}
+
+impl std::fmt::Display for RunFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.kind, self.message)
+    }
+}
+
+impl std::error::Error for RunFailure {}
+
+/// JSON has no NaN: write it as `null` and read `null` back as NaN.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}

@@ -1,0 +1,272 @@
+//! Running one scenario through the kernel on its own thread pool and analysing the end
+//! state.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use accrete_analysis::{
+    analyse, energy_ratio, AnalysisError, AnalysisParams, ClassificationThresholds, CollisionContext, ParticleState,
+};
+use accrete_sph::scenario::MaterialSpec;
+use accrete_sph::{FailureKind, Observer, Particles, Scenario, Simulation, SimulationError};
+use nalgebra::Vector3;
+
+use crate::result::{EnergyBudget, Remnant, RunDiagnostics, RunFailure, RunResult};
+
+/// The support of the kernel's cubic spline in units of h (physics-model.md §3).
+const KERNEL_SUPPORT: f64 = 2.0;
+/// Remnants listed with their densities.
+const MAX_REMNANTS: usize = 4;
+
+/// How to run; `RunOptions::default()` is the production setting.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Worker threads of the run's own rayon pool; `None` (or 0) for one per core. The
+    /// kernel's results do not depend on it.
+    pub threads: Option<usize>,
+}
+
+/// How to analyse the final state; `AnalysisOptions::default()` is the standard analysis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnalysisOptions {
+    /// Friends-of-friends linking length over the lattice spacing (default 1.5, see
+    /// [`AnalysisParams::linking_factor`]).
+    pub linking_factor: Option<f64>,
+    /// Outcome thresholds (default: [`ClassificationThresholds::default`]).
+    pub thresholds: Option<ClassificationThresholds>,
+    /// Fragments below this particle count are only counted, not listed (default 2: single
+    /// particles are summarised in the counts).
+    pub listed_fragment_min_particles: usize,
+    /// At most this many fragments are listed in the result (default 1000).
+    pub max_listed_fragments: usize,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        AnalysisOptions {
+            linking_factor: None,
+            thresholds: None,
+            listed_fragment_min_particles: 2,
+            max_listed_fragments: 1000,
+        }
+    }
+}
+
+/// Run `scenario` to its end time and analyse the final state with the standard analysis.
+///
+/// The kernel runs inside a rayon pool of `options.threads` workers; `observer` sees every
+/// step (progress, snapshots) and `cancel` is checked before every step. A panic anywhere in
+/// the kernel or the analysis is caught and returned as kind `panic`, so a worker that
+/// calls this survives any scenario. The observer must be `Send` because the run executes
+/// on a worker thread of the pool while the calling thread waits.
+pub fn run(
+    scenario: &Scenario,
+    options: &RunOptions,
+    observer: &mut (dyn Observer + Send),
+    cancel: &AtomicBool,
+) -> Result<RunResult, RunFailure> {
+    run_with_analysis(scenario, options, &AnalysisOptions::default(), observer, cancel)
+}
+
+/// [`run`] with non-default analysis options.
+pub fn run_with_analysis(
+    scenario: &Scenario,
+    options: &RunOptions,
+    analysis: &AnalysisOptions,
+    observer: &mut (dyn Observer + Send),
+    cancel: &AtomicBool,
+) -> Result<RunResult, RunFailure> {
+    let started = Instant::now();
+    scenario.validate().map_err(|e| RunFailure::new(RunFailure::INVALID_SCENARIO, e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| RunFailure::new(RunFailure::PANIC, format!("cannot build a thread pool: {e}")))?;
+    let threads = pool.current_num_threads();
+    let caught = pool.install(|| {
+        catch_unwind(AssertUnwindSafe(|| simulate(scenario, analysis, observer, cancel, threads, started)))
+    });
+    caught.unwrap_or_else(|payload| {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic without a message".to_string());
+        Err(RunFailure::new(RunFailure::PANIC, message))
+    })
+}
+
+/// Conservation scales of the initial state, against which drifts are judged.
+struct InitialState {
+    impact_speed: Option<f64>,
+    momentum_scale: f64,
+    angular_momentum_scale: f64,
+}
+
+impl InitialState {
+    fn of(particles: &Particles, bodies: usize) -> Self {
+        let state = ParticleState {
+            position: &particles.position,
+            velocity: &particles.velocity,
+            mass: &particles.mass,
+            density: &particles.density,
+            body: &particles.body,
+        };
+        let centres = state.body_centres(bodies);
+        let impact_speed = (bodies >= 2).then(|| (centres[0].2 - centres[1].2).norm());
+        let total: f64 = particles.mass.iter().sum();
+        let x_cm: Vector3<f64> =
+            particles.position.iter().zip(&particles.mass).map(|(x, m)| x * *m).sum::<Vector3<f64>>() / total;
+        let v_cm: Vector3<f64> =
+            particles.velocity.iter().zip(&particles.mass).map(|(v, m)| v * *m).sum::<Vector3<f64>>() / total;
+        let mut momentum_scale = 0.0;
+        let mut angular_momentum_scale = 0.0;
+        for i in 0..particles.len() {
+            let m = particles.mass[i];
+            momentum_scale += m * particles.velocity[i].norm();
+            angular_momentum_scale += m * (particles.position[i] - x_cm).cross(&(particles.velocity[i] - v_cm)).norm();
+        }
+        InitialState { impact_speed, momentum_scale, angular_momentum_scale }
+    }
+}
+
+fn simulate(
+    scenario: &Scenario,
+    options: &AnalysisOptions,
+    observer: &mut dyn Observer,
+    cancel: &AtomicBool,
+    threads: usize,
+    started: Instant,
+) -> Result<RunResult, RunFailure> {
+    let mut sim =
+        Simulation::new(scenario).map_err(|e| RunFailure::new(RunFailure::INVALID_SCENARIO, e.to_string()))?;
+    let initial = InitialState::of(sim.particles(), sim.body_masses().len());
+    let stepping = Instant::now();
+    let summary = sim.run(observer, cancel).map_err(kernel_failure)?;
+    let stepping_seconds = stepping.elapsed().as_secs_f64();
+
+    let params = analysis_params(scenario, &sim, options);
+    let p = sim.particles();
+    let state = ParticleState::new(&p.position, &p.velocity, &p.mass, &p.density, &p.body).map_err(analysis_failure)?;
+    let ctx = CollisionContext { body_masses: sim.body_masses().to_vec(), impact_speed: initial.impact_speed };
+    let analysis = analyse(&state, &params, &ctx).map_err(analysis_failure)?;
+
+    let (first, last) = (&summary.initial, &summary.last);
+    let q = energy_ratio(first.kinetic_energy, last.kinetic_energy).unwrap_or(f64::NAN);
+    let rho0 = scenario.material.initial_density();
+    let remnants: Vec<Remnant> = analysis
+        .fragments
+        .iter()
+        .take_while(|f| f.particles >= params.large_fragment_min_particles)
+        .take(MAX_REMNANTS)
+        .enumerate()
+        .map(|(k, f)| Remnant {
+            rank: k + 1,
+            particles: f.particles,
+            mass: f.mass,
+            mass_fraction: f.mass / analysis.outcome.evidence.total_mass,
+            mass_by_body: f.mass_by_body.clone(),
+            mean_density: f.mean_density,
+            bulk_density: f.bulk_density,
+            min_density: f.min_density,
+            max_density: f.max_density,
+            mean_porosity: f.mean_porosity,
+            compaction: f.bulk_density / rho0,
+            axis_ratios: f.axis_ratios,
+        })
+        .collect();
+    let delta = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let momentum_drift = delta(first.momentum, last.momentum);
+    let angular_momentum_drift = delta(first.angular_momentum, last.angular_momentum);
+    let relative = |d: [f64; 3], scale: f64| if scale > 0.0 { Vector3::from(d).norm() / scale } else { 0.0 };
+    let particles = p.len();
+    let diagnostics = RunDiagnostics {
+        steps: summary.steps,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        particle_steps_per_second: particles as f64 * summary.steps as f64 / stepping_seconds.max(1e-9),
+        particles,
+        threads,
+        contact_time: summary.contact_time,
+        final_time: summary.final_time,
+        mass_drift: last.total_mass / first.total_mass - 1.0,
+        momentum_drift,
+        momentum_drift_relative: relative(momentum_drift, initial.momentum_scale),
+        angular_momentum_drift,
+        angular_momentum_drift_relative: relative(angular_momentum_drift, initial.angular_momentum_scale),
+        energy: EnergyBudget {
+            initial_kinetic_energy: first.kinetic_energy,
+            final_kinetic_energy: last.kinetic_energy,
+            dissipated: first.kinetic_energy - last.kinetic_energy,
+        },
+        density_min: last.density_min,
+        density_max: last.density_max,
+        neighbours_mean: last.neighbours_mean,
+        stage_timings: serde_json::to_value(&summary.timings).unwrap_or_default(),
+    };
+    let fragments = analysis
+        .fragments
+        .iter()
+        .filter(|f| f.particles >= options.listed_fragment_min_particles)
+        .take(options.max_listed_fragments)
+        .cloned()
+        .collect();
+    Ok(RunResult {
+        scenario: scenario.clone(),
+        code_version: crate::code_version().to_string(),
+        scenario_hash: crate::scenario_hash(scenario),
+        q,
+        largest_remnant_mass_fraction: analysis.outcome.evidence.largest_fraction,
+        largest_remnant_density: analysis.fragments.first().map_or(f64::NAN, |f| f.mean_density),
+        restitution: analysis.restitution.as_ref().map(|r| r.coefficient),
+        restitution_components: analysis.restitution.clone(),
+        impact_speed: initial.impact_speed,
+        outcome: analysis.outcome,
+        fragment_counts: analysis.counts,
+        fragments,
+        remnants,
+        analysis: params,
+        diagnostics,
+    })
+}
+
+/// Analysis defaults tied to this run: the lattice spacing, the kernel support 2h as the
+/// touching range, and the solid density of a porous material.
+fn analysis_params(scenario: &Scenario, sim: &Simulation, options: &AnalysisOptions) -> AnalysisParams {
+    let spacing = sim.spacing();
+    let mut params = AnalysisParams::for_spacing(spacing);
+    params.interaction_range_factor = KERNEL_SUPPORT * sim.smoothing_length() / spacing;
+    params.solid_density = match &scenario.material {
+        MaterialSpec::Sirono(m) => Some(m.solid_density),
+        MaterialSpec::Elastic(_) => None,
+    };
+    if let Some(f) = options.linking_factor {
+        params.linking_factor = f;
+    }
+    if let Some(t) = &options.thresholds {
+        params.thresholds = t.clone();
+    }
+    params
+}
+
+fn kernel_failure(e: SimulationError) -> RunFailure {
+    let kind = match e.kind {
+        FailureKind::NonFinite => RunFailure::NON_FINITE,
+        FailureKind::TimeStepCollapse => RunFailure::TIME_STEP_COLLAPSE,
+        FailureKind::RunawayDensity => RunFailure::RUNAWAY_DENSITY,
+        FailureKind::Cancelled => RunFailure::CANCELLED,
+    };
+    RunFailure {
+        kind: kind.to_string(),
+        message: e.message.clone(),
+        diagnostics: Some(serde_json::json!({ "step": e.step, "time": e.time, "last": e.diagnostics })),
+    }
+}
+
+fn analysis_failure(e: AnalysisError) -> RunFailure {
+    let kind = match e {
+        AnalysisError::BadValue { .. } => RunFailure::NON_FINITE,
+        _ => RunFailure::PANIC,
+    };
+    RunFailure::new(kind, format!("analysis of the final state: {e}"))
+}
