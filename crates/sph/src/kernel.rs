@@ -72,7 +72,7 @@ mod tests {
     /// relative and round-off ~1e-10, so 1e-6 relative to the kernel's slope scale is safe.
     #[test]
     fn cubic_spline_derivative_matches_finite_difference() {
-        let h = 0.8;
+        let h: f64 = 0.8;
         let scale = 1.0 / (PI * h.powi(4));
         for k in 1..200 {
             let r = k as f64 * 2.0 * h / 200.0;

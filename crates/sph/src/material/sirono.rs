@@ -240,3 +240,95 @@ impl Material for SironoPorous {
         (2.0 * self.tensile_strength_at(density) * self.compressive_strength_at(density) / 3.0).sqrt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study() -> SironoPorous {
+        SironoPorous::default()
+    }
+
+    /// Loading beyond the critical density follows Σ(ρ) exactly, and the new reference
+    /// density puts the elastic line through the state (implicit equation solved to 1e-12).
+    #[test]
+    fn loading_past_the_cap_follows_sigma() {
+        let m = study();
+        let rho0 = m.initial_density;
+        for phi in [1.01, 1.1, 1.5, 2.0, 3.0] {
+            let rho = phi * rho0;
+            let e = m.equation_of_state(rho, rho0);
+            assert_eq!(e.branch, Branch::Compaction, "ϕ = {phi}");
+            assert!((e.pressure - m.compressive_strength_at(rho)).abs() <= 1e-12 * e.pressure);
+            let line = m.elastic_pressure(rho, e.reference_density);
+            assert!((line - e.pressure).abs() <= 1e-9 * e.pressure, "ϕ = {phi}: {line} vs {}", e.pressure);
+            assert!(e.reference_density > rho0 && e.reference_density < rho);
+        }
+    }
+
+    /// Small compressions stay elastic: p = K₀(ρ/ρ₀ − 1) while below Σ₀ (the critical
+    /// filling factor for the study's values is ϕ_c ≈ 1.001).
+    #[test]
+    fn small_compression_is_elastic() {
+        let m = study();
+        let rho = 100.05;
+        let e = m.equation_of_state(rho, 100.0);
+        assert_eq!(e.branch, Branch::Elastic);
+        assert!((e.pressure - 6e5 * 0.0005).abs() < 1e-9);
+        assert!((e.sound_speed - (6e5f64 / 100.0).sqrt()).abs() < 1e-12);
+    }
+
+    /// A load–unload loop: compaction to ϕ = 2, unloading on the new line with K(ρ′₀), tension
+    /// capped at −T(ρ), and a permanent ρ′₀ left behind.
+    #[test]
+    fn load_unload_loop_leaves_permanent_compaction() {
+        let m = study();
+        let loaded = m.equation_of_state(200.0, 100.0);
+        let r = loaded.reference_density;
+        // Unload a little: elastic on the new line with the stiffer K(ρ′₀).
+        let rho = 0.5 * (r + 200.0);
+        let e = m.equation_of_state(rho, r);
+        assert_eq!(e.branch, Branch::Elastic);
+        let k = m.bulk_modulus * (r / 100.0).powi(4);
+        assert!((e.pressure - k * (rho / r - 1.0)).abs() <= 1e-9 * k);
+        assert!((e.sound_speed - (k / r).sqrt()).abs() < 1e-9);
+        assert_eq!(e.reference_density, r);
+        // Fully unloaded at ρ = ρ′₀: stress free, and ρ′₀ > ρ₀ stays (permanent compaction).
+        let free = m.equation_of_state(r, r);
+        assert!(free.pressure.abs() < 1e-9 && free.reference_density > 150.0);
+        // Pulled further: the tension cap −T(ρ) holds and ρ′₀ moves down (dilation).
+        let pulled = m.equation_of_state(0.9 * r, r);
+        assert_eq!(pulled.branch, Branch::Tension);
+        assert!((pulled.pressure + m.tensile_strength_at(0.9 * r)).abs() <= 1e-12 * pulled.pressure.abs());
+        assert!(pulled.reference_density < r && pulled.reference_density > 0.9 * r);
+        let line = m.elastic_pressure(0.9 * r, pulled.reference_density);
+        assert!((line - pulled.pressure).abs() <= 1e-9 * pulled.pressure.abs());
+    }
+
+    /// The sound speed switches to √(dΣ/dρ) on the compressive branch.
+    #[test]
+    fn plastic_sound_speed() {
+        let m = study();
+        let e = m.equation_of_state(150.0, 100.0);
+        let expected = (600.0 * 6.0 * 1.5f64.powi(5) / 100.0).sqrt();
+        assert!((e.sound_speed - expected).abs() < 1e-12);
+    }
+
+    /// Degenerate inputs never give NaN: tension stronger than the bulk modulus, tiny and
+    /// huge densities, and a reference density below the floor.
+    #[test]
+    fn degenerate_cases_are_guarded() {
+        let m = SironoPorous { tensile_strength: 1e9, compressive_strength: 1.0, ..study() };
+        for (rho, r) in [(1e-6, 100.0), (50.0, 100.0), (1e4, 100.0), (100.0, 1e-9), (100.0, 0.0), (1e-300, 1e-300)] {
+            let e = m.equation_of_state(rho, r);
+            assert!(e.pressure.is_finite() && e.sound_speed.is_finite() && e.reference_density.is_finite());
+            assert!(e.reference_density >= m.reference_density_floor * m.initial_density);
+        }
+    }
+
+    #[test]
+    fn yield_strength_is_the_documented_law() {
+        let m = study();
+        assert!((m.yield_strength(100.0) - (2.0f64 * 6000.0 * 600.0 / 3.0).sqrt()).abs() < 1e-9);
+    }
+}
