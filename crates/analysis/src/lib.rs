@@ -262,8 +262,18 @@ pub fn analyse(
         (Some(a), Some(b)) => closest_approach(state.position, a, b, range),
         _ => None,
     };
-    let pair =
-        PairContext { body_masses: &ctx.body_masses, impact_speed: ctx.impact_speed, gap, interaction_range: range };
+    let (parent_gap, parent_relative_speed) = match members.first() {
+        Some(largest) => parent_contact(state, largest, &ctx.body_masses, range),
+        None => (None, None),
+    };
+    let pair = PairContext {
+        body_masses: &ctx.body_masses,
+        impact_speed: ctx.impact_speed,
+        gap,
+        interaction_range: range,
+        parent_gap,
+        parent_relative_speed,
+    };
     let outcome = classify(&fragments, &pair, &params.thresholds);
     let restitution = match (fragments.first(), fragments.get(1), ctx.impact_speed) {
         (Some(f1), Some(f2), Some(v)) if f2.particles >= params.large_fragment_min_particles => {
@@ -281,11 +291,38 @@ pub fn analyse(
     })
 }
 
+/// How the two largest parent bodies meet inside one fragment: closest distance (within
+/// `range`) and relative speed of their parts.
+fn parent_contact(
+    state: &ParticleState,
+    members: &[u32],
+    body_masses: &[f64],
+    range: f64,
+) -> (Option<f64>, Option<f64>) {
+    let (Some(large), Some(small)) = outcome::two_largest_bodies(body_masses) else {
+        return (None, None);
+    };
+    let part =
+        |b: usize| -> Vec<u32> { members.iter().copied().filter(|&i| state.body[i as usize] as usize == b).collect() };
+    let (a, b) = (part(large), part(small));
+    if a.is_empty() || b.is_empty() {
+        return (None, None);
+    }
+    let velocity = |ids: &[u32]| {
+        let (m, mv) = ids.iter().fold((0.0, Vector3::zeros()), |(m, mv), &i| {
+            (m + state.mass[i as usize], mv + state.velocity[i as usize] * state.mass[i as usize])
+        });
+        mv / m
+    };
+    (closest_approach(state.position, &a, &b, range), Some((velocity(&a) - velocity(&b)).norm()))
+}
+
 fn census(fragments: &[Fragment], min_particles: usize) -> FragmentCounts {
     let total_mass: f64 = fragments.iter().map(|f| f.mass).sum();
     let singles = fragments.iter().filter(|f| f.particles == 1);
-    let single_particle_mass: f64 = singles.clone().map(|f| f.mass).sum();
-    let debris_mass: f64 = fragments.iter().filter(|f| f.particles < min_particles).map(|f| f.mass).sum();
+    // fold from +0.0: `sum` of no f64 is −0.0, which would print as "-0.0".
+    let single_particle_mass = singles.clone().fold(0.0, |m, f| m + f.mass);
+    let debris_mass = fragments.iter().filter(|f| f.particles < min_particles).fold(0.0, |m, f| m + f.mass);
     let frac = |m: f64| if total_mass > 0.0 { m / total_mass } else { 0.0 };
     FragmentCounts {
         total: fragments.len(),

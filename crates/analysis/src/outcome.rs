@@ -136,6 +136,14 @@ pub struct OutcomeEvidence {
     /// The two largest fragments are within the interaction range (kernel support).
     pub touching: bool,
     pub interaction_range: f64,
+    /// Inside the largest fragment, the closest distance between particles of the larger
+    /// and of the smaller body [m] (`None` when one of them is absent or farther than the
+    /// interaction range): about one spacing where the bodies are welded together, near the
+    /// linking length where they barely touch.
+    pub parent_gap: Option<f64>,
+    /// Inside the largest fragment, the speed of the smaller body's part relative to the
+    /// larger body's part [m/s]; ≈ 0 for a body that moves as one.
+    pub parent_relative_speed: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,6 +165,9 @@ pub struct PairContext<'a> {
     /// Closest distance of the two largest fragments, if within `interaction_range`.
     pub gap: Option<f64>,
     pub interaction_range: f64,
+    /// See [`OutcomeEvidence::parent_gap`] and [`OutcomeEvidence::parent_relative_speed`].
+    pub parent_gap: Option<f64>,
+    pub parent_relative_speed: Option<f64>,
 }
 
 /// Classify the outcome from `fragments` sorted by mass, largest first.
@@ -207,6 +218,8 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         gap: ctx.gap,
         touching: ctx.gap.is_some(),
         interaction_range: ctx.interaction_range,
+        parent_gap: ctx.parent_gap,
+        parent_relative_speed: ctx.parent_relative_speed,
     };
     let pct = |x: f64| format!("{:.1} %", 100.0 * x);
 
@@ -314,7 +327,7 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
 }
 
 /// Indices of the most and second most massive bodies (lowest index first on ties).
-fn two_largest_bodies(masses: &[f64]) -> (Option<usize>, Option<usize>) {
+pub(crate) fn two_largest_bodies(masses: &[f64]) -> (Option<usize>, Option<usize>) {
     let mut order: Vec<usize> = (0..masses.len()).filter(|&b| masses[b] > 0.0).collect();
     order.sort_by(|&a, &b| masses[b].total_cmp(&masses[a]).then(a.cmp(&b)));
     (order.first().copied(), order.get(1).copied())

@@ -88,6 +88,11 @@ fn one_merged_body_is_perfect_sticking() {
     assert_eq!(a.fragments.len(), 1);
     assert!((a.outcome.evidence.largest_fraction - 1.0).abs() < 1e-12);
     assert_eq!(a.restitution, None, "one remnant has no restitution");
+    // Welded: across the labelling plane the nearest particles are lattice neighbours, one
+    // spacing apart (rounding 1e-12); the body moves as one.
+    let e = &a.outcome.evidence;
+    assert!((e.parent_gap.unwrap() - SPACING).abs() < 1e-12, "{:?}", e.parent_gap);
+    assert_eq!(e.parent_relative_speed, Some(0.0));
 }
 
 #[test]
