@@ -5,6 +5,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod presets_cmd;
+mod run;
+
 #[derive(Parser)]
 #[command(name = "accrete", version, about = "SPH collisions of porous ice agglomerates, run as parameter sweeps")]
 struct Cli {
@@ -19,12 +22,18 @@ enum Command {
         /// Scenario file (TOML or JSON).
         scenario: std::path::PathBuf,
     },
+    /// Run one collision end to end and write results, snapshots and figures.
+    Run(run::RunArgs),
+    /// List the named scenarios that `run --preset` accepts.
+    Presets,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Check { scenario } => check(&scenario),
+        Command::Run(args) => run::run(args),
+        Command::Presets => presets_cmd::list(),
     }
 }
 

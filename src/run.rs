@@ -98,9 +98,14 @@ fn apply_overrides(scenario: &mut Scenario, particles: Option<u64>, t_end: Optio
 fn load(args: &RunArgs) -> Result<Scenario, CliError> {
     match (&args.preset, &args.scenario) {
         (Some(name), _) => {
-            let scenario = accrete_runner::presets::resolve(name, args.particles, args.t_end)
-                .map_err(|e| CliError(format!("preset {name:?}: {e}")))?;
-            Ok(scenario)
+            accrete_runner::presets::resolve(name, args.particles, args.t_end).map_err(|e| {
+                // An unknown name is reported as such; a bad override names its field.
+                if e.field == "preset" {
+                    CliError(e.problem)
+                } else {
+                    CliError(format!("preset {name} (with command-line overrides): {e}"))
+                }
+            })
         }
         (None, Some(path)) => load_file(path, args.particles, args.t_end),
         (None, None) => Err(CliError("give a scenario file or --preset NAME".into())),
@@ -121,6 +126,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("run-{name}")));
     std::fs::create_dir_all(&out).map_err(|e| CliError(format!("cannot create {}: {e}", out.display())))?;
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // accrete_runner::RunOptions takes None for "one per core"; `threads` is for the log line.
     let snapshot_every = match args.snapshot_every {
         Some(t) if t == 0.0 => None,
         Some(t) => Some(t),
@@ -144,46 +150,51 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     if args.quiet {
         obs = obs.quiet();
     }
-    let options = accrete_runner::RunOptions { threads };
+    let options = accrete_runner::RunOptions { threads: args.threads };
     let outcome = accrete_runner::run(&scenario, &options, &mut obs, &cancel);
     obs.finish();
 
-    let mut written = vec![];
     let figures = write_figures(&out, &name, &obs, args.view, &scenario);
-    let (code, result_value) = match outcome {
+    let mut written = vec![];
+    let (code, table) = match outcome {
         Ok(result) => {
-            let value = serde_json::to_value(&result)?;
-            write_json(&out.join("result.json"), &value)?;
+            write_json(&out.join("result.json"), &result)?;
             written.push("result.json".to_string());
-            (ExitCode::SUCCESS, value)
+            (ExitCode::SUCCESS, Ok(result))
         }
         Err(failure) => {
-            let value = serde_json::to_value(&failure)?;
-            write_json(&out.join("failure.json"), &value)?;
+            write_json(&out.join("failure.json"), &failure)?;
             eprintln!("error: the run failed: {failure}");
             written.push("failure.json".to_string());
-            (ExitCode::FAILURE, value)
+            (ExitCode::FAILURE, Err(failure))
         }
     };
-    match figures {
-        Ok(files) => written.extend(files),
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(ExitCode::FAILURE);
+    let figures_ok = match figures {
+        Ok(files) => {
+            written.extend(files);
+            true
         }
+        Err(CliError(message)) => {
+            eprintln!("error: {message}");
+            false
+        }
+    };
+    if obs.snapshot_count() > 0 {
+        written.push(format!("snapshot.pvd + {} snapshot_*.vtu", obs.snapshot_count()));
     }
+    let text = match &table {
+        Ok(result) => summary::result_table(&name, result, &out, &written),
+        Err(failure) => summary::failure_table(&name, failure, &out, &written),
+    };
+    println!("{text}");
     if let Some(e) = &obs.error {
         eprintln!("error: snapshots: {e}");
         return Ok(ExitCode::FAILURE);
     }
-    if obs.snapshot_count() > 0 {
-        written.push(format!("snapshot.pvd + {} snapshot_*.vtu", obs.snapshot_count()));
-    }
-    println!("{}", summary::table(&name, &result_value, &out, &written));
-    Ok(code)
+    Ok(if figures_ok { code } else { ExitCode::FAILURE })
 }
 
-fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), CliError> {
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value)?;
     std::fs::write(path, text + "\n").map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))
 }

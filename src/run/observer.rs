@@ -53,9 +53,11 @@ impl<'a> CliObserver<'a> {
         let reporter = if std::io::stderr().is_terminal() {
             let bar = ProgressBar::with_draw_target(Some(BAR_LENGTH), ProgressDrawTarget::stderr_with_hz(4));
             bar.set_style(
-                ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:32.cyan/blue} {percent:>3}% {msg}  ETA {eta}")
-                    .expect("static template is valid")
-                    .progress_chars("=> "),
+                ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {bar:32.cyan/blue} {percent:>3}% {msg}  ETA {eta}",
+                )
+                .expect("static template is valid")
+                .progress_chars("=> "),
             );
             Reporter::Bar(bar)
         } else {

@@ -1,26 +1,18 @@
-//! The summary table printed at the end of `accrete run`.
-//!
-//! It reads the serialised result (the same JSON as `result.json`), so what the table
-//! shows is exactly what the file holds; rows whose keys a result lacks are left out.
+//! The summary table printed at the end of `accrete run`: the numbers of `result.json` a
+//! reader looks at first (Q, outcome and why, remnants and their densities, cost, drifts).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use serde_json::Value;
-
-/// Value at a dotted path such as `outcome.evidence.largest_mass_fraction`.
-fn get<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
-    path.split('.').try_fold(v, |v, key| v.get(key))
-}
-
-fn num(v: &Value, path: &str) -> Option<f64> {
-    get(v, path).and_then(Value::as_f64)
-}
+use accrete_runner::{RunFailure, RunResult};
+use serde::Serialize;
 
 /// A number with four significant digits, in exponent form when very large or small.
 pub fn fmt_num(x: f64) -> String {
     if x == 0.0 {
         "0".into()
+    } else if !x.is_finite() {
+        format!("{x}")
     } else if !(1e-3..1e6).contains(&x.abs()) {
         format!("{x:.3e}")
     } else {
@@ -29,14 +21,20 @@ pub fn fmt_num(x: f64) -> String {
     }
 }
 
-fn text(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        Value::Number(n) => n.as_f64().map(fmt_num).unwrap_or_else(|| n.to_string()),
-        other => other.to_string(),
+/// The serde name of a unit enum value (`bouncing`, `at_rest_without_sticking`).
+fn label<T: Serialize>(x: &T) -> String {
+    match serde_json::to_value(x) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => "?".into(),
     }
 }
 
+fn g_cm3(kg_m3: f64) -> String {
+    format!("{:.4} g/cm³", kg_m3 / 1000.0)
+}
+
+#[derive(Default)]
 struct Table {
     rows: Vec<(String, String)>,
 }
@@ -50,80 +48,101 @@ impl Table {
         let width = self.rows.iter().map(|(k, _)| k.chars().count()).max().unwrap_or(0);
         let mut out = String::new();
         for (k, v) in &self.rows {
-            let _ = writeln!(out, "  {k:<width$}  {v}");
+            let pad = width - k.chars().count();
+            let _ = writeln!(out, "  {k}{}  {v}", " ".repeat(pad));
         }
         out
     }
 }
 
-/// The table for a finished run (`result`) or a failure (`failure.json`'s value).
-pub fn table(name: &str, result: &Value, out: &Path, files: &[String]) -> String {
-    let mut t = Table { rows: vec![] };
-    t.row("run", name);
-    if let Some(kind) = get(result, "kind").filter(|_| get(result, "q").is_none()) {
-        t.row("FAILED", text(kind));
-        for key in ["message", "step", "time"] {
-            if let Some(v) = get(result, key) {
-                t.row(key, text(v));
-            }
-        }
-    }
-    if let Some(q) = num(result, "q") {
-        t.row("Q = E_kin(end)/E_kin(start)", fmt_num(q));
-    }
-    if let Some(class) = get(result, "outcome.class") {
-        let mut s = text(class);
-        for key in ["outcome.sub_label", "outcome.sublabel", "outcome.label"] {
-            if let Some(v) = get(result, key).filter(|v| !v.is_null()) {
-                let _ = write!(s, " ({})", text(v));
-                break;
-            }
-        }
-        t.row("outcome", s);
-    }
-    if let Some(Value::Object(evidence)) = get(result, "outcome.evidence") {
-        for (k, v) in evidence {
-            if v.is_number() || v.is_string() || v.is_boolean() {
-                t.row(&format!("  {}", k.replace('_', " ")), text(v));
-            }
-        }
-    }
-    if let Some(Value::Array(fragments)) = get(result, "fragments") {
-        t.row("fragments", fragments.len().to_string());
-        for (k, f) in fragments.iter().take(3).enumerate() {
-            let mut s = String::new();
-            if let Some(n) = get(f, "particles").or_else(|| get(f, "particle_count")) {
-                let _ = write!(s, "{} particles", text(n));
-            }
-            if let Some(m) = num(f, "mass") {
-                let _ = write!(s, ", {} kg", fmt_num(m));
-            }
-            if let Some(d) = num(f, "density_mean").or_else(|| num(f, "mean_density")) {
-                let _ = write!(s, ", mean ρ {} g/cm³", fmt_num(d / 1000.0));
-            }
-            t.row(&format!("  #{}", k + 1), s);
-        }
-    }
-    let d = "diagnostics";
-    for (key, label, unit) in [
-        ("steps", "steps", ""),
-        ("particles", "particles", ""),
-        ("contact_time", "first contact", " s"),
-        ("final_time", "simulated time", " s"),
-        ("wall_seconds", "wall time", " s"),
-        ("particle_steps_per_second", "particle-steps/s", ""),
-        ("momentum_drift", "momentum drift", ""),
-        ("angular_momentum_drift", "angular momentum drift", ""),
-    ] {
-        if let Some(v) = get(result, &format!("{d}.{key}")).filter(|v| !v.is_null() && !v.is_object()) {
-            t.row(label, format!("{}{unit}", text(v)));
-        }
-    }
+fn footer(t: &mut Table, out: &Path, files: &[String]) {
     t.row("output", out.display().to_string());
     for f in files {
         t.row("", f.clone());
     }
+}
+
+/// The table for a finished run.
+pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> String {
+    let mut t = Table::default();
+    let d = &r.diagnostics;
+    t.row("run", format!("{name}  (accrete {}, scenario {})", r.code_version, short_hash(&r.scenario_hash)));
+    t.row("particles", format!("{} on {} thread(s)", d.particles, d.threads));
+    let dissipated = if d.energy.initial_kinetic_energy > 0.0 {
+        format!("  ({:.2} % of E_kin dissipated)", 100.0 * d.energy.dissipated / d.energy.initial_kinetic_energy)
+    } else {
+        String::new()
+    };
+    t.row("Q = E_kin(end)/E_kin(start)", format!("{}{dissipated}", fmt_num(r.q)));
+    let o = &r.outcome;
+    t.row("outcome", format!("{} ({})", label(&o.class), label(&o.sub_label).replace('_', " ")));
+    if !o.reason.is_empty() {
+        t.row("  because", o.reason.clone());
+    }
+    let e = &o.evidence;
+    t.row("  M1/M, M2/M", format!("{:.4}, {:.4}", e.largest_fraction, e.second_fraction));
+    if let Some(v) = e.relative_speed {
+        let ratio = e.relative_speed_ratio.map(|q| format!(" ({} of impact speed)", fmt_num(q))).unwrap_or_default();
+        t.row("  relative speed", format!("{} m/s{ratio}", fmt_num(v)));
+    }
+    t.row("  debris", format!("{:.3} % of the mass", 100.0 * e.debris_fraction));
+    if let Some(c) = r.restitution {
+        t.row("restitution", fmt_num(c));
+    }
+    let c = &r.fragment_counts;
+    t.row(
+        "fragments",
+        format!(
+            "{} in all, {} with ≥ {} particles, {} single particles",
+            c.total, c.large, c.min_particles, c.single_particle
+        ),
+    );
+    for rem in &r.remnants {
+        t.row(
+            &format!("  remnant {}", rem.rank),
+            format!(
+                "{} particles, {} kg ({:.3} of M), ρ mean {} (range {:.4}–{:.4})",
+                rem.particles,
+                fmt_num(rem.mass),
+                rem.mass_fraction,
+                g_cm3(rem.mean_density),
+                rem.min_density / 1000.0,
+                rem.max_density / 1000.0,
+            ),
+        );
+    }
+    t.row("steps", d.steps.to_string());
+    let contact = d.contact_time.map(|tc| format!(" (first contact at {} s)", fmt_num(tc))).unwrap_or_default();
+    t.row("simulated time", format!("{} s{contact}", fmt_num(d.final_time)));
+    t.row(
+        "wall time",
+        format!("{} s, {} particle-steps/s", fmt_num(d.wall_seconds), super::observer::si(d.particle_steps_per_second)),
+    );
+    t.row(
+        "drift (relative)",
+        format!(
+            "momentum {}, angular momentum {}, mass {}",
+            fmt_num(d.momentum_drift_relative),
+            fmt_num(d.angular_momentum_drift_relative),
+            fmt_num(d.mass_drift)
+        ),
+    );
+    footer(&mut t, out, files);
     t.render()
+}
+
+/// The table for a run that stopped without a result.
+pub fn failure_table(name: &str, f: &RunFailure, out: &Path, files: &[String]) -> String {
+    let mut t = Table::default();
+    t.row("run", name);
+    t.row("FAILED", f.kind.clone());
+    t.row("message", f.message.clone());
+    footer(&mut t, out, files);
+    t.render()
+}
+
+fn short_hash(h: &str) -> &str {
+    &h[..h.len().min(12)]
 }
 
 #[cfg(test)]
@@ -137,18 +156,14 @@ mod tests {
         assert_eq!(fmt_num(12.3456), "12.35");
         assert_eq!(fmt_num(1234.4), "1234");
         assert_eq!(fmt_num(2.5e-7), "2.500e-7");
+        assert_eq!(fmt_num(f64::NAN), "NaN");
     }
 
     #[test]
-    fn table_shows_q_outcome_and_fragments() {
-        let v = serde_json::json!({
-            "q": 0.0021,
-            "outcome": {"class": "bouncing", "evidence": {"largest_mass_fraction": 0.5}},
-            "fragments": [{"particles": 10, "mass": 418.0}, {"particles": 9, "mass": 400.0}],
-            "diagnostics": {"steps": 120, "wall_seconds": 1.5, "particle_steps_per_second": 4.0e5}
-        });
-        let s = table("demo", &v, Path::new("/tmp/x"), &["result.json".into()]);
-        for needle in ["demo", "0.002100", "bouncing", "largest mass fraction", "fragments", "418.0 kg", "120", "result.json"] {
+    fn failure_table_names_the_kind_and_the_files() {
+        let f = RunFailure::new(RunFailure::NON_FINITE, "velocity[3] is NaN");
+        let s = failure_table("demo", &f, Path::new("/tmp/x"), &["failure.json".into()]);
+        for needle in ["demo", "FAILED", "non_finite", "velocity[3] is NaN", "/tmp/x", "failure.json"] {
             assert!(s.contains(needle), "{needle:?} missing in\n{s}");
         }
     }

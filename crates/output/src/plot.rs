@@ -68,6 +68,7 @@ pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
 
     let mut top = ChartBuilder::on(&upper)
         .margin(16)
+        .margin_right(36)
         .margin_bottom(4)
         .x_label_area_size(36)
         .y_label_area_size(95)
@@ -104,10 +105,14 @@ pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
 
     let mut bottom = ChartBuilder::on(&lower)
         .margin(16)
+        .margin_right(36)
         .margin_top(4)
         .x_label_area_size(58)
         .y_label_area_size(95)
-        .build_cartesian_2d(t0..t1, (q_lo..q_hi).log_scale())
+        .build_cartesian_2d(
+            t0..t1,
+            (q_lo..q_hi).log_scale().with_key_points(log_ticks(q_lo, q_hi)).with_light_points(log_minor(q_lo, q_hi)),
+        )
         .map_err(|e| draw_err(&e))?;
     bottom
         .configure_mesh()
@@ -155,6 +160,22 @@ pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
     Ok(())
 }
 
+/// Decades inside [lo, hi]; with 2 and 5 between them when the range is short.
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let mantissas: &[f64] = if b - a <= 2 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+    (a..=b)
+        .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
+        .filter(|v| (lo * (1.0 - 1e-9)..=hi * (1.0 + 1e-9)).contains(v))
+        .collect()
+}
+
+/// 1…9 × each decade, for the light grid lines.
+fn log_minor(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    (a..=b).flat_map(|e| (1..10).map(move |m| m as f64 * 10f64.powi(e))).filter(|v| (lo..=hi).contains(v)).collect()
+}
+
 fn format_energy(e: f64) -> String {
     if e == 0.0 {
         "0".into()
@@ -172,10 +193,10 @@ fn format_energy(e: f64) -> String {
     }
 }
 
-/// Log-axis tick labels: decades as 1, 0.1, 0.01 …, 1e-4 and below in exponent form.
+/// Log-axis tick labels: 1, 0.5, 0.01 …, 1e-4 and below in exponent form.
 fn format_q(q: f64) -> String {
     if q >= 1e-3 {
-        let dec = (-q.log10().floor()).max(0.0) as usize;
+        let dec = (-(q.log10() + 1e-9).floor()).max(0.0) as usize;
         format!("{q:.dec$}")
     } else {
         format!("{q:.0e}")
