@@ -27,7 +27,8 @@
 //! - bouncing → `at_rest_without_sticking` when the relative speed of the two remnants is
 //!   at most f_rest · v_impact (5 %: their relative motion then carries at most 0.25 % of
 //!   the impact energy, the study's "vanishing relative velocity" with Q < 0.003), else
-//!   `bouncing_with_mass_transfer` when the two remnants hold, between them, at least
+//!   `still_approaching` when they close in along the line of centres (the run ended before
+//!   the collision did), else `bouncing_with_mass_transfer` when the two remnants hold, between them, at least
 //!   f_transfer · m_S of each other's material (Güttler's B2), else `bouncing`;
 //! - fragmentation, judged by the largest fragment and its parent body p (the body that
 //!   contributed most to it): `mass_transfer` when it holds at least f_transfer · m_S of the
@@ -95,6 +96,8 @@ pub enum SubLabel {
     PerfectSticking,
     PartialSticking,
     AtRestWithoutSticking,
+    /// Two separate remnants that still close in on each other: the run ended too early.
+    StillApproaching,
     BouncingWithMassTransfer,
     Bouncing,
     MassTransfer,
@@ -236,12 +239,18 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
     if m1 > sticking_mass {
         let lost = total_mass - m1;
         let perfect = lost <= t.perfect_sticking_loss * m_small;
+        let joint = match (ctx.parent_gap, ctx.parent_relative_speed) {
+            (Some(g), Some(v)) => format!(
+                "; inside it the bodies' particles meet within {g:.3} m and their parts move at {v:.3} m/s relative"
+            ),
+            _ => String::new(),
+        };
         return Outcome {
             class: OutcomeClass::Sticking,
             sub_label: if perfect { SubLabel::PerfectSticking } else { SubLabel::PartialSticking },
             reason: format!(
                 "largest fragment holds {} of the mass, above the sticking threshold {} (larger body + {} of the smaller); \
-                 mass outside it is {} of the smaller body",
+                 mass outside it is {} of the smaller body{joint}",
                 pct(evidence.largest_fraction),
                 pct(evidence.sticking_threshold),
                 t.sticking_smaller_fraction,
@@ -264,6 +273,11 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
                     pct(relative_speed_ratio.unwrap_or(0.0)),
                     pct(t.rest_speed_fraction)
                 ),
+            )
+        } else if normal_speed.is_some_and(|vn| vn < 0.0) {
+            (
+                SubLabel::StillApproaching,
+                "they still approach each other: the collision was not over at the end".to_string(),
             )
         } else if evidence.exchanged_fraction >= t.mass_transfer_fraction {
             (

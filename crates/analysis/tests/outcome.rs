@@ -61,6 +61,16 @@ fn separated_spheres_moving_apart_bounce() {
 }
 
 #[test]
+fn separate_spheres_closing_in_have_not_finished_colliding() {
+    // Negative speed: moving towards each other at half the impact speed.
+    let cloud = two_spheres(5.0 * SPACING, -0.5 * IMPACT_SPEED);
+    let a = run(&cloud, masses(&cloud));
+    assert_eq!(a.outcome.class, OutcomeClass::Bouncing, "{}", a.outcome.reason);
+    assert_eq!(a.outcome.sub_label, SubLabel::StillApproaching);
+    assert!(a.restitution.unwrap().normal < 0.0);
+}
+
+#[test]
 fn spheres_at_rest_side_by_side_are_the_fourth_case() {
     // A gap of 1.8 spacings along x: not linked (> 1.5 d) but within the kernel support
     // (2.2 d, touching); relative speed 2 % of the impact speed (< 5 %): at rest without
