@@ -31,7 +31,12 @@ fn main() {
         name: "example".into(),
         t_end,
         material: MaterialSpec::Sirono(SironoPorous::default()),
-        setup: Setup::Collision(Collision { radii: [1.0, 1.0], relative_speed: v, impact_parameter: b, gap_spacings: 1.0 }),
+        setup: Setup::Collision(Collision {
+            radii: [1.0, 1.0],
+            relative_speed: v,
+            impact_parameter: b,
+            gap_spacings: 1.0,
+        }),
         resolution: Resolution { particles: Some(n), ..Resolution::default() },
         numerics: Default::default(),
     };
@@ -42,7 +47,12 @@ fn main() {
     let wall = started.elapsed().as_secs_f64();
     match result {
         Ok(s) => {
-            println!("done: {} steps, Q = {:.4e}, {:.0} particle-steps/s", s.steps, s.last.kinetic_energy / s.initial.kinetic_energy, (s.steps as f64 * sim.particles().len() as f64) / wall);
+            println!(
+                "done: {} steps, Q = {:.4e}, {:.0} particle-steps/s",
+                s.steps,
+                s.last.kinetic_energy / s.initial.kinetic_energy,
+                (s.steps as f64 * sim.particles().len() as f64) / wall
+            );
             println!("timings {:?}", s.timings);
         }
         Err(e) => println!("failed: {e}"),

@@ -63,9 +63,8 @@ pub fn measure(p: &Particles, neighbours: &[u32], step: u64, time: f64, dt: f64)
         return Diagnostics { step, time, dt, ..Default::default() };
     }
     let (total_mass, x_cm, v_cm) = centre_of_mass(p);
-    let angular = chunked_sum(n, Vector3::zeros(), |i| {
-        p.mass[i] * (p.position[i] - x_cm).cross(&(p.velocity[i] - v_cm))
-    });
+    let angular =
+        chunked_sum(n, Vector3::zeros(), |i| p.mass[i] * (p.position[i] - x_cm).cross(&(p.velocity[i] - v_cm)));
     let kinetic = chunked_sum(n, 0.0, |i| 0.5 * p.mass[i] * (p.velocity[i] - v_cm).norm_squared());
     let density_min = p.density.par_iter().copied().reduce(|| f64::INFINITY, f64::min);
     let density_max = p.density.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max);

@@ -1,8 +1,9 @@
 //! Explicit second-order time integration with an adaptive step.
 //!
-//! Both integrators evaluate the equation of state at an intermediate stage with the
-//! reference density of the start of the step (a tentative history), and commit the
-//! history ρ′₀ and the von Mises limiter only once, on the final state of the step.
+//! The history ρ′₀ and the von Mises limiter are committed once per step, on the final
+//! state; where an integrator needs an intermediate stage (RK2), the equation of state is
+//! evaluated there with the reference density of the start of the step (a tentative
+//! history that is then discarded).
 
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -11,7 +12,7 @@ use std::time::Instant;
 use crate::material::Material;
 use crate::scenario::IntegratorKind;
 use crate::simulation::Simulation;
-use crate::terms::{evaluate_rates, plasticity, ParticleRates, StageInput};
+use crate::terms::{evaluate_rates, force_pass, gradient_pass, plasticity, ParticleRates, StageInput};
 
 /// A trial state at which rates are evaluated.
 struct Stage {
@@ -26,7 +27,13 @@ struct Stage {
 
 impl Stage {
     /// Tentative equation of state and yield limit at the stage, from the committed ρ′₀.
-    fn new(sim: &Simulation, position: Option<Vec<Vector3<f64>>>, velocity: Vec<Vector3<f64>>, density: Vec<f64>, mut stress: Vec<Matrix3<f64>>) -> Self {
+    fn new(
+        sim: &Simulation,
+        position: Option<Vec<Vector3<f64>>>,
+        velocity: Vec<Vector3<f64>>,
+        density: Vec<f64>,
+        mut stress: Vec<Matrix3<f64>>,
+    ) -> Self {
         let m = &sim.material;
         let convention = sim.numerics.j2_convention;
         let reference = &sim.particles.reference_density;
@@ -74,36 +81,71 @@ pub(crate) fn advance(sim: &mut Simulation, dt: f64) {
     }
 }
 
-/// Kick–drift–kick with a velocity predictor for the velocity-dependent terms. The rates of
-/// the predicted end state serve as the first kick of the next step: one evaluation a step.
+/// Störmer–Verlet (kick–drift–kick) with ρ and S treated as position-like variables: their
+/// rates come from the velocity gradient at mid-step (x_{n+½}, v_{n+½}), the acceleration
+/// from the end state. For undamped elastic waves this is time-reversible and does not
+/// amplify them (a velocity-predictor scheme, like RK2, slowly does), and it needs one
+/// gradient pass and one force pass a step.
 fn leapfrog(sim: &mut Simulation, dt: f64) {
     let half = 0.5 * dt;
     let started = Instant::now();
     let p = &mut sim.particles;
-    (&mut p.velocity, &mut p.density, &mut p.deviatoric_stress, &mut p.position, &sim.rates)
+    let midpoint: Vec<Vector3<f64>> = (&mut p.velocity, &mut p.position, &sim.rates)
         .into_par_iter()
-        .for_each(|(v, rho, s, x, r)| {
+        .map(|(v, x, r)| {
             *v += half * r.acceleration;
-            *rho += half * r.density_rate;
-            *s += half * r.stress_rate;
+            let mid = *x + half * *v;
             *x += dt * *v;
-        });
-    let velocity = p.velocity.par_iter().zip(&sim.rates).map(|(v, r)| v + half * r.acceleration).collect();
-    let density = p.density.par_iter().zip(&sim.rates).map(|(d, r)| d + half * r.density_rate).collect();
-    let stress = p.deviatoric_stress.par_iter().zip(&sim.rates).map(|(s, r)| s + half * r.stress_rate).collect();
+            mid
+        })
+        .collect();
     sim.timings.integration += started.elapsed().as_secs_f64();
-    let stage = Stage::new(sim, None, velocity, density, stress);
-    let rates = stage.rates(sim);
+
+    let started = Instant::now();
+    let p = &sim.particles;
+    let input = StageInput {
+        position: &midpoint,
+        velocity: &p.velocity,
+        mass: &p.mass,
+        density: &p.density,
+        deviatoric_stress: &p.deviatoric_stress,
+        pressure: &p.pressure,
+        sound_speed: &p.sound_speed,
+        shear_modulus: &sim.shear_modulus,
+        body: &p.body,
+    };
+    gradient_pass(&sim.kernel, &sim.config, &input, &sim.neighbours, &mut sim.rates);
+    sim.timings.rates += started.elapsed().as_secs_f64();
+
     let started = Instant::now();
     let p = &mut sim.particles;
-    (&mut p.velocity, &mut p.density, &mut p.deviatoric_stress, &rates).into_par_iter().for_each(|(v, rho, s, r)| {
-        *v += half * r.acceleration;
-        *rho += half * r.density_rate;
-        *s += half * r.stress_rate;
+    (&mut p.density, &mut p.deviatoric_stress, &sim.rates).into_par_iter().for_each(|(rho, s, r)| {
+        // Exact for a constant divergence, and never crosses zero.
+        *rho *= (-dt * r.velocity_gradient.trace()).exp();
+        *s += dt * r.stress_rate;
     });
-    sim.rates = rates;
     commit_equation_of_state(sim);
+    // Velocity-dependent forces (viscosity) see the predicted end-of-step velocity.
+    let predicted: Vec<Vector3<f64>> =
+        sim.particles.velocity.par_iter().zip(&sim.rates).map(|(v, r)| v + half * r.acceleration).collect();
     sim.timings.integration += started.elapsed().as_secs_f64();
+
+    let started = Instant::now();
+    let p = &sim.particles;
+    let input = StageInput {
+        position: &p.position,
+        velocity: &predicted,
+        mass: &p.mass,
+        density: &p.density,
+        deviatoric_stress: &p.deviatoric_stress,
+        pressure: &p.pressure,
+        sound_speed: &p.sound_speed,
+        shear_modulus: &sim.shear_modulus,
+        body: &p.body,
+    };
+    force_pass(&sim.kernel, &sim.config, &input, &sim.neighbours, &mut sim.rates);
+    sim.timings.rates += started.elapsed().as_secs_f64();
+    sim.particles.velocity.par_iter_mut().zip(&sim.rates).for_each(|(v, r)| *v += half * r.acceleration);
 }
 
 /// Heun's predictor–corrector (RK2): Euler predictor, trapezoidal corrector, and a fresh
@@ -185,7 +227,10 @@ pub(crate) fn stable_time_step(sim: &Simulation) -> f64 {
         .map(|i| {
             let r = &sim.rates[i];
             let mut signal = m.longitudinal_wave_speed(p.density[i], p.reference_density[i]);
-            if av.enabled {
+            // The viscous signal speed counts only where viscosity acted on this particle:
+            // with Sirono's switch most pairs are inviscid and the elastic Courant limit
+            // alone is stable there (this halves the step count of slow impacts).
+            if av.enabled && r.max_viscous_mu > 0.0 {
                 signal += 1.2 * (av.alpha * p.sound_speed[i] + av.beta * r.max_viscous_mu);
             }
             let mut dt = n.courant * h / signal;

@@ -180,10 +180,8 @@ mod tests {
         let radius = 0.13;
         let list = NeighbourList::build(&pts, radius);
         for i in 0..pts.len() {
-            let brute: Vec<u32> = (0..pts.len())
-                .filter(|&j| j != i && (pts[j] - pts[i]).norm() < radius)
-                .map(|j| j as u32)
-                .collect();
+            let brute: Vec<u32> =
+                (0..pts.len()).filter(|&j| j != i && (pts[j] - pts[i]).norm() < radius).map(|j| j as u32).collect();
             assert_eq!(list.of(i), &brute[..], "particle {i}");
         }
     }

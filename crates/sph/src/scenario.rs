@@ -209,6 +209,9 @@ pub struct Numerics {
     /// Use the correction tensor C = B⁻¹ in the velocity gradient.
     #[serde(default = "yes")]
     pub correction_tensor: bool,
+    /// Also use it in the momentum equation (energy-consistent form; the study did not).
+    #[serde(default)]
+    pub corrected_momentum: bool,
     #[serde(default)]
     pub artificial_viscosity: ArtificialViscosity,
     #[serde(default)]
@@ -276,6 +279,7 @@ impl Default for Numerics {
             density_runaway_factor: default_density_runaway(),
             integrator: IntegratorKind::default(),
             correction_tensor: true,
+            corrected_momentum: false,
             artificial_viscosity: ArtificialViscosity::default(),
             j2_convention: J2Convention::default(),
             neighbour_skin: default_skin(),

@@ -24,7 +24,7 @@ fn lattice_points(
 ) -> Vec<Vector3<f64>> {
     let row = d * 3f64.sqrt() / 2.0; // distance between rows in a layer
     let layer = d * (2.0f64 / 3.0).sqrt(); // distance between layers
-    // In-plane offsets of the A, B, C stacking positions.
+                                           // In-plane offsets of the A, B, C stacking positions.
     let offsets = [(0.0, 0.0), (0.5 * d, d / (2.0 * 3f64.sqrt())), (0.0, d / 3f64.sqrt())];
     let k_range = ((lo.z / layer).floor() as i64 - 1)..=((hi.z / layer).ceil() as i64 + 1);
     let j_range = ((lo.y / row).floor() as i64 - 2)..=((hi.y / row).ceil() as i64 + 2);

@@ -124,6 +124,7 @@ impl Simulation {
         let config = TermsConfig {
             smoothing_length: h,
             correction_tensor: numerics.correction_tensor,
+            corrected_momentum: numerics.corrected_momentum && numerics.correction_tensor,
             artificial_viscosity: numerics.artificial_viscosity.clone(),
         };
         let mut body_masses = vec![0.0; built.body_count];

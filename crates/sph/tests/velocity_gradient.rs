@@ -23,7 +23,12 @@ fn gradients(a: &Matrix3<f64>, corrected: bool) -> (Vec<Vector3<f64>>, Vec<Parti
     let stress = vec![Matrix3::zeros(); n];
     let body = vec![0u32; n];
     let h = 1.1 * SPACING;
-    let config = TermsConfig { smoothing_length: h, correction_tensor: corrected, artificial_viscosity: ArtificialViscosity::default() };
+    let config = TermsConfig {
+        smoothing_length: h,
+        correction_tensor: corrected,
+        corrected_momentum: false,
+        artificial_viscosity: ArtificialViscosity::default(),
+    };
     let input = StageInput {
         position: &x,
         velocity: &v,

@@ -96,10 +96,7 @@ impl SironoPorous {
         positive(&format!("{at}.initial_density"), self.initial_density)?;
         positive(&format!("{at}.solid_density"), self.solid_density)?;
         if self.solid_density < self.initial_density {
-            return Err(ScenarioError::new(
-                format!("{at}.solid_density"),
-                "must be at least the initial density",
-            ));
+            return Err(ScenarioError::new(format!("{at}.solid_density"), "must be at least the initial density"));
         }
         positive(&format!("{at}.bulk_modulus"), self.bulk_modulus)?;
         positive(&format!("{at}.compressive_strength"), self.compressive_strength)?;
@@ -144,7 +141,9 @@ impl SironoPorous {
     #[inline]
     pub fn compressive_strength_slope(&self, density: f64) -> f64 {
         let phi = density / self.initial_density;
-        self.compressive_strength * self.compressive_strength_exponent * phi.powf(self.compressive_strength_exponent - 1.0)
+        self.compressive_strength
+            * self.compressive_strength_exponent
+            * phi.powf(self.compressive_strength_exponent - 1.0)
             / self.initial_density
     }
 
@@ -177,7 +176,8 @@ impl SironoPorous {
             let k = self.bulk_modulus_at(r);
             let slope = k / r * (self.bulk_modulus_exponent * (density / r - 1.0) - density / r);
             let newton = r - f / slope;
-            let next = if slope != 0.0 && newton > lo.min(hi) && newton < lo.max(hi) { newton } else { 0.5 * (lo + hi) };
+            let next =
+                if slope != 0.0 && newton > lo.min(hi) && newton < lo.max(hi) { newton } else { 0.5 * (lo + hi) };
             if (next - r).abs() <= 1e-15 * r || (hi - lo).abs() <= 1e-15 * r {
                 return next;
             }

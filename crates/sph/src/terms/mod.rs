@@ -9,4 +9,4 @@ pub mod velocity_gradient;
 
 mod rates;
 
-pub use rates::{evaluate_rates, ParticleRates, StageInput, TermsConfig};
+pub use rates::{evaluate_rates, force_pass, gradient_pass, ParticleRates, StageInput, TermsConfig};

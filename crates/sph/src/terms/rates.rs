@@ -1,7 +1,13 @@
-//! One pass over all neighbour pairs that evaluates every term's rate for every particle.
+//! The two passes over neighbour pairs that evaluate every term's rate.
 //!
-//! Each particle gathers over its own neighbours (no scatter, no atomics), so the result
-//! is bit-identical for any number of threads, and the pair terms of i and j are exact
+//! The *gradient pass* gives the corrected velocity gradient and with it the density and
+//! stress rates; the *force pass* gives the acceleration (stress divergence plus artificial
+//! viscosity). They are separate because the leapfrog integrator evaluates them at
+//! different points of a step (rates of the position-like variables ρ, S at mid-step, the
+//! acceleration at the end), which keeps undamped elastic waves from growing.
+//!
+//! Each particle gathers over its own neighbours (no scatter, no atomics), so the result is
+//! bit-identical for any number of threads, and the pair terms of i and j are exact
 //! negatives of each other.
 
 use nalgebra::{Matrix3, Vector3};
@@ -12,15 +18,18 @@ use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
 use crate::scenario::ArtificialViscosity;
 
-/// What the pair loop needs besides the state.
+/// What the pair loops need besides the state.
 #[derive(Clone, Debug)]
 pub struct TermsConfig {
     pub smoothing_length: f64,
     pub correction_tensor: bool,
+    /// Use the corrected kernel gradients in the momentum equation too (the energy-
+    /// consistent adjoint of the corrected velocity gradient) instead of the study's form.
+    pub corrected_momentum: bool,
     pub artificial_viscosity: ArtificialViscosity,
 }
 
-/// The state of one integrator stage.
+/// The state at which rates are evaluated.
 pub struct StageInput<'a> {
     pub position: &'a [Vector3<f64>],
     pub velocity: &'a [Vector3<f64>],
@@ -43,13 +52,125 @@ pub struct ParticleRates {
     pub velocity_gradient: Matrix3<f64>,
     /// Largest |μ_ij| of the viscous pairs (enters the viscous signal speed).
     pub max_viscous_mu: f64,
+    /// The correction tensor C used in the velocity gradient (identity when off).
+    pub correction: Matrix3<f64>,
     /// Neighbours inside the kernel support 2h.
     pub neighbours: u32,
     /// Whether a neighbour inside 2h belongs to another body.
     pub touches_other_body: bool,
 }
 
-/// Evaluate all rates at one stage.
+/// ∇_i W_ij for a pair inside the support, or `None`.
+#[inline]
+fn kernel_gradient<K: SmoothingKernel>(
+    kernel: &K,
+    h: f64,
+    support2: f64,
+    x_ij: &Vector3<f64>,
+) -> Option<(f64, Vector3<f64>)> {
+    let r2 = x_ij.norm_squared();
+    if r2 >= support2 || r2 == 0.0 {
+        return None;
+    }
+    let r = r2.sqrt();
+    Some((r2, x_ij * (kernel.derivative(r, h) / r)))
+}
+
+/// Velocity gradient, density rate, stress rate, neighbour count and contact flag.
+pub fn gradient_pass<K: SmoothingKernel>(
+    kernel: &K,
+    config: &TermsConfig,
+    state: &StageInput<'_>,
+    neighbours: &NeighbourList,
+    out: &mut [ParticleRates],
+) {
+    let h = config.smoothing_length;
+    let support2 = (kernel.support() * h).powi(2);
+    out.par_iter_mut().enumerate().for_each(|(i, rates)| {
+        let xi = state.position[i];
+        let vi = state.velocity[i];
+        let mut b = Matrix3::zeros();
+        let mut g = Matrix3::zeros();
+        let mut count = 0u32;
+        let mut touches = false;
+        for &j in neighbours.of(i) {
+            let j = j as usize;
+            let x_ij = xi - state.position[j];
+            let Some((_, grad_w)) = kernel_gradient(kernel, h, support2, &x_ij) else { continue };
+            count += 1;
+            touches |= state.body[j] != state.body[i];
+            let volume_j = state.mass[j] / state.density[j];
+            // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W.
+            g -= (volume_j * (vi - state.velocity[j])) * grad_w.transpose();
+            b -= (volume_j * x_ij) * grad_w.transpose();
+        }
+        let c = if config.correction_tensor { velocity_gradient::correction_tensor(&b) } else { Matrix3::identity() };
+        let grad_v = g * c;
+        rates.correction = c;
+        rates.velocity_gradient = grad_v;
+        rates.density_rate = continuity::density_rate(state.density[i], &grad_v);
+        rates.stress_rate =
+            stress_rate::jaumann_stress_rate(&grad_v, &state.deviatoric_stress[i], state.shear_modulus[i]);
+        rates.neighbours = count;
+        rates.touches_other_body = touches;
+    });
+}
+
+/// Acceleration from the symmetric momentum equation with artificial viscosity.
+pub fn force_pass<K: SmoothingKernel>(
+    kernel: &K,
+    config: &TermsConfig,
+    state: &StageInput<'_>,
+    neighbours: &NeighbourList,
+    out: &mut [ParticleRates],
+) {
+    let h = config.smoothing_length;
+    let support2 = (kernel.support() * h).powi(2);
+    let corrected = config.corrected_momentum;
+    // Per particle: σ/ρ² (study form) or σ Cᵀ (corrected form, divided by ρ_i ρ_j per pair).
+    let sigma: Vec<Matrix3<f64>> = (0..state.position.len())
+        .into_par_iter()
+        .map(|i| {
+            if corrected {
+                momentum::stress(state.pressure[i], &state.deviatoric_stress[i]) * out_correction(out, i).transpose()
+            } else {
+                momentum::stress_over_density_squared(state.pressure[i], &state.deviatoric_stress[i], state.density[i])
+            }
+        })
+        .collect();
+    out.par_iter_mut().enumerate().for_each(|(i, rates)| {
+        let xi = state.position[i];
+        let vi = state.velocity[i];
+        let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
+        let mut acc = Vector3::zeros();
+        let mut max_mu: f64 = 0.0;
+        for &j in neighbours.of(i) {
+            let j = j as usize;
+            let x_ij = xi - state.position[j];
+            let Some((r2, grad_w)) = kernel_gradient(kernel, h, support2, &x_ij) else { continue };
+            let (pi, mu) = artificial_viscosity::viscous_pressure(
+                &config.artificial_viscosity,
+                h,
+                &x_ij,
+                &(vi - state.velocity[j]),
+                r2,
+                0.5 * (c_i + state.sound_speed[j]),
+                0.5 * (rho_i + state.density[j]),
+            );
+            max_mu = max_mu.max(mu);
+            let weight = if corrected { state.mass[j] / (rho_i * state.density[j]) } else { state.mass[j] };
+            acc += momentum::pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &grad_w);
+        }
+        rates.acceleration = acc;
+        rates.max_viscous_mu = max_mu;
+    });
+}
+
+fn out_correction(out: &[ParticleRates], i: usize) -> Matrix3<f64> {
+    out[i].correction
+}
+
+/// Both passes at one state.
 pub fn evaluate_rates<K: SmoothingKernel>(
     kernel: &K,
     config: &TermsConfig,
@@ -57,69 +178,8 @@ pub fn evaluate_rates<K: SmoothingKernel>(
     neighbours: &NeighbourList,
     out: &mut Vec<ParticleRates>,
 ) {
-    let h = config.smoothing_length;
-    let support2 = (kernel.support() * h).powi(2);
-    let n = state.position.len();
-    let sigma: Vec<Matrix3<f64>> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            momentum::stress_over_density_squared(state.pressure[i], &state.deviatoric_stress[i], state.density[i])
-        })
-        .collect();
-    (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let xi = state.position[i];
-            let vi = state.velocity[i];
-            let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
-            let mut b = Matrix3::zeros();
-            let mut g = Matrix3::zeros();
-            let mut acc = Vector3::zeros();
-            let mut max_mu: f64 = 0.0;
-            let mut count = 0u32;
-            let mut touches = false;
-            for &j in neighbours.of(i) {
-                let j = j as usize;
-                let x_ij = xi - state.position[j];
-                let r2 = x_ij.norm_squared();
-                if r2 >= support2 || r2 == 0.0 {
-                    continue;
-                }
-                count += 1;
-                touches |= state.body[j] != state.body[i];
-                let r = r2.sqrt();
-                let grad_w = x_ij * (kernel.derivative(r, h) / r);
-                let volume_j = state.mass[j] / state.density[j];
-                let v_ij = vi - state.velocity[j];
-                // (v_j − v_i) ⊗ ∇W and (x_j − x_i) ⊗ ∇W, both weighted by V_j.
-                g -= (volume_j * v_ij) * grad_w.transpose();
-                b -= (volume_j * x_ij) * grad_w.transpose();
-                let (pi, mu) = artificial_viscosity::viscous_pressure(
-                    &config.artificial_viscosity,
-                    h,
-                    &x_ij,
-                    &v_ij,
-                    r2,
-                    0.5 * (c_i + state.sound_speed[j]),
-                    0.5 * (rho_i + state.density[j]),
-                );
-                max_mu = max_mu.max(mu);
-                acc += momentum::pair_acceleration(state.mass[j], &sigma[i], &sigma[j], pi, &grad_w);
-            }
-            let grad_v = if config.correction_tensor { g * velocity_gradient::correction_tensor(&b) } else { g };
-            ParticleRates {
-                acceleration: acc,
-                density_rate: continuity::density_rate(rho_i, &grad_v),
-                stress_rate: stress_rate::jaumann_stress_rate(
-                    &grad_v,
-                    &state.deviatoric_stress[i],
-                    state.shear_modulus[i],
-                ),
-                velocity_gradient: grad_v,
-                max_viscous_mu: max_mu,
-                neighbours: count,
-                touches_other_body: touches,
-            }
-        })
-        .collect_into_vec(out);
+    out.clear();
+    out.resize(state.position.len(), ParticleRates::default());
+    gradient_pass(kernel, config, state, neighbours, out);
+    force_pass(kernel, config, state, neighbours, out);
 }
