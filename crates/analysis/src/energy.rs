@@ -65,7 +65,7 @@ impl Restitution {
         v2: Vector3<f64>,
         impact_speed: f64,
     ) -> Option<Restitution> {
-        if !(impact_speed > 0.0) {
+        if impact_speed.is_nan() || impact_speed <= 0.0 {
             return None;
         }
         let dv = v1 - v2;

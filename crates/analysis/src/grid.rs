@@ -77,7 +77,7 @@ const NEIGHBOUR_OFFSETS: [[i64; 3]; 27] = {
 ///
 /// O(|a| + |b|): only `a` is binned, each particle of `b` looks at its 27 cells.
 pub fn closest_approach(positions: &[Vector3<f64>], a: &[u32], b: &[u32], range: f64) -> Option<f64> {
-    if a.is_empty() || b.is_empty() || !(range > 0.0) {
+    if a.is_empty() || b.is_empty() || range.is_nan() || range <= 0.0 {
         return None;
     }
     let grid = CellGrid::new(positions, a.iter().copied(), range);

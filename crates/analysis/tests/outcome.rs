@@ -82,7 +82,7 @@ fn spheres_at_rest_side_by_side_are_the_fourth_case() {
     assert!(a.outcome.evidence.touching);
     let gap = a.outcome.evidence.gap.unwrap();
     // The x gap is 1.8 d; the closest pair may be offset sideways, but lies within range.
-    assert!(gap >= 1.8 * SPACING - 1e-12 && gap <= 2.2 * SPACING, "gap {gap}");
+    assert!((1.8 * SPACING - 1e-12..=2.2 * SPACING).contains(&gap), "gap {gap}");
 }
 
 #[test]
