@@ -219,7 +219,12 @@ fn write_figures(
     }
     let Some(state) = &obs.final_state else { return Ok(files) };
     let rho0 = scenario.material.initial_density();
-    let (lo, hi) = state.density.iter().fold((rho0, rho0 * 1.1), |(a, b), &d| (a.min(d), b.max(d)));
+    // Colour scale from the initial density up: the 0.5 % and 99.5 % quantiles, so a few
+    // extreme particles at the contact do not wash out the remnants' compaction.
+    let mut sorted = state.density.clone();
+    sorted.sort_by(f64::total_cmp);
+    let quantile = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+    let (lo, hi) = (quantile(0.005).min(rho0), quantile(0.995).max(rho0 * 1.1));
     let contact = obs.series.as_ref().and_then(|s| s.contact_time);
     let subtitle = match contact {
         Some(tc) => format!("t − t_contact = {:.3} s", state.time - tc),

@@ -116,8 +116,13 @@ pub struct ImageOptions {
     pub view: View,
     /// Radius a particle is drawn with [m], normally half the lattice spacing.
     pub particle_radius: f64,
-    /// Colour scale limits [kg/m³]; `None` uses the data range.
+    /// Colour scale limits [kg/m³]; `None` uses the data range. Values beyond them take
+    /// the end colours; the colour bar notes the data's full range.
     pub density_range: Option<(f64, f64)>,
+    /// Fraction of particles that may fall outside the frame on each side of each axis
+    /// (0 frames every particle). A small default keeps the bodies, not a few escaped
+    /// particles, filling the picture.
+    pub outlier_fraction: f64,
 }
 
 impl Default for ImageOptions {
@@ -130,6 +135,7 @@ impl Default for ImageOptions {
             view: View::Z,
             particle_radius: 0.02,
             density_range: None,
+            outlier_fraction: 0.002,
         }
     }
 }
@@ -167,6 +173,23 @@ pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> 
     let (top, body) = root.split_vertically(TITLE_BAND);
     let (plot_area, bar_area) = body.split_horizontally(opts.width - COLOUR_BAND);
 
+    // Equal metres per pixel on both axes: widen the shorter data range to the box. The
+    // frame follows the bulk of the particles, so a few escaped ones do not shrink the
+    // bodies to a dot; those left outside are counted in the caption.
+    let (pw, ph) = plot_area.dim_in_pixel();
+    let pw = pw.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1) as f64;
+    let ph = ph.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1) as f64;
+    let q = opts.outlier_fraction.clamp(0.0, 0.25);
+    let (u0, u1) = robust_range(projected.iter().map(|p| p.0).collect(), q);
+    let (v0, v1) = robust_range(projected.iter().map(|p| p.1).collect(), q);
+    let pad = opts.particle_radius * 2.0 + 0.08 * (u1 - u0).max(v1 - v0);
+    let scale = ((u1 - u0 + 2.0 * pad) / pw).max((v1 - v0 + 2.0 * pad) / ph); // m per pixel
+    let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
+    let (u0, u1) = (uc - 0.5 * pw * scale, uc + 0.5 * pw * scale);
+    let (v0, v1) = (vc - 0.5 * ph * scale, vc + 0.5 * ph * scale);
+    let inside = |u: f64, v: f64| (u0..=u1).contains(&u) && (v0..=v1).contains(&v);
+    let outside = projected.iter().filter(|p| !inside(p.0, p.1)).count();
+
     let subtitle = {
         let mut parts = vec![];
         if !opts.subtitle.is_empty() {
@@ -174,26 +197,12 @@ pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> 
         }
         parts.push(opts.view.describe());
         parts.push(format!("{} particles", snap.len()));
+        if outside > 0 {
+            parts.push(format!("{outside} outside the frame"));
+        }
         parts.join("   ·   ")
     };
     draw_caption(&top, &opts.title, &subtitle).map_err(|e| draw_err(&e))?;
-
-    // Equal metres per pixel on both axes: widen the shorter data range to the box.
-    let (pw, ph) = plot_area.dim_in_pixel();
-    let pw = pw.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1) as f64;
-    let ph = ph.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1) as f64;
-    let (mut u0, mut u1, mut v0, mut v1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(u, v, _, _) in &projected {
-        u0 = u0.min(u);
-        u1 = u1.max(u);
-        v0 = v0.min(v);
-        v1 = v1.max(v);
-    }
-    let pad = opts.particle_radius * 2.0 + 0.04 * (u1 - u0).max(v1 - v0);
-    let scale = ((u1 - u0 + 2.0 * pad) / pw).max((v1 - v0 + 2.0 * pad) / ph); // m per pixel
-    let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
-    let (u0, u1) = (uc - 0.5 * pw * scale, uc + 0.5 * pw * scale);
-    let (v0, v1) = (vc - 0.5 * ph * scale, vc + 0.5 * ph * scale);
 
     let (xl, yl) = opts.view.axis_labels();
     let label_font = (FAMILY, 19).into_font();
@@ -223,7 +232,7 @@ pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> 
     let r_px = (opts.particle_radius / scale).round().max(1.0) as i32;
     let outline = r_px >= 3;
     chart
-        .draw_series(projected.iter().map(|&(u, v, _, k)| {
+        .draw_series(projected.iter().filter(|p| inside(p.0, p.1)).map(|&(u, v, _, k)| {
             let t = (snap.density[k] - lo) / (hi - lo);
             let [r, g, b] = viridis(t);
             let fill = RGBColor(r, g, b);
@@ -237,9 +246,18 @@ pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> 
         .map_err(|e| draw_err(&e))?;
 
     draw_scale_bar(&chart, (u0, u1, v0, v1)).map_err(|e| draw_err(&e))?;
-    draw_colour_bar(&bar_area, lo, hi).map_err(|e| draw_err(&e))?;
+    let (dmin, dmax) = snap.density.iter().fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
+    draw_colour_bar(&bar_area, (lo, hi), (dmin, dmax)).map_err(|e| draw_err(&e))?;
     root.present().map_err(|e| draw_err(&e))?;
     Ok(())
+}
+
+/// The `q` and `1 − q` quantiles of `values` (non-empty).
+fn robust_range(mut values: Vec<f64>, q: f64) -> (f64, f64) {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    let k = ((n as f64 * q).floor() as usize).min((n - 1) / 2);
+    (values[k], values[n - 1 - k])
 }
 
 /// Colour limits in kg/m³: the requested ones, or the data range widened to at least ±1 %
@@ -310,8 +328,8 @@ fn draw_scale_bar<DB: DrawingBackend>(
 
 fn draw_colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    lo: f64,
-    hi: f64,
+    (lo, hi): (f64, f64),
+    (data_min, data_max): (f64, f64),
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (_, h) = area.dim_in_pixel();
     let (x0, x1) = (22, 52);
@@ -334,5 +352,11 @@ fn draw_colour_bar<DB: DrawingBackend>(
         area.draw(&Text::new(format!("{t:.dec$}"), (x1 + 10, y - 8), font.clone()))?;
     }
     area.draw(&Text::new("ρ [g/cm³]", (8, y_top - 30), (FAMILY, 19).into_font()))?;
+    // Say so when the scale clips the data (colours at the ends then stand for "or beyond").
+    let small = (FAMILY, 14).into_font().color(&RGBColor(70, 70, 70));
+    if data_min < lo * (1.0 - 1e-9) || data_max > hi * (1.0 + 1e-9) {
+        area.draw(&Text::new("data range:", (8, y_bot + 14), small.clone()))?;
+        area.draw(&Text::new(format!("{:.3} – {:.3}", data_min / 1000.0, data_max / 1000.0), (8, y_bot + 32), small))?;
+    }
     Ok(())
 }

@@ -51,7 +51,8 @@ pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
     let qs: Vec<f64> = pts.iter().map(|p| p.2).filter(|q| q.is_finite() && *q > 0.0).collect();
     let q_min = qs.iter().copied().fold(1.0, f64::min);
     // At least one decade, bottom on a power of ten so the log axis reads cleanly.
-    let q_lo = 10f64.powf((q_min.log10() - 0.05).floor().min(-1.0));
+    // (slightly below it, so the bottom decade's tick is inside the range and labelled).
+    let q_lo = 0.98 * 10f64.powf((q_min.log10() - 0.05).floor().min(-1.0));
     let q_hi = qs.iter().copied().fold(1.0, f64::max) * 1.5;
 
     let root = BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area();

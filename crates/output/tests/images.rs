@@ -135,3 +135,33 @@ fn energy_plot_renders_the_decay() {
     let short = TimeSeries::new(e0, 0.0);
     assert!(render_energy_png(&out_dir().join("short.png"), &short, &opts).is_err());
 }
+
+#[test]
+fn a_few_escaped_particles_do_not_shrink_the_bodies() {
+    let mut snap = common::two_discs(0.7);
+    let framed = out_dir().join("discs_framed.png");
+    render_density_png(&framed, &snap.view(), &options(View::Z)).unwrap();
+    let before = count_near(&image::open(&framed).unwrap().to_rgb8(), viridis(1.0));
+    // Two particles thrown 10 m away, as in a real head-on run.
+    for x in [-10.0, 10.0] {
+        snap.position.push([x, 0.3, 0.0]);
+        snap.velocity.push([x, 0.0, 0.0]);
+        snap.density.push(100.0);
+        snap.porosity.push(0.9);
+        snap.pressure.push(0.0);
+        snap.stress_norm.push(0.0);
+        snap.plastic_state.push(accrete_output::PlasticState::Elastic);
+        snap.body.push(0);
+        snap.id.push(snap.id.len() as u32);
+    }
+    let path = out_dir().join("discs_with_escapees.png");
+    render_density_png(&path, &snap.view(), &options(View::Z)).unwrap();
+    let after = count_near(&image::open(&path).unwrap().to_rgb8(), viridis(1.0));
+    assert!(after as f64 > 0.8 * before as f64, "bodies keep their size: {after} vs {before} pixels");
+
+    // With every particle framed, the bodies shrink.
+    let all = ImageOptions { outlier_fraction: 0.0, ..options(View::Z) };
+    render_density_png(&path, &snap.view(), &all).unwrap();
+    let tiny = count_near(&image::open(&path).unwrap().to_rgb8(), viridis(1.0));
+    assert!((tiny as f64) < 0.5 * before as f64, "{tiny} vs {before}");
+}
