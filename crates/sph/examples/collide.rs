@@ -12,10 +12,10 @@ impl Observer for Log {
         if sim.step_count() % self.0 == 0 {
             let d = sim.diagnostics();
             println!(
-                "step {:6} t {:.4} dt {:.2e} Ekin {:.4e} P [{:.1e} {:.1e} {:.1e}] L {:.2e} rho [{:.1}, {:.1}] |S|max {:.3e} nb {}/{:.1}/{}",
+                "step {:6} t {:.4} dt {:.2e} Ekin {:.4e} P [{:.1e} {:.1e} {:.1e}] L {:.2e} rho [{:.1}, {:.1}] |S|max {:.3e} nb {}/{:.1}/{} limit {:?}",
                 d.step, d.time, d.dt, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2],
                 d.angular_momentum[2], d.density_min, d.density_max, d.deviatoric_stress_max,
-                d.neighbours_min, d.neighbours_mean, d.neighbours_max
+                d.neighbours_min, d.neighbours_mean, d.neighbours_max, d.next_dt_limit
             );
         }
     }

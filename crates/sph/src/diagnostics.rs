@@ -7,6 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::integrator::StepLimit;
 use crate::particles::Particles;
 
 const CHUNK: usize = 1024;
@@ -33,6 +34,8 @@ pub struct Diagnostics {
     pub neighbours_min: u32,
     pub neighbours_mean: f64,
     pub neighbours_max: u32,
+    /// Which limit set the next step.
+    pub next_dt_limit: StepLimit,
 }
 
 fn chunked_sum<T, F>(n: usize, zero: T, f: F) -> T
@@ -84,6 +87,7 @@ pub fn measure(p: &Particles, neighbours: &[u32], step: u64, time: f64, dt: f64)
         neighbours_min: neighbours.iter().copied().min().unwrap_or(0),
         neighbours_mean: nb_sum as f64 / neighbours.len().max(1) as f64,
         neighbours_max: neighbours.iter().copied().max().unwrap_or(0),
+        next_dt_limit: StepLimit::default(),
     }
 }
 

@@ -214,15 +214,37 @@ pub(crate) fn drift_bound(sim: &Simulation, dt: f64) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
+/// Which limit set the time step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepLimit {
+    /// Courant condition on the longitudinal wave speed (plus the viscous signal speed).
+    #[default]
+    Courant,
+    /// √(h/|a|).
+    Acceleration,
+    /// Relative density change per step.
+    DensityRate,
+    /// Relative stress change per step.
+    StressRate,
+    /// `numerics.dt_max`.
+    Maximum,
+}
+
 /// The largest stable step: Courant on the longitudinal wave speed plus the viscous signal
 /// speed, and limits on acceleration, density rate and stress rate.
-pub(crate) fn stable_time_step(sim: &Simulation) -> f64 {
+pub(crate) fn stable_time_step(sim: &Simulation) -> (f64, StepLimit) {
     let h = sim.config.smoothing_length;
     let n = &sim.numerics;
     let av = &n.artificial_viscosity;
     let m = &sim.material;
     let p = &sim.particles;
-    let dt = (0..p.len())
+    let limit = |dt: &mut (f64, StepLimit), candidate: f64, kind: StepLimit| {
+        if candidate < dt.0 {
+            *dt = (candidate, kind);
+        }
+    };
+    let best = (0..p.len())
         .into_par_iter()
         .map(|i| {
             let r = &sim.rates[i];
@@ -233,21 +255,29 @@ pub(crate) fn stable_time_step(sim: &Simulation) -> f64 {
             if av.enabled && r.max_viscous_mu > 0.0 {
                 signal += 1.2 * (av.alpha * p.sound_speed[i] + av.beta * r.max_viscous_mu);
             }
-            let mut dt = n.courant * h / signal;
+            let mut dt = (n.courant * h / signal, StepLimit::Courant);
             let a = r.acceleration.norm();
             if a > 0.0 {
-                dt = dt.min(n.acceleration_factor * (h / a).sqrt());
+                limit(&mut dt, n.acceleration_factor * (h / a).sqrt(), StepLimit::Acceleration);
             }
             let drho = r.density_rate.abs();
             if drho > 0.0 {
-                dt = dt.min(n.rate_factor * p.density[i] / drho);
+                limit(&mut dt, n.rate_factor * p.density[i] / drho, StepLimit::DensityRate);
             }
             let ds = r.stress_rate.norm();
             if ds > 0.0 {
-                dt = dt.min(n.rate_factor * (p.deviatoric_stress[i].norm() + sim.shear_modulus[i]) / ds);
+                let scale = p.deviatoric_stress[i].norm() + sim.shear_modulus[i];
+                limit(&mut dt, n.rate_factor * scale / ds, StepLimit::StressRate);
             }
             dt
         })
-        .reduce(|| f64::INFINITY, f64::min);
-    dt.min(n.dt_max)
+        .reduce(
+            || (f64::INFINITY, StepLimit::Maximum),
+            |a, b| if b.0 < a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a },
+        );
+    if best.0 > n.dt_max {
+        (n.dt_max, StepLimit::Maximum)
+    } else {
+        best
+    }
 }

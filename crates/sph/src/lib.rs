@@ -22,6 +22,7 @@ pub mod terms;
 mod integrator;
 
 pub use diagnostics::Diagnostics;
+pub use integrator::StepLimit;
 pub use material::{Branch, Material, MaterialModel};
 pub use particles::Particles;
 pub use scenario::{Scenario, ScenarioError};

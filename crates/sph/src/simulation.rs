@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::diagnostics::{self, Diagnostics};
-use crate::integrator;
+use crate::integrator::{self, StepLimit};
 use crate::kernel::{CubicSpline, SmoothingKernel};
 use crate::material::{Material, MaterialModel};
 use crate::neighbours::{CellList, NeighbourList};
@@ -101,6 +101,7 @@ pub struct Simulation {
     pub(crate) step: u64,
     /// Step the next call of `step` will take (before clipping to the end time).
     pub(crate) dt: f64,
+    dt_limit: StepLimit,
     rebuilds: u64,
     contact_time: Option<f64>,
     t_end: f64,
@@ -146,6 +147,7 @@ impl Simulation {
             time: 0.0,
             step: 0,
             dt: 0.0,
+            dt_limit: StepLimit::Courant,
             rebuilds: 0,
             contact_time: if built.body_count <= 1 { Some(0.0) } else { None },
             t_end: scenario.t_end,
@@ -159,9 +161,10 @@ impl Simulation {
         integrator::commit_equation_of_state(&mut sim);
         sim.evaluate_committed_rates();
         sim.note_contact();
-        sim.dt = integrator::stable_time_step(&sim);
+        (sim.dt, sim.dt_limit) = integrator::stable_time_step(&sim);
         let counts: Vec<u32> = sim.rates.iter().map(|r| r.neighbours).collect();
         sim.initial = diagnostics::measure(&sim.particles, &counts, 0, 0.0, 0.0);
+        sim.initial.next_dt_limit = sim.dt_limit;
         sim.latest = sim.initial.clone();
         Ok(sim)
     }
@@ -278,10 +281,11 @@ impl Simulation {
         self.time += dt;
         self.step += 1;
         self.note_contact();
-        self.dt = integrator::stable_time_step(self);
+        (self.dt, self.dt_limit) = integrator::stable_time_step(self);
         let started = Instant::now();
         let counts: Vec<u32> = self.rates.iter().map(|r| r.neighbours).collect();
         self.latest = diagnostics::measure(&self.particles, &counts, self.step, self.time, dt);
+        self.latest.next_dt_limit = self.dt_limit;
         self.timings.diagnostics += started.elapsed().as_secs_f64();
         self.check_health()?;
         Ok(&self.latest)
