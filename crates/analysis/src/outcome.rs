@@ -31,13 +31,14 @@
 //!   the collision did), else `bouncing_with_mass_transfer` when the two remnants hold, between them, at least
 //!   f_transfer · m_S of each other's material (Güttler's B2), else `bouncing`;
 //! - fragmentation, judged by the largest fragment and its parent body p (the body that
-//!   contributed most to it): `mass_transfer` when it holds at least f_transfer · m_S of the
-//!   other bodies' material (the projectile was destroyed and part of it stuck — Güttler's
-//!   S4 growth mode, but with less than f_stick of it accreted); else `one_body_disrupted`
-//!   when it kept at least 1 − f_transfer of p (one body survived intact, the other broke
-//!   up); else `erosion` when it kept at least f_disrupt (½) of p (Güttler's F2: the
-//!   survivor lost a notable part of itself); else `fragmentation` (both bodies disrupted,
-//!   Güttler's F1).
+//!   contributed most to it): `fragmentation` when it kept less than f_disrupt (½) of p
+//!   (disruption; Güttler's F1 — this includes a welded neck of both bodies with the rest
+//!   of each flying off); otherwise, with p surviving, `mass_transfer` when the survivor
+//!   also holds at least f_transfer · m_S of the other bodies' material (the projectile was
+//!   destroyed and part of it stuck — Güttler's S4 growth mode, but with less than f_stick
+//!   of it accreted), else `one_body_disrupted` when it kept at least 1 − f_transfer of p
+//!   (one body intact, the other broke up), else `erosion` (Güttler's F2: the survivor lost
+//!   a notable part of itself).
 //!
 //! Whether the two largest fragments touch is reported as evidence, not used by the rule:
 //! fragments closer than the kernel support still interact through the material, so a
@@ -309,20 +310,24 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
             let own = f1.mass_by_body[p1];
             let gained = f1.mass - own;
             let kept = own / parent_mass;
-            if gained >= t.mass_transfer_fraction * m_small {
+            if kept < t.disruption_fraction {
+                (SubLabel::Fragmentation, format!("the largest fragment kept only {} of its parent's mass", pct(kept)))
+            } else if gained >= t.mass_transfer_fraction * m_small {
                 (
                     SubLabel::MassTransfer,
-                    format!("the largest fragment gained {} of the smaller body's mass", pct(gained / m_small)),
+                    format!(
+                        "the largest fragment kept {} of its parent and gained {} of the smaller body's mass",
+                        pct(kept),
+                        pct(gained / m_small)
+                    ),
                 )
             } else if kept >= 1.0 - t.mass_transfer_fraction {
                 (
                     SubLabel::OneBodyDisrupted,
                     format!("the largest fragment kept {} of its parent, the other body broke up", pct(kept)),
                 )
-            } else if kept >= t.disruption_fraction {
-                (SubLabel::Erosion, format!("the largest fragment kept {} of its parent's mass", pct(kept)))
             } else {
-                (SubLabel::Fragmentation, format!("the largest fragment kept only {} of its parent's mass", pct(kept)))
+                (SubLabel::Erosion, format!("the largest fragment kept {} of its parent's mass", pct(kept)))
             }
         }
         _ => (SubLabel::Fragmentation, "no fragment remains".to_string()),

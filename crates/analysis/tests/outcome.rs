@@ -245,3 +245,27 @@ fn a_single_body_is_not_a_collision() {
     let a = run(&cloud, vec![cloud.body_mass(0)]);
     assert_eq!(a.outcome.class, OutcomeClass::NotACollision);
 }
+
+#[test]
+fn welded_neck_with_both_outer_parts_flying_off_is_fragmentation() {
+    // What a grazing impact can leave: the contact zones of both bodies welded into one
+    // fragment (half from each), the outer part of each body flying off on its own. Each
+    // body's largest share is under half of it, so neither survived: fragmentation, not
+    // mass transfer, although the largest fragment holds much of "the other" body.
+    let mut cloud = Cloud::default();
+    for p in fcc_points(|p| p.norm() <= 0.5, 0.5) {
+        cloud.push(p, Vector3::zeros(), u32::from(p.x > 0.0));
+    }
+    cloud.sphere(0.45, Vector3::new(-3.0, 1.0, 0.0), Vector3::new(-5.0, 2.0, 0.0), Vector3::zeros(), 0);
+    cloud.sphere(0.45, Vector3::new(3.0, -1.0, 0.0), Vector3::new(5.0, -2.0, 0.0), Vector3::zeros(), 1);
+    let a = run(&cloud, masses(&cloud));
+    assert_eq!(a.fragments.len(), 3);
+    assert_eq!(a.outcome.class, OutcomeClass::Fragmentation, "{}", a.outcome.reason);
+    assert_eq!(a.outcome.sub_label, SubLabel::Fragmentation, "{}", a.outcome.reason);
+    let neck = &a.fragments[0];
+    assert!(
+        neck.mass_by_body.iter().all(|m| *m > 0.4 * neck.mass),
+        "the neck holds both bodies: {:?}",
+        neck.mass_by_body
+    );
+}
