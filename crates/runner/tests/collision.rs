@@ -141,3 +141,33 @@ fn cancellation_invalid_scenarios_and_panics_are_failures_with_a_kind() {
     let back: RunFailure = serde_json::from_str(&json).unwrap();
     assert_eq!(back, err);
 }
+
+#[test]
+fn a_spinning_sphere_keeps_its_spin_through_the_kernel() {
+    // One free sphere spinning at 2 rad/s about z (surface speed 2 m/s, far below the
+    // 77 m/s sound speed). The kernel conserves angular momentum and the centrifugal strain
+    // ρω²R²/K ≈ 7e-4 barely changes the inertia, so the analysed spin must stay 2 rad/s:
+    // tolerance 1 %. Not a collision, so the outcome says so.
+    let scenario = accrete_sph::Scenario::from_toml_str(
+        r#"
+        t_end = 0.01
+        [material]
+        kind = "sirono"
+        [setup]
+        kind = "bodies"
+        bodies = [{ radius = 1.0, angular_velocity = [0.0, 0.0, 2.0] }]
+        [resolution]
+        particles = 400
+        "#,
+    )
+    .unwrap();
+    let result = run(&scenario, &RunOptions { threads: Some(2) }, &mut (), &AtomicBool::new(false)).unwrap();
+    assert!(result.diagnostics.steps > 10, "the kernel actually stepped: {}", result.diagnostics.steps);
+    assert_eq!(result.outcome.class, accrete_analysis::OutcomeClass::NotACollision);
+    assert_eq!(result.fragment_counts.total, 1);
+    let w = result.fragments[0].angular_velocity;
+    assert!((w[2] - 2.0).abs() < 0.02 && w[0].abs() < 0.02 && w[1].abs() < 0.02, "ω = {w:?}");
+    let period = result.fragments[0].spin_period.unwrap();
+    assert!((period / std::f64::consts::PI - 1.0).abs() < 0.01, "P = {period} s");
+    assert!(result.diagnostics.angular_momentum_drift_relative < 1e-6);
+}
