@@ -11,6 +11,25 @@ pub trait SmoothingKernel: Sync + Send {
     fn value(&self, r: f64, h: f64) -> f64;
     /// dW/dr (r, h) [1/m⁴].
     fn derivative(&self, r: f64, h: f64) -> f64;
+    /// Constants of the kernel at smoothing length h, computed once per pass.
+    fn scale(&self, h: f64) -> KernelScale {
+        KernelScale { h, inv_h: 1.0 / h, gradient_norm: 0.0 }
+    }
+    /// (dW/dr)/r, the factor that turns x_ij into ∇_i W_ij [1/m⁵]. The pair loops call
+    /// this; kernels override it to use the precomputed constants and avoid divisions.
+    #[inline]
+    fn derivative_over_r(&self, r: f64, scale: &KernelScale) -> f64 {
+        self.derivative(r, scale.h) / r
+    }
+}
+
+/// Smoothing-length dependent constants of a kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KernelScale {
+    pub h: f64,
+    pub inv_h: f64,
+    /// Normalisation of the gradient (for the cubic spline 1/(π h⁴)).
+    pub gradient_norm: f64,
 }
 
 /// The cubic B-spline (M4) of Monaghan & Lattanzio (1985), support 2h.
@@ -50,6 +69,26 @@ impl SmoothingKernel for CubicSpline {
             0.0
         }
     }
+
+    fn scale(&self, h: f64) -> KernelScale {
+        let inv_h = 1.0 / h;
+        KernelScale { h, inv_h, gradient_norm: inv_h.powi(4) / PI }
+    }
+
+    #[inline]
+    fn derivative_over_r(&self, r: f64, s: &KernelScale) -> f64 {
+        // Multiplications by precomputed constants instead of divisions; in the inner shell
+        // q/r = 1/h removes the division by r altogether.
+        let q = r * s.inv_h;
+        if q < 1.0 {
+            s.gradient_norm * s.inv_h * (-3.0 + 2.25 * q)
+        } else if q < 2.0 {
+            let t = 2.0 - q;
+            -s.gradient_norm * 0.75 * t * t / r
+        } else {
+            0.0
+        }
+    }
 }
 
 #[cfg(test)]
@@ -80,6 +119,8 @@ mod tests {
             let fd = (CubicSpline.value(r + e, h) - CubicSpline.value(r - e, h)) / (2.0 * e);
             let an = CubicSpline.derivative(r, h);
             assert!((fd - an).abs() < 1e-6 * scale, "r = {r}: fd {fd} vs {an}");
+            let over_r = CubicSpline.derivative_over_r(r, &CubicSpline.scale(h));
+            assert!((over_r * r - an).abs() < 1e-12 * scale, "r = {r}: {over_r} · r vs {an}");
         }
     }
 

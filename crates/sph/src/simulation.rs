@@ -110,6 +110,8 @@ pub struct Simulation {
     initial: Diagnostics,
     latest: Diagnostics,
     pub(crate) timings: StageTimings,
+    /// Set by an observer ([`Simulation::request_stop`]) to end the run after this step.
+    stop_requested: AtomicBool,
 }
 
 impl Simulation {
@@ -156,6 +158,7 @@ impl Simulation {
             initial: Diagnostics::default(),
             latest: Diagnostics::default(),
             timings: StageTimings::default(),
+            stop_requested: AtomicBool::new(false),
         };
         sim.rebuild_neighbours(true);
         integrator::commit_equation_of_state(&mut sim);
@@ -219,6 +222,18 @@ impl Simulation {
         }
     }
 
+    /// Ask [`Simulation::run`] to end successfully after the current step, before the end
+    /// time (an observer that sees the outcome can no longer change, e.g. "stop when
+    /// settled"). Unlike cancellation the run then returns its summary.
+    pub fn request_stop(&self) {
+        self.stop_requested.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether the run ended (or will end) early on [`Simulation::request_stop`].
+    pub fn stop_was_requested(&self) -> bool {
+        self.stop_requested.load(Ordering::Relaxed)
+    }
+
     pub fn is_finished(&self) -> bool {
         self.time >= self.stop_time() * (1.0 - 1e-12)
     }
@@ -241,7 +256,7 @@ impl Simulation {
     /// Run until `t_end` after first contact, calling the observer after every step and
     /// checking `cancel` before every step.
     pub fn run(&mut self, observer: &mut dyn Observer, cancel: &AtomicBool) -> Result<RunSummary, SimulationError> {
-        while !self.is_finished() {
+        while !self.is_finished() && !self.stop_was_requested() {
             if cancel.load(Ordering::Relaxed) {
                 return Err(self.failure(FailureKind::Cancelled, "cancelled by the caller".into()));
             }

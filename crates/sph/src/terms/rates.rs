@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
-use crate::kernel::SmoothingKernel;
+use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::scenario::ArtificialViscosity;
 
@@ -60,20 +60,19 @@ pub struct ParticleRates {
     pub touches_other_body: bool,
 }
 
-/// ∇_i W_ij for a pair inside the support, or `None`.
+/// r² and (dW/dr)/r for a pair inside the support, or `None`.
 #[inline]
-fn kernel_gradient<K: SmoothingKernel>(
+fn kernel_factor<K: SmoothingKernel>(
     kernel: &K,
-    h: f64,
+    scale: &KernelScale,
     support2: f64,
     x_ij: &Vector3<f64>,
-) -> Option<(f64, Vector3<f64>)> {
+) -> Option<(f64, f64)> {
     let r2 = x_ij.norm_squared();
     if r2 >= support2 || r2 == 0.0 {
         return None;
     }
-    let r = r2.sqrt();
-    Some((r2, x_ij * (kernel.derivative(r, h) / r)))
+    Some((r2, kernel.derivative_over_r(r2.sqrt(), scale)))
 }
 
 /// Velocity gradient, density rate, stress rate, neighbour count and contact flag.
@@ -85,25 +84,34 @@ pub fn gradient_pass<K: SmoothingKernel>(
     out: &mut [ParticleRates],
 ) {
     let h = config.smoothing_length;
+    let scale = kernel.scale(h);
     let support2 = (kernel.support() * h).powi(2);
+    let volume: Vec<f64> = state.mass.par_iter().zip(state.density).map(|(m, rho)| m / rho).collect();
     out.par_iter_mut().enumerate().for_each(|(i, rates)| {
         let xi = state.position[i];
         let vi = state.velocity[i];
-        let mut b = Matrix3::zeros();
+        // B is symmetric (∇W ∥ x_ij): accumulate its upper triangle only.
+        let (mut bxx, mut bxy, mut bxz, mut byy, mut byz, mut bzz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut g = Matrix3::zeros();
         let mut count = 0u32;
         let mut touches = false;
         for &j in neighbours.of(i) {
             let j = j as usize;
             let x_ij = xi - state.position[j];
-            let Some((_, grad_w)) = kernel_gradient(kernel, h, support2, &x_ij) else { continue };
+            let Some((_, f)) = kernel_factor(kernel, &scale, support2, &x_ij) else { continue };
             count += 1;
             touches |= state.body[j] != state.body[i];
-            let volume_j = state.mass[j] / state.density[j];
-            // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W.
-            g -= (volume_j * (vi - state.velocity[j])) * grad_w.transpose();
-            b -= (volume_j * x_ij) * grad_w.transpose();
+            // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W with ∇W = f x_ij.
+            let u = (volume[j] * f) * x_ij;
+            g -= (vi - state.velocity[j]) * u.transpose();
+            bxx -= x_ij.x * u.x;
+            bxy -= x_ij.x * u.y;
+            bxz -= x_ij.x * u.z;
+            byy -= x_ij.y * u.y;
+            byz -= x_ij.y * u.z;
+            bzz -= x_ij.z * u.z;
         }
+        let b = Matrix3::new(bxx, bxy, bxz, bxy, byy, byz, bxz, byz, bzz);
         let c = if config.correction_tensor { velocity_gradient::correction_tensor(&b) } else { Matrix3::identity() };
         let grad_v = g * c;
         rates.correction = c;
@@ -125,6 +133,7 @@ pub fn force_pass<K: SmoothingKernel>(
     out: &mut [ParticleRates],
 ) {
     let h = config.smoothing_length;
+    let scale = kernel.scale(h);
     let support2 = (kernel.support() * h).powi(2);
     let corrected = config.corrected_momentum;
     // Per particle: σ/ρ² (study form) or σ Cᵀ (corrected form, divided by ρ_i ρ_j per pair).
@@ -147,7 +156,8 @@ pub fn force_pass<K: SmoothingKernel>(
         for &j in neighbours.of(i) {
             let j = j as usize;
             let x_ij = xi - state.position[j];
-            let Some((r2, grad_w)) = kernel_gradient(kernel, h, support2, &x_ij) else { continue };
+            let Some((r2, f)) = kernel_factor(kernel, &scale, support2, &x_ij) else { continue };
+            let grad_w = f * x_ij;
             let (pi, mu) = artificial_viscosity::viscous_pressure(
                 &config.artificial_viscosity,
                 h,
