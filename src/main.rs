@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod presets_cmd;
 mod run;
+mod serve;
 
 #[derive(Parser)]
 #[command(name = "accrete", version, about = "SPH collisions of porous ice agglomerates, run as parameter sweeps")]
@@ -26,6 +27,8 @@ enum Command {
     Run(run::RunArgs),
     /// List the named scenarios that `run --preset` accepts.
     Presets,
+    /// Start the sweep service: HTTP API and workers (see crates/service/README.md).
+    Serve(serve::ServeArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +37,7 @@ fn main() -> ExitCode {
         Command::Check { scenario } => check(&scenario),
         Command::Run(args) => run::run(args),
         Command::Presets => presets_cmd::list(),
+        Command::Serve(args) => serve::serve(args),
     }
 }
 

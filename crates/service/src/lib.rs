@@ -1,3 +1,26 @@
-//! accrete-service: the sweep service.
+//! accrete-service: the sweep service. An HTTP API (axum) accepts parameter sweeps,
+//! stores them with their grid points in a database (SQLite by default, PostgreSQL for
+//! several machines), and workers run every point through the SPH kernel via
+//! `accrete-runner`, reporting results and outcome maps.
+//!
+//! Layout: [`config`] (every setting), [`storage`] (all SQL, behind the [`storage::Store`]
+//! trait), [`queue`] (claim, heartbeat, rescue, retry), [`worker`], [`engine`] (the only
+//! caller of the runner), [`spec`] (sweep requests), `api` (one module per resource) and
+//! [`server`] (start-up and shutdown).
 
+mod api;
+pub mod config;
+pub mod engine;
+pub mod error;
+pub mod metrics;
+pub mod queue;
+pub mod server;
+pub mod spec;
 pub mod storage;
+pub mod worker;
+
+pub use config::Config;
+pub use server::{serve, Service, StartError};
+
+/// The OpenAPI description served at `/api/openapi.json`.
+pub const OPENAPI_JSON: &str = api::OPENAPI_JSON;

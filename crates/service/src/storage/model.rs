@@ -243,7 +243,9 @@ pub struct NewResult {
 pub enum Completion {
     Computed(NewResult),
     /// Another run already computed this scenario hash.
-    Reused { result_id: i64 },
+    Reused {
+        result_id: i64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -203,7 +203,8 @@ impl SqliteStore {
 
     pub(super) async fn metrics_impl(&self) -> StoreResult<MetricsSnapshot> {
         let mut snapshot = MetricsSnapshot::default();
-        let by_state = sqlx::query("SELECT state, COUNT(*) AS n FROM runs GROUP BY state").fetch_all(&self.reader).await?;
+        let by_state =
+            sqlx::query("SELECT state, COUNT(*) AS n FROM runs GROUP BY state").fetch_all(&self.reader).await?;
         for row in &by_state {
             let n = row.try_get::<i64, _>("n")?.max(0) as u64;
             match RunState::parse(&row.try_get::<String, _>("state")?) {
@@ -220,9 +221,8 @@ impl SqliteStore {
             .fetch_one(&self.reader)
             .await?;
         snapshot.queue_depth = depth.max(0) as u64;
-        let timings = sqlx::query("SELECT wall_seconds, particle_steps_per_second FROM results")
-            .fetch_all(&self.reader)
-            .await?;
+        let timings =
+            sqlx::query("SELECT wall_seconds, particle_steps_per_second FROM results").fetch_all(&self.reader).await?;
         for row in &timings {
             snapshot.run_seconds.push(row.try_get(0)?);
             snapshot.particle_steps_per_second.push(row.try_get(1)?);

@@ -13,8 +13,8 @@ pub(super) const SWEEP_COLUMNS: &str = "s.id, s.name, s.base_json, s.axes_json, 
     COALESCE(SUM(CASE WHEN r.state = 'succeeded' THEN 1 ELSE 0 END), 0) AS n_succeeded, \
     COALESCE(SUM(CASE WHEN r.state = 'failed' THEN 1 ELSE 0 END), 0) AS n_failed, \
     COALESCE(SUM(CASE WHEN r.state = 'cancelled' THEN 1 ELSE 0 END), 0) AS n_cancelled, \
-    COALESCE(SUM(CASE WHEN r.reused = 0 AND r.state IN ('running', 'succeeded') THEN r.progress ELSE 0 END), 0.0) AS work_done, \
-    COALESCE(SUM(CASE WHEN r.state IN ('pending', 'running') THEN 1.0 - r.progress ELSE 0 END), 0.0) AS work_left, \
+    TOTAL(CASE WHEN r.reused = 0 AND r.state IN ('running', 'succeeded') THEN r.progress ELSE 0.0 END) AS work_done, \
+    TOTAL(CASE WHEN r.state IN ('pending', 'running') THEN 1.0 - r.progress ELSE 0.0 END) AS work_left, \
     MIN(r.started_at) AS first_started_at, MAX(r.finished_at) AS last_finished_at";
 
 pub(super) const RUN_COLUMNS: &str = "r.id, r.sweep_id, r.point_index, r.params_json, r.scenario_json, \

@@ -73,11 +73,8 @@ impl SqliteStore {
             "SELECT {SWEEP_COLUMNS} FROM sweeps s LEFT JOIN runs r ON r.sweep_id = s.id \
              WHERE s.id < ? GROUP BY s.id ORDER BY s.id DESC LIMIT ?"
         );
-        let found = sqlx::query(&sql)
-            .bind(before.unwrap_or(i64::MAX))
-            .bind(limit as i64)
-            .fetch_all(&self.reader)
-            .await?;
+        let found =
+            sqlx::query(&sql).bind(before.unwrap_or(i64::MAX)).bind(limit as i64).fetch_all(&self.reader).await?;
         found.iter().map(rows::sweep).collect()
     }
 
@@ -147,12 +144,11 @@ impl SqliteStore {
         .execute(&mut *tx)
         .await?
         .rows_affected();
-        let stopping =
-            sqlx::query("UPDATE runs SET cancel_requested = 1 WHERE sweep_id = ? AND state = 'running'")
-                .bind(id)
-                .execute(&mut *tx)
-                .await?
-                .rows_affected();
+        let stopping = sqlx::query("UPDATE runs SET cancel_requested = 1 WHERE sweep_id = ? AND state = 'running'")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected();
         tx.commit().await?;
         Ok(Some(CancelCounts { cancelled, stopping }))
     }

@@ -1,0 +1,120 @@
+//! The HTTP API: one module per resource, the router and the bearer-token check here.
+
+mod docs;
+pub use docs::OPENAPI_JSON;
+mod health;
+mod outcomes;
+mod runs;
+mod sweeps;
+mod views;
+
+use std::sync::Arc;
+
+use axum::extract::{Request, State};
+use axum::http::{header, Method};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use tokio::sync::Notify;
+
+use crate::error::{ApiError, ApiResult};
+use crate::metrics::WorkerStats;
+use crate::spec::Limits;
+use crate::storage::DynStore;
+
+/// What every handler can reach.
+#[derive(Clone)]
+pub struct AppState {
+    pub store: DynStore,
+    pub limits: Limits,
+    pub token: Option<Arc<str>>,
+    /// Poked after a submission or retry so idle workers look at once.
+    pub wake: Arc<Notify>,
+    pub stats: Arc<WorkerStats>,
+}
+
+/// Every route of the service. `api/openapi.json` describes exactly these (a test checks).
+pub fn router(state: AppState) -> Router {
+    Router::new()
+        .route("/api/v1/sweeps", post(sweeps::create).get(sweeps::list))
+        .route("/api/v1/sweeps/{id}", get(sweeps::get))
+        .route("/api/v1/sweeps/{id}/runs", get(runs::list))
+        .route("/api/v1/sweeps/{id}/outcomes", get(outcomes::get))
+        .route("/api/v1/sweeps/{id}/cancel", post(sweeps::cancel))
+        .route("/api/v1/sweeps/{id}/retry-failed", post(sweeps::retry_failed))
+        .route("/api/v1/runs/{id}", get(runs::get))
+        .route("/api/v1/runs/{id}/retry", post(runs::retry))
+        .route("/api/v1/presets", get(sweeps::presets))
+        .route("/healthz", get(health::healthz))
+        .route("/readyz", get(health::readyz))
+        .route("/metrics", get(health::metrics))
+        .route("/api/openapi.json", get(docs::openapi))
+        .route("/docs", get(docs::page))
+        .fallback(no_route)
+        .method_not_allowed_fallback(wrong_method)
+        .layer(middleware::from_fn_with_state(state.clone(), require_token))
+        .with_state(state)
+}
+
+async fn no_route(method: Method, uri: axum::http::Uri) -> ApiError {
+    ApiError::new(axum::http::StatusCode::NOT_FOUND, "no_route", format!("no route for {method} {}", uri.path()))
+}
+
+async fn wrong_method(method: Method, uri: axum::http::Uri) -> ApiError {
+    ApiError::new(
+        axum::http::StatusCode::METHOD_NOT_ALLOWED,
+        "method_not_allowed",
+        format!("{method} is not allowed on {}", uri.path()),
+    )
+}
+
+/// Mutating requests need the bearer token when one is configured; reads stay open.
+async fn require_token(State(state): State<AppState>, request: Request, next: Next) -> Response {
+    let safe = matches!(*request.method(), Method::GET | Method::HEAD | Method::OPTIONS);
+    if let (Some(token), false) = (&state.token, safe) {
+        let given = request
+            .headers()
+            .get(header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "))
+            .map(str::trim);
+        if !given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
+            return ApiError::unauthorized().into_response();
+        }
+    }
+    next.run(request).await
+}
+
+/// Comparison whose time does not depend on where the strings differ.
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// Ids in paths: anything that is not a positive integer names no resource.
+fn parse_id(raw: &str, what: &str) -> ApiResult<i64> {
+    raw.parse::<i64>()
+        .ok()
+        .filter(|&id| id > 0)
+        .ok_or_else(|| ApiError::not_found(format!("no {what} with id {raw:?}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn token_comparison() {
+        assert!(constant_time_eq(b"secret", b"secret"));
+        assert!(!constant_time_eq(b"secret", b"secreT"));
+        assert!(!constant_time_eq(b"secret", b"secret2"));
+    }
+
+    #[test]
+    fn ids() {
+        assert_eq!(parse_id("12", "sweep"), Ok(12));
+        assert!(parse_id("0", "sweep").is_err());
+        assert!(parse_id("abc", "sweep").is_err());
+        assert!(parse_id("-3", "run").is_err());
+    }
+}

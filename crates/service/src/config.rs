@@ -1,0 +1,174 @@
+//! The service's configuration: every setting, its flag, its environment variable and its
+//! default, in one place. `accrete serve` flattens [`Config`] into its arguments; tests
+//! build one with [`Config::from_args`] and change fields.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+/// Settings of `accrete serve`. Every flag can also be given by its environment variable.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Database: `sqlite://PATH` (created if missing), a plain file path, or
+    /// `postgres://USER@HOST/DB`.
+    #[arg(long, env = "ACCRETE_DATABASE_URL", default_value = "sqlite://accrete.db")]
+    pub database_url: String,
+
+    /// Address to listen on. Loopback by default: the service is not meant to face a network
+    /// without a token and a proxy in front.
+    #[arg(long, env = "ACCRETE_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: SocketAddr,
+
+    /// Runs executed in parallel by this process (0: API only, no workers).
+    #[arg(long, env = "ACCRETE_WORKERS", default_value_t = 1)]
+    pub workers: usize,
+
+    /// Rayon threads per run (default: the cores divided among the workers).
+    #[arg(long, env = "ACCRETE_THREADS_PER_RUN")]
+    pub threads_per_run: Option<usize>,
+
+    /// Bearer token required on every mutating endpoint (none: no authentication).
+    #[arg(long, env = "ACCRETE_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
+
+    /// Name of this process in worker ids; must differ between processes sharing a
+    /// database (default: the host name). At start-up, runs this node left running are
+    /// re-queued at once.
+    #[arg(long, env = "ACCRETE_NODE_ID")]
+    pub node_id: Option<String>,
+
+    /// Lease of a claimed run [s]; a run whose worker stops heartbeating this long is
+    /// re-queued by the rescuer.
+    #[arg(long, env = "ACCRETE_LEASE_SECONDS", default_value_t = 60.0)]
+    pub lease_seconds: f64,
+
+    /// Interval of heartbeats and progress writes of a running run [s].
+    #[arg(long, env = "ACCRETE_HEARTBEAT_SECONDS", default_value_t = 2.0)]
+    pub heartbeat_seconds: f64,
+
+    /// How often an idle worker looks for work [s] (new submissions wake workers at once).
+    #[arg(long, env = "ACCRETE_POLL_SECONDS", default_value_t = 2.0)]
+    pub poll_seconds: f64,
+
+    /// How often the rescuer looks for expired leases [s].
+    #[arg(long, env = "ACCRETE_RESCUE_SECONDS", default_value_t = 10.0)]
+    pub rescue_seconds: f64,
+
+    /// Attempts of a run before a retryable failure (crash, panic, lost lease) is final;
+    /// the default for sweeps that do not set `max_attempts`.
+    #[arg(long, env = "ACCRETE_MAX_ATTEMPTS", default_value_t = 3)]
+    pub max_attempts: u32,
+
+    /// First retry delay [s]; doubles with each failure up to `--retry-max-seconds`.
+    #[arg(long, env = "ACCRETE_RETRY_BASE_SECONDS", default_value_t = 5.0)]
+    pub retry_base_seconds: f64,
+
+    #[arg(long, env = "ACCRETE_RETRY_MAX_SECONDS", default_value_t = 300.0)]
+    pub retry_max_seconds: f64,
+
+    /// Largest number of grid points in one sweep.
+    #[arg(long, env = "ACCRETE_MAX_POINTS", default_value_t = 10_000)]
+    pub max_points: u64,
+
+    /// Largest number of particles in one run (estimated from the resolution).
+    #[arg(long, env = "ACCRETE_MAX_PARTICLES", default_value_t = 200_000)]
+    pub max_particles_per_run: u64,
+
+    /// Time given to running runs to give their claims back on shutdown [s].
+    #[arg(long, env = "ACCRETE_SHUTDOWN_GRACE_SECONDS", default_value_t = 30.0)]
+    pub shutdown_grace_seconds: f64,
+}
+
+#[derive(clap::Parser)]
+struct Standalone {
+    #[command(flatten)]
+    config: Config,
+}
+
+impl Config {
+    /// Parse flags (without the program name) on top of the environment and defaults.
+    pub fn from_args<I, S>(args: I) -> Result<Config, clap::Error>
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<std::ffi::OsString> + Clone,
+    {
+        use clap::Parser;
+        let argv = std::iter::once(std::ffi::OsString::from("accrete-serve")).chain(args.into_iter().map(Into::into));
+        Standalone::try_parse_from(argv).map(|s| s.config)
+    }
+
+    /// The database URL with a plain path turned into `sqlite://PATH`.
+    pub fn database_url(&self) -> String {
+        let url = self.database_url.trim();
+        if url.contains("://") || url.starts_with("sqlite:") {
+            url.to_string()
+        } else {
+            format!("sqlite://{url}")
+        }
+    }
+
+    pub fn threads_per_run(&self) -> usize {
+        self.threads_per_run.filter(|&n| n > 0).unwrap_or_else(|| {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            (cores / self.workers.max(1)).max(1)
+        })
+    }
+
+    pub fn node_id(&self) -> String {
+        self.node_id.clone().filter(|s| !s.is_empty()).unwrap_or_else(|| {
+            std::fs::read_to_string("/etc/hostname")
+                .ok()
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+                .or_else(|| std::env::var("HOSTNAME").ok())
+                .unwrap_or_else(|| "local".to_string())
+        })
+    }
+
+    pub fn lease(&self) -> Duration {
+        secs(self.lease_seconds)
+    }
+    pub fn heartbeat(&self) -> Duration {
+        secs(self.heartbeat_seconds)
+    }
+    pub fn poll(&self) -> Duration {
+        secs(self.poll_seconds)
+    }
+    pub fn rescue_interval(&self) -> Duration {
+        secs(self.rescue_seconds)
+    }
+    pub fn shutdown_grace(&self) -> Duration {
+        secs(self.shutdown_grace_seconds)
+    }
+
+    /// Reject settings that cannot work, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        let positive = [
+            ("--lease-seconds", self.lease_seconds),
+            ("--heartbeat-seconds", self.heartbeat_seconds),
+            ("--poll-seconds", self.poll_seconds),
+            ("--rescue-seconds", self.rescue_seconds),
+        ];
+        for (flag, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{flag} must be a positive number of seconds, got {v}"));
+            }
+        }
+        if self.heartbeat_seconds >= self.lease_seconds {
+            return Err("--heartbeat-seconds must be shorter than --lease-seconds".into());
+        }
+        if !(self.retry_base_seconds >= 0.0 && self.retry_max_seconds >= self.retry_base_seconds) {
+            return Err("--retry-base-seconds must be >= 0 and at most --retry-max-seconds".into());
+        }
+        if self.max_attempts == 0 {
+            return Err("--max-attempts must be at least 1".into());
+        }
+        if self.token.as_deref().is_some_and(|t| t.trim().is_empty()) {
+            return Err("--token must not be empty".into());
+        }
+        Ok(())
+    }
+}
+
+fn secs(s: f64) -> Duration {
+    Duration::from_secs_f64(s.max(0.0))
+}

@@ -1,0 +1,106 @@
+//! The bridge to `accrete-runner`: the only module that calls the simulation. It turns a
+//! run's outcome into what storage keeps (typed columns plus the full result JSON).
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+
+use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scenario};
+
+use crate::storage::{FailureRecord, NewResult};
+
+/// Latest progress fraction of a run, written by the simulation thread every step and read
+/// by the heartbeat at its own (bounded) rate.
+#[derive(Default)]
+pub struct ProgressCell(AtomicU64);
+
+impl ProgressCell {
+    pub fn set(&self, fraction: f64) {
+        self.0.store(fraction.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
+    }
+    pub fn get(&self) -> f64 {
+        f64::from_bits(self.0.load(Ordering::Relaxed))
+    }
+}
+
+struct ProgressObserver(Arc<ProgressCell>);
+
+impl Observer for ProgressObserver {
+    fn on_progress(&mut self, p: &Progress) {
+        // Only an atomic store: cheap enough for every step.
+        if p.fraction.is_finite() {
+            self.0.set(p.fraction);
+        }
+    }
+}
+
+/// Run one scenario to the end (blocking: call from a blocking thread).
+pub fn execute(
+    scenario: &Scenario,
+    threads: usize,
+    progress: Arc<ProgressCell>,
+    cancel: &AtomicBool,
+) -> Result<NewResult, FailureRecord> {
+    let mut observer = ProgressObserver(progress);
+    let options = RunOptions { threads: Some(threads) };
+    match accrete_runner::run(scenario, &options, &mut observer, cancel) {
+        Ok(result) => to_record(&result),
+        Err(failure) => Err(failure_record(&failure)),
+    }
+}
+
+fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
+    let json = serde_json::to_string(result).map_err(|e| FailureRecord {
+        kind: "panic".into(),
+        message: format!("result does not serialise: {e}"),
+        diagnostics_json: None,
+    })?;
+    let class = match serde_json::to_value(&result.outcome.class) {
+        Ok(serde_json::Value::String(s)) => s,
+        other => format!("{other:?}"),
+    };
+    Ok(NewResult {
+        scenario_hash: result.scenario_hash.clone(),
+        code_version: result.code_version.clone(),
+        class,
+        q: result.q,
+        // Resolved fragments (at least `min_particles` particles); the full counts are in the JSON.
+        fragment_count: result.fragment_counts.large as i64,
+        largest_remnant_mass_fraction: result.largest_remnant_mass_fraction,
+        largest_remnant_density: result.largest_remnant_density,
+        wall_seconds: result.diagnostics.wall_seconds,
+        particle_steps_per_second: result.diagnostics.particle_steps_per_second,
+        result_json: json,
+    })
+}
+
+pub fn failure_record(failure: &RunFailure) -> FailureRecord {
+    FailureRecord {
+        kind: failure.kind.clone(),
+        message: failure.message.clone(),
+        diagnostics_json: failure.diagnostics.as_ref().map(|d| d.to_string()),
+    }
+}
+
+/// Kinds of failure worth another attempt: the run did not fail on its own physics.
+/// Kernel failures (non-finite values, step collapse, runaway density) and invalid
+/// scenarios are deterministic, so they fail at once (a person can still retry them).
+pub fn is_retryable(kind: &str) -> bool {
+    matches!(kind, "panic" | "lease_expired" | "worker_lost")
+}
+
+pub const CANCELLED: &str = RunFailure::CANCELLED;
+
+pub fn scenario_hash(scenario: &Scenario) -> String {
+    accrete_runner::scenario_hash(scenario)
+}
+
+pub fn code_version() -> &'static str {
+    accrete_runner::code_version()
+}
+
+pub fn estimated_particles(scenario: &Scenario) -> f64 {
+    accrete_sph::setup::estimate_particle_count(scenario)
+}
+
+pub use accrete_runner::axes::apply as apply_axis;
+pub use accrete_runner::presets::{list as presets, resolve as resolve_preset};

@@ -1,0 +1,13 @@
+//! Claiming: take the oldest available pending run under a fresh lease.
+
+use std::time::Duration;
+
+use crate::storage::{now_millis, Claim, DynStore, StoreResult};
+
+/// Claim one run for `worker_id`, leased for `lease`. The store does it in a single
+/// `UPDATE … RETURNING`, which also increments the attempt counter: the claim's attempt is
+/// the fencing token every later write of this worker must present.
+pub async fn claim(store: &DynStore, worker_id: &str, lease: Duration) -> StoreResult<Option<Claim>> {
+    let now = now_millis();
+    store.claim(worker_id, now, now + lease.as_millis() as i64).await
+}

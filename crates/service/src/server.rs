@@ -1,0 +1,160 @@
+//! Starting and stopping the service: database, start-up recovery, workers, rescuer and
+//! the HTTP server, with an orderly shutdown that gives running claims back.
+
+use std::net::SocketAddr;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+
+use tokio::net::TcpListener;
+use tokio::sync::{watch, Notify};
+use tokio::task::JoinSet;
+
+use crate::api::{self, AppState};
+use crate::config::Config;
+use crate::metrics::WorkerStats;
+use crate::queue::{self, Rescuer, RetryPolicy};
+use crate::spec::Limits;
+use crate::storage::{self, DynStore, StoreError};
+use crate::worker::{self, WorkerContext};
+
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("configuration: {0}")]
+    Config(String),
+    #[error("{0}")]
+    Store(#[from] StoreError),
+    #[error("cannot listen on {addr}: {source}")]
+    Bind { addr: SocketAddr, source: std::io::Error },
+}
+
+/// A running service.
+pub struct Service {
+    addr: SocketAddr,
+    store: DynStore,
+    shutdown: watch::Sender<bool>,
+    tasks: JoinSet<()>,
+    grace: std::time::Duration,
+}
+
+impl Service {
+    /// Connect and migrate the database, recover this node's abandoned runs, and start the
+    /// workers, the rescuer and the HTTP server (port 0 picks a free port: see [`addr`]).
+    ///
+    /// [`addr`]: Service::addr
+    pub async fn start(config: Config) -> Result<Service, StartError> {
+        config.check().map_err(StartError::Config)?;
+        let store = storage::connect(&config.database_url()).await?;
+        let policy = RetryPolicy {
+            base: std::time::Duration::from_secs_f64(config.retry_base_seconds),
+            cap: std::time::Duration::from_secs_f64(config.retry_max_seconds),
+        };
+        let node_id = config.node_id();
+        let recovered = queue::recover_node(&store, &policy, &node_id).await?;
+        if recovered > 0 {
+            tracing::warn!(recovered, node = %node_id, "re-queued runs a previous process left running");
+        }
+        let listener =
+            TcpListener::bind(config.bind).await.map_err(|source| StartError::Bind { addr: config.bind, source })?;
+        let addr = listener.local_addr().map_err(|source| StartError::Bind { addr: config.bind, source })?;
+
+        let (shutdown, shutdown_rx) = watch::channel(false);
+        let wake = Arc::new(Notify::new());
+        let stats = Arc::new(WorkerStats::default());
+        let mut tasks = JoinSet::new();
+
+        let ctx = WorkerContext {
+            store: store.clone(),
+            node_id,
+            threads_per_run: config.threads_per_run(),
+            lease: config.lease(),
+            heartbeat: config.heartbeat(),
+            poll: config.poll(),
+            policy,
+            wake: wake.clone(),
+            shutdown: shutdown_rx.clone(),
+            stats: stats.clone(),
+        };
+        stats.workers.store(config.workers, Ordering::Relaxed);
+        for index in 0..config.workers {
+            tasks.spawn(worker::run_worker(ctx.clone(), index));
+        }
+        let rescuer = Rescuer { store: store.clone(), policy, interval: config.rescue_interval() };
+        tasks.spawn(rescuer.run(wake.clone(), shutdown_rx.clone()));
+
+        let state = AppState {
+            store: store.clone(),
+            limits: Limits {
+                max_points: config.max_points,
+                max_particles_per_run: config.max_particles_per_run,
+                default_max_attempts: config.max_attempts,
+            },
+            token: config.token.as_deref().map(Arc::from),
+            wake,
+            stats,
+        };
+        let app = api::router(state);
+        let mut http_shutdown = shutdown_rx;
+        tasks.spawn(async move {
+            let stop = async move {
+                let _ = http_shutdown.wait_for(|s| *s).await;
+            };
+            if let Err(e) = axum::serve(listener, app).with_graceful_shutdown(stop).await {
+                tracing::error!("http server: {e}");
+            }
+        });
+        tracing::info!(%addr, workers = config.workers, threads_per_run = config.threads_per_run(), "accrete service started");
+        Ok(Service { addr, store, shutdown, tasks, grace: config.shutdown_grace() })
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    pub fn store(&self) -> &DynStore {
+        &self.store
+    }
+
+    /// Stop claiming, stop running runs at their next step and give their claims back,
+    /// finish open HTTP requests; waits at most the configured grace period (after that,
+    /// leases expire and start-up recovery or the rescuer takes over).
+    pub async fn shutdown(mut self) {
+        let _ = self.shutdown.send(true);
+        let drain = async { while self.tasks.join_next().await.is_some() {} };
+        if tokio::time::timeout(self.grace, drain).await.is_err() {
+            tracing::warn!("shutdown grace period over; abandoning running tasks");
+            self.tasks.abort_all();
+        }
+    }
+}
+
+/// `accrete serve`: run until SIGINT or SIGTERM, then shut down gracefully.
+pub async fn serve(config: Config) -> Result<(), StartError> {
+    let service = Service::start(config).await?;
+    // One line on stdout that scripts (and the crash tests) can wait for.
+    println!("accrete service listening on http://{}", service.addr());
+    wait_for_signal().await;
+    tracing::info!("shutting down");
+    service.shutdown().await;
+    Ok(())
+}
+
+async fn wait_for_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {}
+        _ = term => {}
+    }
+}

@@ -1,0 +1,306 @@
+//! A sweep request: parsing, validation and expansion into grid points. Everything is
+//! checked here, before anything is stored; every error names the offending field.
+
+use accrete_runner::Scenario;
+use serde::{Deserialize, Serialize};
+
+use crate::engine;
+use crate::error::ApiError;
+
+/// The body of `POST /api/v1/sweeps`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRequest {
+    pub name: String,
+    pub base: BaseSpec,
+    pub axes: Vec<AxisSpec>,
+    /// Attempts per run before a crash or panic is final (default: the server's setting).
+    #[serde(default)]
+    pub max_attempts: Option<u32>,
+}
+
+/// The base scenario: a preset (as `accrete run` knows them) or a full scenario, with
+/// optional resolution and end-time overrides.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSpec {
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub scenario: Option<Box<Scenario>>,
+    /// Particles in the larger body (replaces the preset's resolution).
+    #[serde(default)]
+    pub particles: Option<u64>,
+    /// Simulated time after first contact [s].
+    #[serde(default)]
+    pub t_end: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// `sigma0`, `t0`, `b`, `v`, `particles` or a dotted scenario path.
+    pub name: String,
+    #[serde(default)]
+    pub values: Option<Vec<f64>>,
+    #[serde(default)]
+    pub linear: Option<RangeSpec>,
+    #[serde(default)]
+    pub log: Option<RangeSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    pub start: f64,
+    pub stop: f64,
+    pub count: u32,
+}
+
+/// An axis after expansion: its name and its values in order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// One grid point: the axis values (in axis order) and the scenario to run.
+#[derive(Clone, Debug)]
+pub struct Point {
+    pub values: Vec<f64>,
+    pub scenario: Scenario,
+    pub hash: String,
+}
+
+/// A validated sweep.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub name: String,
+    pub base: Scenario,
+    pub axes: Vec<Axis>,
+    pub points: Vec<Point>,
+    pub max_attempts: u32,
+}
+
+/// Limits that protect the service from requests it cannot serve.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    pub max_points: u64,
+    pub max_particles_per_run: u64,
+    pub default_max_attempts: u32,
+}
+
+const MAX_ATTEMPTS_LIMIT: u32 = 20;
+const MAX_NAME_LEN: usize = 200;
+
+/// Parse the body; errors name the JSON path of the problem.
+pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
+    let de = &mut serde_json::Deserializer::from_slice(body);
+    let parsed: Result<SweepRequest, _> = serde_path_to_error::deserialize(de);
+    parsed.map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.inner();
+        let field = if path == "." || path.is_empty() { "body".to_string() } else { path };
+        if inner.is_syntax() || inner.is_eof() {
+            ApiError::bad_json(field, format!("malformed JSON: {inner}"))
+        } else {
+            ApiError::invalid(field, inner.to_string())
+        }
+    })
+}
+
+impl SweepRequest {
+    /// Check everything and expand the grid.
+    pub fn plan(&self, limits: &Limits) -> Result<Plan, ApiError> {
+        let name = self.name.trim();
+        if name.is_empty() || name.len() > MAX_NAME_LEN {
+            return Err(ApiError::invalid("name", format!("must be 1 to {MAX_NAME_LEN} characters")));
+        }
+        let max_attempts = self.max_attempts.unwrap_or(limits.default_max_attempts);
+        if !(1..=MAX_ATTEMPTS_LIMIT).contains(&max_attempts) {
+            return Err(ApiError::invalid("max_attempts", format!("must be 1 to {MAX_ATTEMPTS_LIMIT}")));
+        }
+        let base = self.base.resolve()?;
+        let axes = self.expand_axes(limits)?;
+        let mut points = Vec::new();
+        for values in grid(&axes) {
+            let mut scenario = base.clone();
+            for (k, (axis, &value)) in axes.iter().zip(&values).enumerate() {
+                engine::apply_axis(&mut scenario, &axis.name, value).map_err(|e| {
+                    ApiError::invalid(
+                        format!("axes[{k}]"),
+                        format!("{} = {value}: {}: {}", axis.name, e.field, e.problem),
+                    )
+                })?;
+            }
+            let particles = engine::estimated_particles(&scenario);
+            if particles > limits.max_particles_per_run as f64 {
+                let field = axes
+                    .iter()
+                    .position(|a| a.name == "particles")
+                    .map_or("base.particles".to_string(), |k| format!("axes[{k}]"));
+                return Err(ApiError::invalid(
+                    field,
+                    format!(
+                        "grid point {} would run about {particles:.0} particles, more than the limit of {} per run",
+                        describe(&axes, &values),
+                        limits.max_particles_per_run
+                    ),
+                ));
+            }
+            let hash = engine::scenario_hash(&scenario);
+            points.push(Point { values, scenario, hash });
+        }
+        Ok(Plan { name: name.to_string(), base, axes, points, max_attempts })
+    }
+
+    fn expand_axes(&self, limits: &Limits) -> Result<Vec<Axis>, ApiError> {
+        if self.axes.is_empty() {
+            return Err(ApiError::invalid("axes", "must list at least one axis"));
+        }
+        let mut axes: Vec<Axis> = Vec::with_capacity(self.axes.len());
+        let mut points: u64 = 1;
+        for (k, spec) in self.axes.iter().enumerate() {
+            let axis = spec.expand(&format!("axes[{k}]"), limits.max_points)?;
+            if axes.iter().any(|a| a.name == axis.name) {
+                return Err(ApiError::invalid(
+                    format!("axes[{k}].name"),
+                    format!("axis `{}` is listed twice", axis.name),
+                ));
+            }
+            points = points.saturating_mul(axis.values.len() as u64);
+            if points > limits.max_points {
+                return Err(ApiError::invalid(
+                    "axes",
+                    format!("the grid has more than {} points (the limit per sweep)", limits.max_points),
+                ));
+            }
+            axes.push(axis);
+        }
+        Ok(axes)
+    }
+}
+
+impl BaseSpec {
+    fn resolve(&self) -> Result<Scenario, ApiError> {
+        let prefixed =
+            |prefix: &str, e: accrete_sph::ScenarioError| ApiError::invalid(format!("{prefix}.{}", e.field), e.problem);
+        let mut scenario = match (&self.preset, &self.scenario) {
+            (Some(_), Some(_)) => {
+                return Err(ApiError::invalid("base", "give either `preset` or `scenario`, not both"))
+            }
+            (None, None) => return Err(ApiError::invalid("base", "give a `preset` name or a full `scenario`")),
+            (Some(name), None) => {
+                engine::resolve_preset(name, self.particles, self.t_end).map_err(|e| prefixed("base", e))?
+            }
+            (None, Some(s)) => {
+                let mut s = (**s).clone();
+                s.validate().map_err(|e| prefixed("base.scenario", e))?;
+                if let Some(n) = self.particles {
+                    engine::apply_axis(&mut s, "particles", n as f64)
+                        .map_err(|e| ApiError::invalid("base.particles", e.problem))?;
+                }
+                if let Some(t) = self.t_end {
+                    engine::apply_axis(&mut s, "t_end", t).map_err(|e| ApiError::invalid("base.t_end", e.problem))?;
+                }
+                s
+            }
+        };
+        // The preset path validates too; this keeps one final check for both.
+        scenario.validate().map_err(|e| prefixed("base", e))?;
+        if scenario.name.is_empty() {
+            scenario.name = "sweep".into();
+        }
+        Ok(scenario)
+    }
+}
+
+impl AxisSpec {
+    fn expand(&self, field: &str, max_points: u64) -> Result<Axis, ApiError> {
+        let name = self.name.trim();
+        if name.is_empty() {
+            return Err(ApiError::invalid(format!("{field}.name"), "must not be empty"));
+        }
+        let given = [self.values.is_some(), self.linear.is_some(), self.log.is_some()];
+        if given.iter().filter(|&&g| g).count() != 1 {
+            return Err(ApiError::invalid(field, "give exactly one of `values`, `linear` or `log`"));
+        }
+        let values = if let Some(values) = &self.values {
+            let f = format!("{field}.values");
+            if values.is_empty() {
+                return Err(ApiError::invalid(f, "must not be empty"));
+            }
+            if values.len() as u64 > max_points {
+                return Err(ApiError::invalid(f, format!("has more than {max_points} values")));
+            }
+            for (i, v) in values.iter().enumerate() {
+                if !v.is_finite() {
+                    return Err(ApiError::invalid(format!("{f}[{i}]"), "must be a finite number"));
+                }
+                if values[..i].contains(v) {
+                    return Err(ApiError::invalid(format!("{f}[{i}]"), format!("value {v} is listed twice")));
+                }
+            }
+            values.clone()
+        } else if let Some(r) = &self.linear {
+            r.check(&format!("{field}.linear"), max_points, false)?;
+            let n = r.count as usize;
+            (0..n)
+                .map(|i| if n == 1 { r.start } else { r.start + (r.stop - r.start) * i as f64 / (n - 1) as f64 })
+                .collect()
+        } else {
+            let r = self.log.as_ref().expect("one of the three is given");
+            r.check(&format!("{field}.log"), max_points, true)?;
+            let n = r.count as usize;
+            let (a, b) = (r.start.ln(), r.stop.ln());
+            (0..n).map(|i| if n == 1 { r.start } else { (a + (b - a) * i as f64 / (n - 1) as f64).exp() }).collect()
+        };
+        Ok(Axis { name: name.to_string(), values })
+    }
+}
+
+impl RangeSpec {
+    fn check(&self, field: &str, max_points: u64, log: bool) -> Result<(), ApiError> {
+        for (part, v) in [("start", self.start), ("stop", self.stop)] {
+            if !v.is_finite() {
+                return Err(ApiError::invalid(format!("{field}.{part}"), "must be a finite number"));
+            }
+            if log && v <= 0.0 {
+                return Err(ApiError::invalid(format!("{field}.{part}"), "must be > 0 for a log range"));
+            }
+        }
+        if self.count == 0 {
+            return Err(ApiError::invalid(format!("{field}.count"), "must be at least 1"));
+        }
+        if self.count as u64 > max_points {
+            return Err(ApiError::invalid(format!("{field}.count"), format!("must be at most {max_points}")));
+        }
+        if self.count > 1 && self.start == self.stop {
+            return Err(ApiError::invalid(format!("{field}.stop"), "must differ from start when count > 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The cartesian product, first axis slowest.
+fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
+    let mut out = vec![Vec::new()];
+    for axis in axes {
+        out = out
+            .into_iter()
+            .flat_map(|prefix| axis.values.iter().map(move |&v| [prefix.clone(), vec![v]].concat()))
+            .collect();
+    }
+    out
+}
+
+fn describe(axes: &[Axis], values: &[f64]) -> String {
+    let parts: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.name)).collect();
+    parts.join(", ")
+}
+
+/// The grid point's axis values as a JSON object.
+pub fn params_json(axes: &[Axis], values: &[f64]) -> serde_json::Value {
+    let map = axes.iter().zip(values).map(|(a, &v)| (a.name.clone(), serde_json::json!(v))).collect();
+    serde_json::Value::Object(map)
+}

@@ -1,0 +1,142 @@
+//! Workers: claim a run, compute it on a blocking thread (the kernel's own rayon pool,
+//! never the async runtime's threads), heartbeat meanwhile, and write the outcome fenced
+//! by the claim's attempt.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use tokio::sync::{watch, Notify};
+use tracing::Instrument;
+
+use crate::engine::{self, ProgressCell};
+use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
+use crate::storage::{now_millis, Claim, Completion, DynStore, FailureRecord, StoreResult};
+
+/// What every worker of this process shares.
+#[derive(Clone)]
+pub struct WorkerContext {
+    pub store: DynStore,
+    pub node_id: String,
+    pub threads_per_run: usize,
+    pub lease: Duration,
+    pub heartbeat: Duration,
+    pub poll: Duration,
+    pub policy: RetryPolicy,
+    /// Poked when work may have appeared (a submission, a retry, a rescue).
+    pub wake: Arc<Notify>,
+    pub shutdown: watch::Receiver<bool>,
+    pub stats: Arc<crate::metrics::WorkerStats>,
+}
+
+/// One worker: runs one simulation at a time until shutdown.
+pub async fn run_worker(ctx: WorkerContext, index: usize) {
+    let worker_id = format!("{}:{}:{index}", ctx.node_id, std::process::id());
+    let mut shutdown = ctx.shutdown.clone();
+    loop {
+        if *shutdown.borrow() {
+            return;
+        }
+        // Register for wake-ups before looking, so a submission in between is not missed.
+        let woken = ctx.wake.notified();
+        tokio::pin!(woken);
+        woken.as_mut().enable();
+        match queue::claim(&ctx.store, &worker_id, ctx.lease).await {
+            Ok(Some(claim)) => {
+                let span = tracing::info_span!("run", run = claim.run_id, attempt = claim.attempt);
+                if let Err(e) = process(&ctx, claim).instrument(span).await {
+                    tracing::error!(worker = %worker_id, "storage error while finishing a run: {e}");
+                    tokio::time::sleep(ctx.poll).await;
+                }
+                continue;
+            }
+            Ok(None) => {}
+            Err(e) => tracing::warn!(worker = %worker_id, "claim failed: {e}"),
+        }
+        tokio::select! {
+            _ = &mut woken => {}
+            _ = tokio::time::sleep(ctx.poll) => {}
+            _ = shutdown.wait_for(|s| *s) => return,
+        }
+    }
+}
+
+async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
+    let lease = claim.lease();
+    // Another sweep may have computed this scenario since this run was queued.
+    if let Some(result_id) = ctx.store.find_result(&claim.scenario_hash).await? {
+        ctx.store.complete(lease, now_millis(), Completion::Reused { result_id }).await?;
+        return Ok(());
+    }
+    let scenario: accrete_runner::Scenario = match serde_json::from_str(&claim.scenario_json) {
+        Ok(s) => s,
+        Err(e) => {
+            let failure = FailureRecord {
+                kind: "invalid_scenario".into(),
+                message: format!("stored scenario does not parse: {e}"),
+                diagnostics_json: None,
+            };
+            ctx.store.fail(lease, now_millis(), &failure, None).await?;
+            return Ok(());
+        }
+    };
+
+    let progress = Arc::new(ProgressCell::default());
+    let control = Arc::new(RunControl::default());
+    let (finished_tx, finished_rx) = watch::channel(false);
+    let beat = Heartbeat {
+        store: ctx.store.clone(),
+        lease,
+        interval: ctx.heartbeat,
+        lease_length: ctx.lease,
+        progress: progress.clone(),
+        control: control.clone(),
+    };
+    let heartbeat = tokio::spawn(beat.run(finished_rx, ctx.shutdown.clone()));
+
+    tracing::info!("started");
+    let _busy = ctx.stats.busy();
+    let threads = ctx.threads_per_run;
+    let (p, c) = (progress.clone(), control.clone());
+    let outcome = tokio::task::spawn_blocking(move || engine::execute(&scenario, threads, p, &c.cancel)).await;
+    let _ = finished_tx.send(true);
+    let _ = heartbeat.await;
+
+    let now = now_millis();
+    let outcome = outcome.unwrap_or_else(|join| {
+        Err(FailureRecord {
+            kind: "panic".into(),
+            message: format!("the run's thread died: {join}"),
+            diagnostics_json: None,
+        })
+    });
+    match outcome {
+        Ok(result) => {
+            let seconds = result.wall_seconds;
+            if ctx.store.complete(lease, now, Completion::Computed(result)).await? {
+                tracing::info!(seconds, "succeeded");
+            } else {
+                tracing::warn!("finished, but the lease was lost meanwhile: result discarded");
+            }
+        }
+        Err(failure) if failure.kind == engine::CANCELLED => match control.reason() {
+            StopReason::Cancelled => {
+                ctx.store.mark_cancelled(lease, now).await?;
+                tracing::info!("cancelled");
+            }
+            StopReason::LeaseLost => tracing::info!("stopped: another attempt owns the run"),
+            StopReason::Shutdown | StopReason::None => {
+                ctx.store.release(lease, now).await?;
+                tracing::info!("claim given back for shutdown");
+            }
+        },
+        Err(failure) => {
+            let retry_at = ctx.policy.next_attempt(&failure.kind, claim.failures, claim.max_attempts, now);
+            ctx.store.fail(lease, now, &failure, retry_at).await?;
+            tracing::warn!(kind = %failure.kind, retry = retry_at.is_some(), "failed: {}", failure.message);
+            if retry_at.is_some() {
+                ctx.wake.notify_waiters();
+            }
+        }
+    }
+    Ok(())
+}
