@@ -108,33 +108,6 @@ impl<'a> CliObserver<'a> {
         self.cancel.store(true, Ordering::Relaxed);
     }
 
-    fn snapshot_of(&self, sim: &Simulation) -> OwnedSnapshot {
-        let p = sim.particles();
-        OwnedSnapshot {
-            time: sim.time(),
-            position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
-            velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
-            density: p.density.clone(),
-            porosity: match self.solid_density {
-                Some(rs) => p.density.iter().map(|d| 1.0 - d / rs).collect(),
-                None => vec![0.0; p.len()],
-            },
-            pressure: p.pressure.clone(),
-            stress_norm: p.deviatoric_stress.iter().map(|s| s.norm()).collect(),
-            plastic_state: p
-                .branch
-                .iter()
-                .map(|b| match b {
-                    Branch::Elastic => PlasticState::Elastic,
-                    Branch::Compaction => PlasticState::Compaction,
-                    Branch::Tension => PlasticState::Tension,
-                })
-                .collect(),
-            body: p.body.clone(),
-            id: p.id.clone(),
-        }
-    }
-
     fn rate(&self, step: u64) -> f64 {
         let wall = self.started.elapsed().as_secs_f64();
         if wall > 0.0 {
@@ -142,6 +115,35 @@ impl<'a> CliObserver<'a> {
         } else {
             0.0
         }
+    }
+}
+
+/// The kernel's particle arrays as an output snapshot (copies: the kernel re-sorts its
+/// arrays, and the final state must outlive the simulation).
+fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
+    let p = sim.particles();
+    OwnedSnapshot {
+        time: sim.time(),
+        position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        density: p.density.clone(),
+        porosity: match solid_density {
+            Some(rs) => p.density.iter().map(|d| 1.0 - d / rs).collect(),
+            None => vec![0.0; p.len()],
+        },
+        pressure: p.pressure.clone(),
+        stress_norm: p.deviatoric_stress.iter().map(|s| s.norm()).collect(),
+        plastic_state: p
+            .branch
+            .iter()
+            .map(|b| match b {
+                Branch::Elastic => PlasticState::Elastic,
+                Branch::Compaction => PlasticState::Compaction,
+                Branch::Tension => PlasticState::Tension,
+            })
+            .collect(),
+        body: p.body.clone(),
+        id: p.id.clone(),
     }
 }
 
@@ -187,10 +189,12 @@ impl Observer for CliObserver<'_> {
                 ts.record(sample(sim));
             }
         }
-        let due = sim.time() >= self.next_snapshot || finished;
-        if due && self.snapshots.is_some() && self.error.is_none() {
-            let snap = self.snapshot_of(sim);
-            if let Err(e) = self.snapshots.as_mut().map_or(Ok(PathBuf::new()), |s| s.write(&snap.view())) {
+        // The first snapshot is taken after the first step: the kernel calls observers
+        // only after steps, and at t = dt the state is still the initial one to the eye.
+        let due = (sim.time() >= self.next_snapshot || finished) && self.error.is_none();
+        if let (true, Some(series)) = (due, self.snapshots.as_mut()) {
+            let snap = snapshot_of(sim, self.solid_density);
+            if let Err(e) = series.write(&snap.view()) {
                 self.fail(e);
             }
             // Cadence counted from the start; a long step may skip a slot, never bunch up.
@@ -201,7 +205,7 @@ impl Observer for CliObserver<'_> {
                 self.final_state = Some(snap);
             }
         } else if finished {
-            self.final_state = Some(self.snapshot_of(sim));
+            self.final_state = Some(snapshot_of(sim, self.solid_density));
         }
     }
 
