@@ -1,9 +1,9 @@
 //! Storage: every SQL statement of the service lives under this module, behind the
 //! [`Store`] trait, so the API and the workers never see a database type. SQLite is the
-//! default backend; PostgreSQL serves deployments with workers on several machines.
+//! default backend; a PostgreSQL backend (for workers on several machines) implements the
+//! same trait without touching the API or the workers.
 
 mod model;
-// TEMP pub mod postgres;
 pub mod sqlite;
 
 use std::sync::Arc;
@@ -20,7 +20,7 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored data is corrupt: {0}")]
     Corrupt(String),
-    #[error("unsupported database URL {0:?} (use sqlite://PATH or postgres://...)")]
+    #[error("unsupported database URL {0} (use sqlite://PATH)")]
     UnsupportedUrl(String),
 }
 
@@ -100,7 +100,8 @@ pub type DynStore = Arc<dyn Store>;
 /// Open (creating if needed) and migrate the database named by `url`.
 pub async fn connect(url: &str) -> StoreResult<DynStore> {
     if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        Err(StoreError::UnsupportedUrl(url.to_string())) // TEMP
+        // The Store trait is the seam for it; only SQLite is implemented so far.
+        Err(StoreError::UnsupportedUrl(format!("{url} (the PostgreSQL backend is not implemented yet)")))
     } else if url.starts_with("sqlite:") {
         Ok(Arc::new(sqlite::SqliteStore::connect(url).await?))
     } else {
