@@ -47,6 +47,21 @@ fn main() {
     let wall = started.elapsed().as_secs_f64();
     match result {
         Ok(s) => {
+            let p = sim.particles();
+            let mut closest = f64::INFINITY;
+            for i in 0..p.len() {
+                for j in 0..p.len() {
+                    if p.body[i] == 0 && p.body[j] == 1 {
+                        closest = closest.min((p.position[i] - p.position[j]).norm());
+                    }
+                }
+            }
+            let mean_rho = p.density.iter().sum::<f64>() / p.len() as f64;
+            let extent = |k: usize| {
+                let (lo, hi) = p.position.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x[k]), b.max(x[k])));
+                hi - lo
+            };
+            println!("closest cross-body pair {closest:.4} m, mean density {mean_rho:.1}, extent x {:.2} y {:.2} z {:.2}", extent(0), extent(1), extent(2));
             println!(
                 "done: {} steps, Q = {:.4e}, {:.0} particle-steps/s",
                 s.steps,
