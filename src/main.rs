@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod presets_cmd;
 mod run;
 mod serve;
@@ -27,6 +28,8 @@ enum Command {
     Run(run::RunArgs),
     /// List the named scenarios that `run --preset` accepts.
     Presets,
+    /// Benchmarks: `bench convergence` (run time against error), `bench stability`.
+    Bench(bench::BenchArgs),
     /// Start the sweep service: HTTP API and workers (see crates/service/README.md).
     Serve(serve::ServeArgs),
 }
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
         Command::Check { scenario } => check(&scenario),
         Command::Run(args) => run::run(args),
         Command::Presets => presets_cmd::list(),
+        Command::Bench(args) => bench::bench(args),
         Command::Serve(args) => serve::serve(args),
     }
 }

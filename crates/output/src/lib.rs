@@ -16,6 +16,7 @@
 pub mod colour;
 mod font;
 pub mod image;
+pub mod loglog;
 pub mod plot;
 pub mod snapshot;
 pub mod timeseries;

@@ -127,11 +127,17 @@ pub struct Resolution {
     pub spacing: Option<f64>,
     #[serde(default)]
     pub lattice: Lattice,
+    /// Random displacement of every lattice site, as a fraction of the spacing (each
+    /// coordinate uniform in ±jitter·d, deterministic). 0 (default) keeps the perfect
+    /// lattice; stress tests use a disordered start to show the corrected gradient copes.
+    /// Not written when 0, so existing scenarios keep their content hash.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub jitter: f64,
 }
 
 impl Default for Resolution {
     fn default() -> Self {
-        Resolution { particles: Some(11_500), spacing: None, lattice: Lattice::Hcp }
+        Resolution { particles: Some(11_500), spacing: None, lattice: Lattice::Hcp, jitter: 0.0 }
     }
 }
 
@@ -227,6 +233,9 @@ pub struct Numerics {
     pub max_particles: u64,
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
 fn yes() -> bool {
     true
 }
@@ -438,6 +447,11 @@ impl Scenario {
             (None, None) => {
                 return Err(ScenarioError::new("resolution", "give either `particles` or `spacing`"));
             }
+        }
+        non_negative("resolution.jitter", r.jitter)?;
+        if r.jitter > 0.3 {
+            // Beyond ±0.3 d two sites can nearly coincide (the nearest shell is at d).
+            return Err(ScenarioError::new("resolution.jitter", format!("must be at most 0.3, got {}", r.jitter)));
         }
         let estimate = crate::setup::estimate_particle_count(self);
         if estimate > self.numerics.max_particles as f64 {

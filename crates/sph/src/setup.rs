@@ -148,7 +148,26 @@ pub fn build(s: &Scenario) -> Built {
             1
         }
     };
+    if s.resolution.jitter > 0.0 {
+        jitter(&mut p.position, s.resolution.jitter * d);
+    }
     Built { particles: p, spacing: d, body_count, approach_time }
+}
+
+/// Displace every point by a deterministic pseudo-random offset, each coordinate uniform in
+/// ±`amplitude` (SplitMix64 of the particle index, so the same scenario gives the same bits).
+fn jitter(positions: &mut [Vector3<f64>], amplitude: f64) {
+    let uniform = |seed: u64| {
+        let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    };
+    for (i, x) in positions.iter_mut().enumerate() {
+        let k = 3 * i as u64;
+        *x += amplitude * Vector3::new(uniform(k), uniform(k + 1), uniform(k + 2));
+    }
 }
 
 /// Two spheres in the centre-of-mass frame, approaching along x with impact parameter b

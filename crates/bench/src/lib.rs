@@ -1,0 +1,20 @@
+//! Benchmarks that tell a user what a resolution costs and how wrong it is, and the stress
+//! tests that show the kernel stays stable.
+//!
+//! This crate owns:
+//! - [`convergence`]: a resolution ladder of one scenario and numerics variations at a
+//!   fixed resolution, each run through [`accrete_runner::run`]; errors against the finest
+//!   run and a Richardson estimate of the converged value ([`richardson`]);
+//! - [`stability`]: long stress cases (sphere at rest, spinning sphere, jittered lattice,
+//!   a grid of extreme inputs) with the numbers they reach;
+//! - [`settle`]: the "stop when settled" observer, measured here against fixed end times;
+//! - [`report`]: CSV and markdown tables of the above (plots through `accrete-output`).
+//!
+//! The command line (`accrete bench ...`) is a thin layer over this crate; the numbers it
+//! produced are in `docs/benchmarks.md`.
+
+pub mod convergence;
+pub mod report;
+pub mod richardson;
+pub mod settle;
+pub mod stability;

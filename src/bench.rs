@@ -1,0 +1,189 @@
+//! `accrete bench`: the convergence benchmark (run time against error) and the long
+//! stability stress tests. The work is in `accrete-bench`; this module parses arguments,
+//! runs the cases and writes the files.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use accrete_bench::convergence::{self, Measurement};
+use accrete_bench::settle::SettleCriteria;
+use accrete_bench::{report, stability};
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub command: BenchCommand,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Resolution ladder (and numerics variations) of one preset: CSV, markdown, PNG.
+    Convergence(ConvergenceArgs),
+    /// Long stability stress tests: sphere at rest, spinning sphere, jittered lattice,
+    /// grid of extreme inputs.
+    Stability(StabilityArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ConvergenceArgs {
+    /// Preset to run (`accrete presets` lists them).
+    #[arg(long, default_value = "study-v20-b0")]
+    pub preset: String,
+    /// Particles per (larger) body of the ladder's runs, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "500,1000,2000,4000,8000,11500")]
+    pub particles: Vec<u64>,
+    /// Simulated time after contact [default: the preset's].
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Worker threads per run [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "bench-convergence")]
+    pub out: PathBuf,
+    /// Also run the numerics variations at this particle count per body.
+    #[arg(long = "variations-at")]
+    pub variations_at: Option<u64>,
+    /// Skip the ladder (only the variations).
+    #[arg(long = "no-ladder")]
+    pub no_ladder: bool,
+    /// Also run every ladder resolution with "stop when settled" and compare.
+    #[arg(long)]
+    pub settle: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct StabilityArgs {
+    /// Output directory.
+    #[arg(long, default_value = "bench-stability")]
+    pub out: PathBuf,
+    /// Particles of the single-sphere cases.
+    #[arg(long, default_value_t = 500)]
+    pub particles: u64,
+    /// Revolutions of the spinning sphere.
+    #[arg(long, default_value_t = 4.0)]
+    pub revolutions: f64,
+    /// Steps of the sphere at rest.
+    #[arg(long = "rest-steps", default_value_t = 10_000)]
+    pub rest_steps: u64,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Particles in the larger body of the extreme-input grid.
+    #[arg(long = "grid-particles", default_value_t = 300)]
+    pub grid_particles: u64,
+    /// Skip the extreme-input grid.
+    #[arg(long = "no-grid")]
+    pub no_grid: bool,
+}
+
+pub fn bench(args: BenchArgs) -> ExitCode {
+    let outcome = match args.command {
+        BenchCommand::Convergence(a) => convergence_cmd(&a),
+        BenchCommand::Stability(a) => stability_cmd(&a),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
+
+/// CSV, markdown and plot of a set of runs against `reference`.
+fn write_set(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    runs: &[Measurement],
+    reference: &Measurement,
+    ladder: bool,
+) -> Result<String, String> {
+    let errors = convergence::errors_against(runs, reference, ladder);
+    write(&out.join(format!("{stem}.csv")), &report::measurements_csv(runs, &errors))?;
+    let md = report::measurements_markdown(runs, &errors);
+    write(&out.join(format!("{stem}.md")), &md)?;
+    let png = out.join(format!("{stem}.png"));
+    match report::error_plot(&png, title, runs, &errors) {
+        Ok(()) => eprintln!("wrote {}", png.display()),
+        Err(e) => eprintln!("no plot {}: {e}", png.display()),
+    }
+    Ok(md)
+}
+
+fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
+    let base = accrete_runner::presets::resolve(&a.preset, None, a.t_end).map_err(|e| e.to_string())?;
+    let cache = a.out.join("runs");
+    std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
+    let mut sorted = a.particles.clone();
+    sorted.sort_unstable();
+    let mut ladder = Vec::new();
+    if !a.no_ladder {
+        for spec in convergence::ladder(&base, &sorted) {
+            eprintln!("ladder {} {}", a.preset, spec.label);
+            ladder.push(convergence::measure_run(&spec, a.threads, None, Some(&cache)));
+        }
+        let reference = convergence::finest(&ladder).ok_or("no run of the ladder succeeded")?.clone();
+        let title = format!("{}: error against wall time (reference {})", a.preset, reference.label);
+        let md = write_set(&a.out, "convergence", &title, &ladder, &reference, true)?;
+        println!("{md}");
+        if a.settle {
+            let criteria = SettleCriteria::default();
+            let mut settled = Vec::new();
+            for spec in convergence::ladder(&base, &sorted) {
+                eprintln!("settle {} {}", a.preset, spec.label);
+                let mut m = convergence::measure_run(&spec, a.threads, Some(&criteria), Some(&cache));
+                m.label = format!("{} settled", m.label);
+                settled.push(m);
+            }
+            let mut both: Vec<Measurement> = Vec::new();
+            for (full, early) in ladder.iter().zip(settled) {
+                both.push(full.clone());
+                both.push(early);
+            }
+            let title = format!("{}: stop when settled against fixed end time", a.preset);
+            println!("{}", write_set(&a.out, "settle", &title, &both, &reference, false)?);
+        }
+    }
+    if let Some(n) = a.variations_at {
+        let mut runs = Vec::new();
+        for spec in convergence::numerics_variations(&base, n) {
+            eprintln!("variation {} {} at N={n}", a.preset, spec.label);
+            runs.push(convergence::measure_run(&spec, a.threads, None, Some(&cache)));
+        }
+        let baseline = runs[0].clone();
+        let title = format!("{}: numerics variations at N={n} against the baseline", a.preset);
+        println!("{}", write_set(&a.out, "variations", &title, &runs, &baseline, false)?);
+        if let Some(reference) = convergence::finest(&ladder).filter(|r| r.particles_per_body > n) {
+            let title = format!("{}: numerics variations at N={n} against {}", a.preset, reference.label);
+            let reference = reference.clone();
+            println!("{}", write_set(&a.out, "variations-vs-reference", &title, &runs, &reference, false)?);
+        }
+    }
+    Ok(())
+}
+
+fn stability_cmd(a: &StabilityArgs) -> Result<(), String> {
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
+    let options = stability::StabilityOptions {
+        particles: a.particles,
+        revolutions: a.revolutions,
+        rest_steps: a.rest_steps,
+        grid_particles: a.grid_particles,
+        grid: !a.no_grid,
+    };
+    let report = stability::run_all(&options, a.threads).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+    write(&a.out.join("stability.json"), &json)?;
+    let md = stability::markdown(&report);
+    write(&a.out.join("stability.md"), &md)?;
+    println!("{md}");
+    Ok(())
+}
