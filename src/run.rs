@@ -128,7 +128,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // accrete_runner::RunOptions takes None for "one per core"; `threads` is for the log line.
     let snapshot_every = match args.snapshot_every {
-        Some(t) if t == 0.0 => None,
+        Some(0.0) => None,
         Some(t) => Some(t),
         None => Some(scenario.t_end / 20.0),
     };

@@ -58,7 +58,8 @@ pub fn nice_step(span: f64, target: usize) -> f64 {
 
 /// Tick values that are multiples of [`nice_step`] inside [lo, hi].
 pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
-    if !(hi > lo) || !lo.is_finite() || !hi.is_finite() {
+    // Also catches NaN: only finite, increasing limits get ticks.
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
         return vec![lo];
     }
     let step = nice_step(hi - lo, target);

@@ -4,6 +4,7 @@ use accrete_output::{OwnedSnapshot, PlasticState};
 
 /// A disc of particles on a square lattice: radius `r`, `layers` thick along x, centred
 /// at `centre`, every particle with density `rho` and velocity `v`, parent body `body`.
+#[allow(clippy::too_many_arguments)] // a test fixture: every argument is a plain number
 pub fn disc(
     s: &mut OwnedSnapshot,
     centre: [f64; 3],
