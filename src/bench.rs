@@ -50,6 +50,10 @@ pub struct ConvergenceArgs {
     /// Also run every ladder resolution with "stop when settled" and compare.
     #[arg(long)]
     pub settle: bool,
+    /// Reuse any run stored under OUT/runs with the same label, even from another code
+    /// version (by default only runs of this code version and scenario are reused).
+    #[arg(long = "reuse-runs")]
+    pub reuse_runs: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -121,6 +125,7 @@ fn write_set(
 fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
     let base = accrete_runner::presets::resolve(&a.preset, None, a.t_end).map_err(|e| e.to_string())?;
     let cache = a.out.join("runs");
+    let reuse = if a.reuse_runs { convergence::Reuse::SameLabel } else { convergence::Reuse::SameHash };
     std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
     let mut sorted = a.particles.clone();
     sorted.sort_unstable();
@@ -128,7 +133,7 @@ fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
     if !a.no_ladder {
         for spec in convergence::ladder(&base, &sorted) {
             eprintln!("ladder {} {}", a.preset, spec.label);
-            ladder.push(convergence::measure_run(&spec, a.threads, None, Some(&cache)));
+            ladder.push(convergence::measure_run(&spec, a.threads, None, Some(&cache), reuse));
         }
         let reference = convergence::finest(&ladder).ok_or("no run of the ladder succeeded")?.clone();
         let title = format!("{}: error against wall time (reference {})", a.preset, reference.label);
@@ -139,7 +144,7 @@ fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
             let mut settled = Vec::new();
             for spec in convergence::ladder(&base, &sorted) {
                 eprintln!("settle {} {}", a.preset, spec.label);
-                let mut m = convergence::measure_run(&spec, a.threads, Some(&criteria), Some(&cache));
+                let mut m = convergence::measure_run(&spec, a.threads, Some(&criteria), Some(&cache), reuse);
                 m.label = format!("{} settled", m.label);
                 settled.push(m);
             }
@@ -156,7 +161,7 @@ fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
         let mut runs = Vec::new();
         for spec in convergence::numerics_variations(&base, n) {
             eprintln!("variation {} {} at N={n}", a.preset, spec.label);
-            runs.push(convergence::measure_run(&spec, a.threads, None, Some(&cache)));
+            runs.push(convergence::measure_run(&spec, a.threads, None, Some(&cache), reuse));
         }
         let baseline = runs[0].clone();
         let title = format!("{}: numerics variations at N={n} against the baseline", a.preset);

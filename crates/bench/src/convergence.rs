@@ -155,21 +155,32 @@ impl Observer for Heartbeat {
     }
 }
 
+/// Which stored measurements [`measure_run`] may reuse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reuse {
+    /// Only one made by the same code version from the same scenario (the hash).
+    SameHash,
+    /// Any one stored under the label (the scenario hash includes the code version, so a
+    /// commit that does not touch the physics would otherwise force a re-run).
+    SameLabel,
+}
+
 /// Run one spec (optionally stopping when settled). With `cache`, a measurement stored
-/// there for the same scenario hash is reused instead of re-running (long ladders survive
-/// an interruption).
+/// there is reused per `reuse` instead of re-running (long ladders survive an
+/// interruption).
 pub fn measure_run(
     spec: &RunSpec,
     threads: Option<usize>,
     settle: Option<&SettleCriteria>,
     cache: Option<&Path>,
+    reuse: Reuse,
 ) -> Measurement {
     let hash = scenario_hash(&spec.scenario);
     let settle_tag = settle.map_or(String::new(), |_| "-settled".to_string());
     let file = cache.map(|dir| dir.join(format!("{}{settle_tag}.json", sanitize(&spec.label))));
     if let Some(f) = &file {
         if let Some(m) = std::fs::read_to_string(f).ok().and_then(|t| serde_json::from_str::<Measurement>(&t).ok()) {
-            if m.scenario_hash == hash {
+            if m.scenario_hash == hash || reuse == Reuse::SameLabel {
                 eprintln!("  [{}] reused {}", spec.label, f.display());
                 return m;
             }

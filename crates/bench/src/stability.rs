@@ -391,24 +391,28 @@ pub fn run_all(o: &StabilityOptions, threads: Option<usize>) -> Result<Stability
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
     Ok(pool.install(|| {
         let n = o.particles;
+        // The quiet cases cost a fixed 10⁴ steps; they run at the grid's coarse size.
+        let nq = o.grid_particles;
         let mut quiet = Vec::new();
         eprintln!("sphere at rest");
-        quiet.push(quiet_case("Sirono sphere at rest", &sphere(sirono(600.0, 6000.0), n, 0.0, 0.0, 1e3), o.rest_steps));
+        quiet.push(quiet_case(
+            "Sirono sphere at rest",
+            &sphere(sirono(600.0, 6000.0), nq, 0.0, 0.0, 1e3),
+            o.rest_steps,
+        ));
         quiet.push(quiet_case(
             "Sirono sphere at rest, jitter 0.1",
-            &sphere(sirono(600.0, 6000.0), n, 0.0, 0.1, 1e3),
+            &sphere(sirono(600.0, 6000.0), nq, 0.0, 0.1, 1e3),
             o.rest_steps,
         ));
         eprintln!("gentle contact");
         quiet.push(quiet_case(
             "gentle contact v = 0.1 m/s (Sirono)",
-            &collision(sirono(600.0, 6000.0), n, [1.0, 1.0], 0.1, 0.0, 1e3),
+            &collision(sirono(600.0, 6000.0), nq, [1.0, 1.0], 0.1, 0.0, 1e3),
             o.rest_steps,
         ));
         let mut spin = Vec::new();
-        for (corrected, courant, jitter) in
-            [(false, 0.3, 0.0), (true, 0.3, 0.0), (false, 0.15, 0.0), (false, 0.3, 0.1), (true, 0.3, 0.1)]
-        {
+        for (corrected, courant, jitter) in [(false, 0.3, 0.0), (true, 0.3, 0.0), (false, 0.3, 0.1), (true, 0.3, 0.1)] {
             eprintln!("spin corrected={corrected} courant={courant} jitter={jitter}");
             spin.push(spin_case(n, o.revolutions, corrected, courant, jitter));
         }
