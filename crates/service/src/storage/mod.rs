@@ -1,9 +1,10 @@
 //! Storage: every SQL statement of the service lives under this module, behind the
 //! [`Store`] trait, so the API and the workers never see a database type. SQLite is the
-//! default backend; a PostgreSQL backend (for workers on several machines) implements the
-//! same trait without touching the API or the workers.
+//! default backend (one machine); the PostgreSQL backend (workers on many machines
+//! sharing one database) implements the same trait. [`connect`] picks one by URL scheme.
 
 mod model;
+pub mod postgres;
 pub mod sqlite;
 
 use std::sync::Arc;
@@ -20,7 +21,7 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored data is corrupt: {0}")]
     Corrupt(String),
-    #[error("unsupported database URL {0} (use sqlite://PATH)")]
+    #[error("unsupported database URL {0} (use sqlite://PATH or postgres://USER@HOST/DB)")]
     UnsupportedUrl(String),
 }
 
@@ -100,8 +101,7 @@ pub type DynStore = Arc<dyn Store>;
 /// Open (creating if needed) and migrate the database named by `url`.
 pub async fn connect(url: &str) -> StoreResult<DynStore> {
     if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        // The Store trait is the seam for it; only SQLite is implemented so far.
-        Err(StoreError::UnsupportedUrl(format!("{url} (the PostgreSQL backend is not implemented yet)")))
+        Ok(Arc::new(postgres::PgStore::connect(url).await?))
     } else if url.starts_with("sqlite:") {
         Ok(Arc::new(sqlite::SqliteStore::connect(url).await?))
     } else {
