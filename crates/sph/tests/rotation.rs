@@ -54,3 +54,29 @@ fn spinning_sphere_conserves_angular_momentum() {
     let p = summary.last.momentum;
     assert!(p.iter().all(|x| x.abs() < 1e-10), "momentum {p:?}");
 }
+
+/// Three revolutions with the energy-consistent corrected momentum equation
+/// (`numerics.corrected_momentum`). With the study's form an undamped surface mode grows
+/// from about the second revolution on (measured at 500 particles: ‖S‖ 7.7 kPa at 2.4
+/// revolutions, runaway density at 5.1, see docs/benchmarks.md); with the corrected form
+/// ‖S‖ stayed within 110–390 Pa and |ΔL|/L grew linearly by ~1.1e-4 per revolution over
+/// six revolutions. Tolerances: ‖S‖ < 3 ρω²R² throughout, drift < 1e-3.
+#[test]
+fn corrected_momentum_keeps_a_spinning_sphere_bounded() {
+    let omega = 2.0;
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let mut scenario = support::spinning_sphere(500, omega, 3.0 * period);
+    scenario.numerics.corrected_momentum = true;
+    let mut sim = Simulation::new(&scenario).unwrap();
+    let l0 = sim.initial_diagnostics().angular_momentum[2];
+    let mut track =
+        Track { stress_first_half: 0.0, stress_second_half: 0.0, half_time: 1.5 * period, worst_drift: 0.0, l0 };
+    sim.run(&mut track, &AtomicBool::new(false)).unwrap();
+    let scale = 100.0 * omega * omega;
+    eprintln!(
+        "drift {:.3e}, stress {:.1} / {:.1} Pa",
+        track.worst_drift, track.stress_first_half, track.stress_second_half
+    );
+    assert!(track.stress_first_half.max(track.stress_second_half) < 3.0 * scale);
+    assert!(track.worst_drift < 1e-3, "angular momentum drift {:e}", track.worst_drift);
+}
