@@ -1,5 +1,5 @@
 //! Quick look at a head-on collision: `cargo run --release -p accrete-sph --example collide -- 2000 0.1 [b] [v]`
-//! (particles per body, simulated time after contact, impact parameter, speed).
+//! (particles per body, simulated time after contact, impact parameter, speed, `mirror`).
 
 use std::sync::atomic::AtomicBool;
 
@@ -27,6 +27,7 @@ fn main() {
     let t_end: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.1);
     let b: f64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(0.0);
     let v: f64 = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(20.0);
+    let mirror = args.get(5).map(String::as_str) == Some("mirror");
     let scenario = Scenario {
         name: "example".into(),
         t_end,
@@ -38,7 +39,7 @@ fn main() {
             gap_spacings: 1.0,
         }),
         resolution: Resolution { particles: Some(n), ..Resolution::default() },
-        numerics: Default::default(),
+        numerics: accrete_sph::scenario::Numerics { mirror_symmetry: mirror, ..Default::default() },
     };
     let mut sim = Simulation::new(&scenario).unwrap();
     println!("{} particles, spacing {:.4}, h {:.4}", sim.particles().len(), sim.spacing(), sim.smoothing_length());
@@ -58,10 +59,16 @@ fn main() {
             }
             let mean_rho = p.density.iter().sum::<f64>() / p.len() as f64;
             let extent = |k: usize| {
-                let (lo, hi) = p.position.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x[k]), b.max(x[k])));
+                let (lo, hi) =
+                    p.position.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x[k]), b.max(x[k])));
                 hi - lo
             };
-            println!("closest cross-body pair {closest:.4} m, mean density {mean_rho:.1}, extent x {:.2} y {:.2} z {:.2}", extent(0), extent(1), extent(2));
+            println!(
+                "closest cross-body pair {closest:.4} m, mean density {mean_rho:.1}, extent x {:.2} y {:.2} z {:.2}",
+                extent(0),
+                extent(1),
+                extent(2)
+            );
             println!(
                 "done: {} steps, Q = {:.4e}, {:.0} particle-steps/s",
                 s.steps,

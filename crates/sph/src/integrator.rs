@@ -12,6 +12,7 @@ use std::time::Instant;
 use crate::material::Material;
 use crate::scenario::IntegratorKind;
 use crate::simulation::Simulation;
+use crate::symmetry;
 use crate::terms::{evaluate_rates, force_pass, gradient_pass, plasticity, ParticleRates, StageInput};
 
 /// A trial state at which rates are evaluated.
@@ -67,7 +68,10 @@ impl Stage {
             body: &p.body,
         };
         let mut out = Vec::new();
-        evaluate_rates(&sim.kernel, &sim.config, &input, &sim.neighbours, &mut out);
+        symmetry::with_ghosts(&sim.mirror, input, |input| {
+            evaluate_rates(&sim.kernel, &sim.config, input, &sim.neighbours, &mut out)
+        });
+        out.truncate(p.len());
         sim.timings.rates += started.elapsed().as_secs_f64();
         out
     }
@@ -114,7 +118,9 @@ fn leapfrog(sim: &mut Simulation, dt: f64) {
         shear_modulus: &sim.shear_modulus,
         body: &p.body,
     };
-    gradient_pass(&sim.kernel, &sim.config, &input, &sim.neighbours, &mut sim.rates);
+    symmetry::with_ghosts(&sim.mirror, input, |input| {
+        gradient_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates)
+    });
     sim.timings.rates += started.elapsed().as_secs_f64();
 
     let started = Instant::now();
@@ -143,7 +149,9 @@ fn leapfrog(sim: &mut Simulation, dt: f64) {
         shear_modulus: &sim.shear_modulus,
         body: &p.body,
     };
-    force_pass(&sim.kernel, &sim.config, &input, &sim.neighbours, &mut sim.rates);
+    symmetry::with_ghosts(&sim.mirror, input, |input| {
+        force_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates)
+    });
     sim.timings.rates += started.elapsed().as_secs_f64();
     sim.particles.velocity.par_iter_mut().zip(&sim.rates).for_each(|(v, r)| *v += half * r.acceleration);
 }

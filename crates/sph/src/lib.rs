@@ -20,6 +20,7 @@ pub mod simulation;
 pub mod terms;
 
 mod integrator;
+mod symmetry;
 
 pub use diagnostics::Diagnostics;
 pub use integrator::StepLimit;

@@ -150,9 +150,10 @@ impl NeighbourList {
         self.anchor.is_empty()
     }
 
-    /// Largest displacement of any particle since the list was built.
+    /// Largest displacement of any particle since the list was built (the first
+    /// `positions.len()` of the build; mirror ghosts follow their source particles).
     pub fn max_displacement(&self, positions: &[Vector3<f64>]) -> f64 {
-        if positions.len() != self.anchor.len() {
+        if positions.len() > self.anchor.len() {
             return f64::INFINITY;
         }
         positions.par_iter().zip(&self.anchor).map(|(x, a)| (x - a).norm_squared()).reduce(|| 0.0, f64::max).sqrt()

@@ -218,6 +218,11 @@ pub struct Numerics {
     /// Also use it in the momentum equation (energy-consistent form; the study did not).
     #[serde(default)]
     pub corrected_momentum: bool,
+    /// Simulate a head-on collision of equal bodies as one body against its mirror image
+    /// (ghost particles across the contact plane): about half the work, same result.
+    /// Not written when off, so existing scenarios keep their content hash.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub mirror_symmetry: bool,
     #[serde(default)]
     pub artificial_viscosity: ArtificialViscosity,
     #[serde(default)]
@@ -233,6 +238,9 @@ pub struct Numerics {
     pub max_particles: u64,
 }
 
+fn is_false(x: &bool) -> bool {
+    !*x
+}
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
@@ -289,6 +297,7 @@ impl Default for Numerics {
             integrator: IntegratorKind::default(),
             correction_tensor: true,
             corrected_momentum: false,
+            mirror_symmetry: false,
             artificial_viscosity: ArtificialViscosity::default(),
             j2_convention: J2Convention::default(),
             neighbour_skin: default_skin(),
@@ -432,7 +441,31 @@ impl Scenario {
             }
         }
         self.validate_resolution()?;
+        self.validate_symmetry()?;
         self.numerics.validate()
+    }
+
+    fn validate_symmetry(&self) -> Result<(), ScenarioError> {
+        if !self.numerics.mirror_symmetry {
+            return Ok(());
+        }
+        let field = "numerics.mirror_symmetry";
+        match &self.setup {
+            Setup::Collision(c) if c.impact_parameter == 0.0 && c.radii[0] == c.radii[1] => {}
+            _ => {
+                return Err(ScenarioError::new(
+                    field,
+                    "needs a head-on collision (impact_parameter = 0) of equal radii",
+                ))
+            }
+        }
+        if self.resolution.jitter > 0.0 {
+            return Err(ScenarioError::new(field, "cannot be combined with resolution.jitter (not mirror-symmetric)"));
+        }
+        if self.numerics.corrected_momentum {
+            return Err(ScenarioError::new(field, "is not supported together with numerics.corrected_momentum yet"));
+        }
+        Ok(())
     }
 
     fn validate_resolution(&self) -> Result<(), ScenarioError> {

@@ -124,7 +124,7 @@ pub fn build(s: &Scenario) -> Built {
     let mut approach_time = 0.0;
     let body_count = match &s.setup {
         Setup::Collision(c) => {
-            approach_time = build_collision(&mut p, c, lattice, d, mass, rho0);
+            approach_time = build_collision(&mut p, c, lattice, d, mass, rho0, s.numerics.mirror_symmetry);
             2
         }
         Setup::Bodies { bodies } => {
@@ -173,9 +173,17 @@ fn jitter(positions: &mut [Vector3<f64>], amplitude: f64) {
 /// Two spheres in the centre-of-mass frame, approaching along x with impact parameter b
 /// along y, surfaces `gap_spacings` spacings apart along the approach. Equal spheres are
 /// built as exact images of each other (mirror in x for b = 0, a half-turn about z
-/// otherwise) so that symmetric collisions start exactly symmetric. Returns the time the
-/// gap takes to close.
-fn build_collision(p: &mut Particles, c: &Collision, lattice: Lattice, d: f64, mass: f64, rho0: f64) -> f64 {
+/// otherwise) so that symmetric collisions start exactly symmetric; with `only_first` body 1
+/// is left out (mirror symmetry). Returns the time the gap takes to close.
+fn build_collision(
+    p: &mut Particles,
+    c: &Collision,
+    lattice: Lattice,
+    d: f64,
+    mass: f64,
+    rho0: f64,
+    only_first: bool,
+) -> f64 {
     let [r0, r1] = c.radii;
     let b = c.impact_parameter;
     let gap = c.gap_spacings * d;
@@ -191,6 +199,10 @@ fn build_collision(p: &mut Particles, c: &Collision, lattice: Lattice, d: f64, m
     for q in &sphere0 {
         p.push(centre0 + q, vel0, mass, rho0, 0);
     }
+    if only_first {
+        // Mirror symmetry: body 1 is body 0's image, supplied by ghosts (symmetry.rs).
+        return approach_time(gap, c.relative_speed);
+    }
     if r0 == r1 {
         for q in &sphere0 {
             let x = centre0 + q;
@@ -202,8 +214,12 @@ fn build_collision(p: &mut Particles, c: &Collision, lattice: Lattice, d: f64, m
             p.push(centre1 + q, vel1, mass, rho0, 1);
         }
     }
-    if c.relative_speed > 0.0 {
-        gap / c.relative_speed
+    approach_time(gap, c.relative_speed)
+}
+
+fn approach_time(gap: f64, speed: f64) -> f64 {
+    if speed > 0.0 {
+        gap / speed
     } else {
         0.0
     }

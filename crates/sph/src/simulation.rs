@@ -14,6 +14,7 @@ use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::Particles;
 use crate::scenario::{Numerics, Scenario, ScenarioError};
 use crate::setup;
+use crate::symmetry::{self, MirrorGhosts};
 use crate::terms::{evaluate_rates, ParticleRates, StageInput, TermsConfig};
 
 /// Why a run stopped early.
@@ -89,6 +90,9 @@ pub struct StageTimings {
 /// A running simulation.
 pub struct Simulation {
     pub(crate) particles: Particles,
+    /// Mirror symmetry: the ghosts, and the whole system (half + image) after each step.
+    pub(crate) mirror: Option<MirrorGhosts>,
+    whole: Option<Particles>,
     pub(crate) material: MaterialModel,
     pub(crate) numerics: Numerics,
     pub(crate) kernel: CubicSpline,
@@ -134,11 +138,17 @@ impl Simulation {
         for (b, m) in built.particles.body.iter().zip(&built.particles.mass) {
             body_masses[*b as usize] += m;
         }
+        let mirror = scenario.numerics.mirror_symmetry;
+        if mirror {
+            body_masses[1] = body_masses[0];
+        }
         let kernel = CubicSpline;
         let radius = kernel.support() * h * (1.0 + numerics.neighbour_skin);
         let mut sim = Simulation {
             neighbours: NeighbourList::build(&built.particles.position, radius),
             particles: built.particles,
+            mirror: mirror.then(|| MirrorGhosts::select(&[], 0.0)),
+            whole: None,
             material: MaterialModel::from(&scenario.material),
             numerics,
             kernel,
@@ -166,14 +176,31 @@ impl Simulation {
         sim.note_contact();
         (sim.dt, sim.dt_limit) = integrator::stable_time_step(&sim);
         let counts: Vec<u32> = sim.rates.iter().map(|r| r.neighbours).collect();
-        sim.initial = diagnostics::measure(&sim.particles, &counts, 0, 0.0, 0.0);
+        sim.refresh_whole();
+        sim.initial = diagnostics::measure(sim.particles(), &sim.whole_counts(&counts), 0, 0.0, 0.0);
         sim.initial.next_dt_limit = sim.dt_limit;
         sim.latest = sim.initial.clone();
         Ok(sim)
     }
 
+    /// All particles of the system (with mirror symmetry: the simulated half and its image).
     pub fn particles(&self) -> &Particles {
-        &self.particles
+        self.whole.as_ref().unwrap_or(&self.particles)
+    }
+
+    /// With mirror symmetry, rebuild the whole system from the simulated half.
+    fn refresh_whole(&mut self) {
+        if self.mirror.is_some() {
+            self.whole = Some(symmetry::mirrored_whole(&self.particles));
+        }
+    }
+
+    /// Neighbour counts for every particle of [`Simulation::particles`].
+    fn whole_counts(&self, counts: &[u32]) -> Vec<u32> {
+        match self.mirror {
+            Some(_) => counts.iter().chain(counts).copied().collect(),
+            None => counts.to_vec(),
+        }
     }
     /// Simulated time since the start [s].
     pub fn time(&self) -> f64 {
@@ -299,7 +326,8 @@ impl Simulation {
         (self.dt, self.dt_limit) = integrator::stable_time_step(self);
         let started = Instant::now();
         let counts: Vec<u32> = self.rates.iter().map(|r| r.neighbours).collect();
-        self.latest = diagnostics::measure(&self.particles, &counts, self.step, self.time, dt);
+        self.refresh_whole();
+        self.latest = diagnostics::measure(self.particles(), &self.whole_counts(&counts), self.step, self.time, dt);
         self.latest.next_dt_limit = self.dt_limit;
         self.timings.diagnostics += started.elapsed().as_secs_f64();
         self.check_health()?;
@@ -332,9 +360,16 @@ impl Simulation {
                 let old = std::mem::take(&mut self.shear_modulus);
                 self.shear_modulus = order.iter().map(|&k| old[k as usize]).collect();
             }
-            self.neighbours = NeighbourList::build(&self.particles.position, radius);
-        } else {
+            if self.mirror.is_none() {
+                self.neighbours = NeighbourList::build(&self.particles.position, radius);
+            }
+        } else if self.mirror.is_none() {
             self.neighbours = NeighbourList::from_cells(&self.particles.position, radius, &cells);
+        }
+        if self.mirror.is_some() {
+            let ghosts = MirrorGhosts::select(&self.particles.position, radius);
+            self.neighbours = NeighbourList::build(&ghosts.extend_positions(&self.particles.position), radius);
+            self.mirror = Some(ghosts);
         }
         self.rebuilds += 1;
         self.timings.neighbour_rebuilds = self.rebuilds;
@@ -356,7 +391,12 @@ impl Simulation {
             shear_modulus: &self.shear_modulus,
             body: &p.body,
         };
-        evaluate_rates(&self.kernel, &self.config, &input, &self.neighbours, &mut self.rates);
+        let n = p.len();
+        symmetry::with_ghosts(&self.mirror, input, |input| {
+            evaluate_rates(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates)
+        });
+        // Ghosts (if any) were evaluated too; only the real particles' rates are kept.
+        self.rates.truncate(n);
         self.timings.rates += started.elapsed().as_secs_f64();
     }
 

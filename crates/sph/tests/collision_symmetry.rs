@@ -64,3 +64,31 @@ fn results_do_not_depend_on_thread_count() {
     assert_eq!(x1, x2);
     assert_eq!(d1, d2);
 }
+
+/// `numerics.mirror_symmetry` simulates body 0 against ghost images and must reproduce the
+/// full run: same scenario (2 × 300 particles, 20 m/s, 0.03 s after contact), particles
+/// matched by id. Only the summation order differs, so the tolerance is the same round-off
+/// growth bound as above (1e-9 m, 1e-9 relative in density and kinetic energy).
+#[test]
+fn mirror_symmetry_reproduces_the_full_run() {
+    let full_scenario = support::collision(support::sirono(600.0, 6000.0), 300, 20.0, 0.0, 0.03);
+    let mut half_scenario = full_scenario.clone();
+    half_scenario.numerics.mirror_symmetry = true;
+    let mut full = Simulation::new(&full_scenario).unwrap();
+    let mut half = Simulation::new(&half_scenario).unwrap();
+    full.run(&mut (), &AtomicBool::new(false)).unwrap();
+    half.run(&mut (), &AtomicBool::new(false)).unwrap();
+    assert_eq!(full.step_count(), half.step_count());
+    let (a, b) = (full.particles(), half.particles());
+    assert_eq!(a.len(), b.len());
+    let (at_a, at_b) = (by_id(a), by_id(b));
+    for id in 0..a.len() {
+        let (i, j) = (at_a[id], at_b[id]);
+        assert_eq!(a.body[i], b.body[j]);
+        assert!((a.position[i] - b.position[j]).norm() < 1e-9, "particle {id}");
+        assert!((a.density[i] - b.density[j]).abs() < 1e-9 * a.density[i], "particle {id}");
+    }
+    let (ka, kb) = (full.diagnostics().kinetic_energy, half.diagnostics().kinetic_energy);
+    assert!((ka - kb).abs() < 1e-9 * ka, "kinetic energy {ka} vs {kb}");
+    assert_eq!(full.body_masses(), half.body_masses());
+}

@@ -47,3 +47,16 @@ fn cancellation_stops_the_run() {
     assert_eq!(err.kind, FailureKind::Cancelled);
     assert_eq!(err.step, 0);
 }
+
+/// Mirror symmetry is refused, naming the field, where the collision is not symmetric.
+#[test]
+fn mirror_symmetry_needs_a_symmetric_collision() {
+    let mut oblique = support::collision(support::sirono(600.0, 6000.0), 100, 20.0, 0.4, 0.01);
+    oblique.numerics.mirror_symmetry = true;
+    assert_eq!(oblique.validate().unwrap_err().field, "numerics.mirror_symmetry");
+    let mut head_on = support::collision(support::sirono(600.0, 6000.0), 100, 20.0, 0.0, 0.01);
+    head_on.numerics.mirror_symmetry = true;
+    assert!(head_on.validate().is_ok());
+    head_on.numerics.corrected_momentum = true;
+    assert_eq!(head_on.validate().unwrap_err().field, "numerics.mirror_symmetry");
+}
