@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 use crate::material::Material;
+use crate::particles::Particles;
 use crate::scenario::IntegratorKind;
 use crate::simulation::Simulation;
 use crate::symmetry;
@@ -106,18 +107,7 @@ fn leapfrog(sim: &mut Simulation, dt: f64) {
     sim.timings.integration += started.elapsed().as_secs_f64();
 
     let started = Instant::now();
-    let p = &sim.particles;
-    let input = StageInput {
-        position: &midpoint,
-        velocity: &p.velocity,
-        mass: &p.mass,
-        density: &p.density,
-        deviatoric_stress: &p.deviatoric_stress,
-        pressure: &p.pressure,
-        sound_speed: &p.sound_speed,
-        shear_modulus: &sim.shear_modulus,
-        body: &p.body,
-    };
+    let input = committed_input(&sim.particles, &sim.shear_modulus, &midpoint, &sim.particles.velocity);
     symmetry::with_ghosts(&sim.mirror, input, |input| {
         gradient_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates)
     });
@@ -137,23 +127,33 @@ fn leapfrog(sim: &mut Simulation, dt: f64) {
     sim.timings.integration += started.elapsed().as_secs_f64();
 
     let started = Instant::now();
-    let p = &sim.particles;
-    let input = StageInput {
-        position: &p.position,
-        velocity: &predicted,
-        mass: &p.mass,
-        density: &p.density,
-        deviatoric_stress: &p.deviatoric_stress,
-        pressure: &p.pressure,
-        sound_speed: &p.sound_speed,
-        shear_modulus: &sim.shear_modulus,
-        body: &p.body,
-    };
+    let input = committed_input(&sim.particles, &sim.shear_modulus, &sim.particles.position, &predicted);
     symmetry::with_ghosts(&sim.mirror, input, |input| {
         force_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates)
     });
     sim.timings.rates += started.elapsed().as_secs_f64();
     sim.particles.velocity.par_iter_mut().zip(&sim.rates).for_each(|(v, r)| *v += half * r.acceleration);
+}
+
+/// The committed material state (density, stress, pressure, ...) at the given positions
+/// and velocities.
+pub(crate) fn committed_input<'a>(
+    p: &'a Particles,
+    shear_modulus: &'a [f64],
+    position: &'a [Vector3<f64>],
+    velocity: &'a [Vector3<f64>],
+) -> StageInput<'a> {
+    StageInput {
+        position,
+        velocity,
+        mass: &p.mass,
+        density: &p.density,
+        deviatoric_stress: &p.deviatoric_stress,
+        pressure: &p.pressure,
+        sound_speed: &p.sound_speed,
+        shear_modulus,
+        body: &p.body,
+    }
 }
 
 /// Heun's predictor–corrector (RK2): Euler predictor, trapezoidal corrector, and a fresh

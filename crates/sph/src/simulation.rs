@@ -15,7 +15,7 @@ use crate::particles::Particles;
 use crate::scenario::{Numerics, Scenario, ScenarioError};
 use crate::setup;
 use crate::symmetry::{self, MirrorGhosts};
-use crate::terms::{evaluate_rates, ParticleRates, StageInput, TermsConfig};
+use crate::terms::{evaluate_rates, ParticleRates, TermsConfig};
 
 /// Why a run stopped early.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -380,17 +380,7 @@ impl Simulation {
     pub(crate) fn evaluate_committed_rates(&mut self) {
         let started = Instant::now();
         let p = &self.particles;
-        let input = StageInput {
-            position: &p.position,
-            velocity: &p.velocity,
-            mass: &p.mass,
-            density: &p.density,
-            deviatoric_stress: &p.deviatoric_stress,
-            pressure: &p.pressure,
-            sound_speed: &p.sound_speed,
-            shear_modulus: &self.shear_modulus,
-            body: &p.body,
-        };
+        let input = integrator::committed_input(p, &self.shear_modulus, &p.position, &p.velocity);
         let n = p.len();
         symmetry::with_ghosts(&self.mirror, input, |input| {
             evaluate_rates(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates)
