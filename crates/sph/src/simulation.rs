@@ -360,17 +360,18 @@ impl Simulation {
                 let old = std::mem::take(&mut self.shear_modulus);
                 self.shear_modulus = order.iter().map(|&k| old[k as usize]).collect();
             }
-            if self.mirror.is_none() {
-                self.neighbours = NeighbourList::build(&self.particles.position, radius);
-            }
-        } else if self.mirror.is_none() {
-            self.neighbours = NeighbourList::from_cells(&self.particles.position, radius, &cells);
         }
-        if self.mirror.is_some() {
+        self.neighbours = if self.mirror.is_some() {
+            // Ghosts are re-chosen with every list: the skin covers them until the next one.
             let ghosts = MirrorGhosts::select(&self.particles.position, radius);
-            self.neighbours = NeighbourList::build(&ghosts.extend_positions(&self.particles.position), radius);
+            let list = NeighbourList::build(&ghosts.extend_positions(&self.particles.position), radius);
             self.mirror = Some(ghosts);
-        }
+            list
+        } else if reorder {
+            NeighbourList::build(&self.particles.position, radius)
+        } else {
+            NeighbourList::from_cells(&self.particles.position, radius, &cells)
+        };
         self.rebuilds += 1;
         self.timings.neighbour_rebuilds = self.rebuilds;
         self.timings.neighbours += started.elapsed().as_secs_f64();
