@@ -236,7 +236,8 @@ impl Simulation {
     pub fn timings(&self) -> &StageTimings {
         &self.timings
     }
-    /// The latest rates (acceleration, velocity gradient, ...) of every particle.
+    /// The latest rates (acceleration, velocity gradient, ...) of every simulated particle
+    /// (with mirror symmetry: of the simulated half only, in its memory order).
     pub fn rates(&self) -> &[ParticleRates] {
         &self.rates
     }
