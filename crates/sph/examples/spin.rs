@@ -1,7 +1,5 @@
 //! Angular-momentum drift of a freely spinning elastic sphere (one revolution):
 //! `cargo run --release -p accrete-sph --example spin -- PARTICLES INTEGRATOR COURANT`.
-use std::sync::atomic::AtomicBool;
-
 use accrete_sph::material::ElasticSolid;
 use accrete_sph::scenario::{IntegratorKind, MaterialSpec, Numerics, Resolution, Setup, SphereBody};
 use accrete_sph::{Scenario, Simulation};
@@ -56,5 +54,4 @@ fn main() {
     }
     let d = sim.diagnostics();
     println!("final: steps {} dL/L {:+.3e}", d.step, (d.angular_momentum[2] - l0) / l0);
-    let _ = AtomicBool::new(false);
 }

@@ -92,7 +92,7 @@ impl NeighbourList {
         Self::from_cells(positions, radius, &cells)
     }
 
-    pub fn from_cells(positions: &[Vector3<f64>], radius: f64, cells: &CellList) -> Self {
+    fn from_cells(positions: &[Vector3<f64>], radius: f64, cells: &CellList) -> Self {
         let r2 = radius * radius;
         // Candidates are gathered per cell so each hash lookup serves a whole cell.
         let per_cell: Vec<Vec<(u32, Vec<u32>)>> = (0..cells.cell_count())

@@ -349,9 +349,8 @@ impl Simulation {
     fn rebuild_neighbours(&mut self, reorder: bool) {
         let started = Instant::now();
         let radius = self.neighbours.radius;
-        let cells = CellList::build(&self.particles.position, radius);
         if reorder {
-            let order = cells.order.clone();
+            let order = CellList::build(&self.particles.position, radius).order;
             self.particles.permute(&order);
             if self.rates.len() == order.len() {
                 let old = std::mem::take(&mut self.rates);
@@ -362,16 +361,15 @@ impl Simulation {
                 self.shear_modulus = order.iter().map(|&k| old[k as usize]).collect();
             }
         }
-        self.neighbours = if self.mirror.is_some() {
-            // Ghosts are re-chosen with every list: the skin covers them until the next one.
-            let ghosts = MirrorGhosts::select(&self.particles.position, radius);
-            let list = NeighbourList::build(&ghosts.extend_positions(&self.particles.position), radius);
-            self.mirror = Some(ghosts);
-            list
-        } else if reorder {
-            NeighbourList::build(&self.particles.position, radius)
-        } else {
-            NeighbourList::from_cells(&self.particles.position, radius, &cells)
+        self.neighbours = match self.mirror {
+            Some(_) => {
+                // Ghosts are re-chosen with every list: the skin covers them until the next one.
+                let ghosts = MirrorGhosts::select(&self.particles.position, radius);
+                let list = NeighbourList::build(&ghosts.extend_positions(&self.particles.position), radius);
+                self.mirror = Some(ghosts);
+                list
+            }
+            None => NeighbourList::build(&self.particles.position, radius),
         };
         self.rebuilds += 1;
         self.timings.neighbour_rebuilds = self.rebuilds;

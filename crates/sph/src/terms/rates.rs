@@ -141,7 +141,7 @@ pub fn force_pass<K: SmoothingKernel>(
         .into_par_iter()
         .map(|i| {
             if corrected {
-                momentum::stress(state.pressure[i], &state.deviatoric_stress[i]) * out_correction(out, i).transpose()
+                momentum::stress(state.pressure[i], &state.deviatoric_stress[i]) * out[i].correction.transpose()
             } else {
                 momentum::stress_over_density_squared(state.pressure[i], &state.deviatoric_stress[i], state.density[i])
             }
@@ -174,10 +174,6 @@ pub fn force_pass<K: SmoothingKernel>(
         rates.acceleration = acc;
         rates.max_viscous_mu = max_mu;
     });
-}
-
-fn out_correction(out: &[ParticleRates], i: usize) -> Matrix3<f64> {
-    out[i].correction
 }
 
 /// Both passes at one state.
