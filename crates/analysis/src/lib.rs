@@ -5,6 +5,7 @@
 //! sub-label and its evidence). It owns no I/O and knows nothing of the SPH kernel's types:
 //! it works on plain slices ([`ParticleState`]), so any particle source can be analysed.
 
+pub mod contact;
 mod energy;
 mod fof;
 mod fragment;
@@ -14,6 +15,9 @@ mod outcome;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+pub use contact::{
+    assess_settledness, body_parts, BodyPart, ContactProbe, MotionSample, PartsMotion, SettleThresholds, Settledness,
+};
 pub use energy::{centre_of_mass_kinetic_energy, dissipation_q, energy_ratio, mass_weighted_mean, Restitution};
 pub use fof::{friends_of_friends, friends_of_friends_brute_force, Groups};
 pub use fragment::{measure, Fragment};
@@ -154,6 +158,19 @@ pub struct AnalysisParams {
     /// internal stress is not resolved and they are debris in all but name.
     pub large_fragment_min_particles: usize,
     pub thresholds: ClassificationThresholds,
+    /// Tolerances of the settledness test (used by the caller that samples the run).
+    #[serde(default)]
+    pub settle: SettleThresholds,
+    /// Speed of the test pull over the impact speed (default 0.02: 0.4 m/s at 20 m/s, so
+    /// the pull adds 4e-4 of the impact energy and a tensile stress ρ₀c₀u/2 ≈ 1.5 kPa in
+    /// the study's material, a quarter of T₀ — a welded contact holds it, an unbonded one
+    /// drifts apart).
+    #[serde(default = "default_pull_fraction")]
+    pub pull_speed_fraction: f64,
+}
+
+fn default_pull_fraction() -> f64 {
+    0.02
 }
 
 impl AnalysisParams {
@@ -166,6 +183,8 @@ impl AnalysisParams {
             solid_density: None,
             large_fragment_min_particles: 10,
             thresholds: ClassificationThresholds::default(),
+            settle: SettleThresholds::default(),
+            pull_speed_fraction: default_pull_fraction(),
         }
     }
 
@@ -196,12 +215,17 @@ impl AnalysisParams {
 }
 
 /// What is known about the collision besides its final state.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct CollisionContext {
     /// Initial mass of each parent body [kg]; body indices in the state index this.
     pub body_masses: Vec<f64>,
     /// Relative speed of approach of the two bodies before contact [m/s].
     pub impact_speed: Option<f64>,
+    /// A test pull on the two largest bodies' main parts, made by the caller on this state
+    /// (see [`contact`]); `None` when none was made.
+    pub contact_probe: Option<ContactProbe>,
+    /// Whether the run had settled at this state (see [`assess_settledness`]).
+    pub settledness: Option<Settledness>,
 }
 
 /// Fragment census.
@@ -248,7 +272,16 @@ pub fn analyse(
     if let Some(index) = state.body.iter().position(|b| *b as usize >= bodies) {
         return Err(AnalysisError::UnknownBody { index, body: state.body[index], bodies });
     }
-    let groups = friends_of_friends(state.position, params.linking_length());
+    let mut groups = friends_of_friends(state.position, params.linking_length());
+    let range = params.interaction_range();
+    let parts = main_parts_motion(state, &groups, &ctx.body_masses, range);
+    let held = ctx.contact_probe.as_ref().map(|p| p.held(params.thresholds.probe_hold_fraction));
+    let split_by_probe = held == Some(false) && parts.as_ref().is_some_and(|(m, _, _)| m.same_fragment);
+    if split_by_probe {
+        if let Some((_, a, b)) = &parts {
+            split_group(&mut groups, a, b);
+        }
+    }
     let mut measured: Vec<(Fragment, &[u32])> =
         groups.members.iter().map(|m| (measure(state, m, bodies, params.solid_density), m.as_slice())).collect();
     // Most massive first; the stable sort keeps the canonical group order on ties, so the
@@ -257,7 +290,6 @@ pub fn analyse(
     let (fragments, members): (Vec<Fragment>, Vec<&[u32]>) = measured.into_iter().unzip();
 
     let counts = census(&fragments, params.large_fragment_min_particles);
-    let range = params.interaction_range();
     let gap = match (members.first(), members.get(1)) {
         (Some(a), Some(b)) => closest_approach(state.position, a, b, range),
         _ => None,
@@ -273,6 +305,10 @@ pub fn analyse(
         interaction_range: range,
         parent_gap,
         parent_relative_speed,
+        parts: parts.map(|(m, _, _)| m),
+        contact_probe: ctx.contact_probe.clone(),
+        split_by_probe,
+        settledness: ctx.settledness.clone(),
     };
     let outcome = classify(&fragments, &pair, &params.thresholds);
     let restitution = match (fragments.first(), fragments.get(1), ctx.impact_speed) {
@@ -289,6 +325,39 @@ pub fn analyse(
         outcome,
         restitution,
     })
+}
+
+/// The main parts of the two largest bodies and how they move, when both exist.
+pub fn main_parts_motion(
+    state: &ParticleState,
+    groups: &Groups,
+    body_masses: &[f64],
+    range: f64,
+) -> Option<(PartsMotion, BodyPart, BodyPart)> {
+    let (Some(large), Some(small)) = outcome::two_largest_bodies(body_masses) else { return None };
+    let mut parts = body_parts(state, groups, body_masses.len());
+    let (a, b) = (parts[large].take()?, parts[small].take()?);
+    Some((PartsMotion::between(state, &a, &b, range), a, b))
+}
+
+/// Replace the group holding parts `a` and `b` by the two parts and what else it held.
+fn split_group(groups: &mut Groups, a: &BodyPart, b: &BodyPart) {
+    let g = a.group;
+    let rest: Vec<u32> = groups.members[g]
+        .iter()
+        .copied()
+        .filter(|i| a.members.binary_search(i).is_err() && b.members.binary_search(i).is_err())
+        .collect();
+    groups.members[g] = a.members.clone();
+    groups.members.push(b.members.clone());
+    if !rest.is_empty() {
+        groups.members.push(rest);
+    }
+    for (k, members) in groups.members.iter().enumerate() {
+        for &i in members {
+            groups.label[i as usize] = k as u32;
+        }
+    }
 }
 
 /// How the two largest parent bodies meet inside one fragment: closest distance (within

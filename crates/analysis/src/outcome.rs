@@ -1,5 +1,17 @@
-//! Outcome classification: sticking, bouncing or fragmentation, with a finer sub-label and
+//! Outcome classification: the study's four outcomes — sticking, at rest without sticking,
+//! bouncing, fragmentation — with a finer sub-label, whether the outcome had settled, and
 //! the evidence behind it.
+//!
+//! # Touching is not sticking
+//!
+//! Friends-of-friends joins two bodies that merely touch. Before the rule below runs, the
+//! caller's evidence decides whether such a group is one body (see [`crate::contact`]):
+//! when the main parts of the two bodies lie in one group, are at rest relative to each
+//! other and a test pull separated them (the contact did not hold), the group is split
+//! into the two parts, which then count as two remnants. Without a test pull the group
+//! stays joined and the reason says so. Two parts still approaching or separating inside
+//! one group are reported as such (`still_approaching`, `separating`), and the run is
+//! normally unsettled then.
 //!
 //! # The rule
 //!
@@ -13,23 +25,27 @@
 //! 1. **sticking** if M₁ > m_L + f_stick · m_S (f_stick = ½): the largest fragment holds all
 //!    of the larger body's mass plus at least half of the smaller one's — the projectile
 //!    was mostly accreted. For m_L = m_S = m this is Planes' 1.5 m.
-//! 2. **bouncing** if d₁ ≠ d₂ are the two bodies, M₁ ≥ f_bounce · m_{d₁} and
-//!    M₂ ≥ f_bounce · m_{d₂} (f_bounce = ¾): two separate fragments remain and each keeps
-//!    most of the mass of the body it came from. For equal masses this is Planes' rule; the
-//!    parent check keeps a large shard of the target from passing for the projectile's
-//!    remnant when the masses differ a lot.
+//!    Inside it, the parts' normal speed decides the sub-label first: `still_approaching`
+//!    below −f_rest · v_impact, class **bouncing** / `separating` above +f_rest · v_impact.
+//! 2. Two separate fragments with d₁ ≠ d₂ the two bodies, M₁ ≥ f_bounce · m_{d₁} and
+//!    M₂ ≥ f_bounce · m_{d₂} (f_bounce = ¾): each keeps most of the mass of the body it came
+//!    from. For equal masses this is Planes' bouncing rule; the parent check keeps a large
+//!    shard of the target from passing for the projectile's remnant when the masses differ
+//!    a lot. Then **at rest without sticking** when their relative speed is at most
+//!    f_rest · v_impact (5 %: their relative motion carries at most 0.25 % of the impact
+//!    energy — the study's "no sticking but vanishing relative velocity"), else
+//!    **bouncing**.
 //! 3. **fragmentation** otherwise.
 //!
 //! Sub-labels (after the taxonomy of Güttler et al. 2010):
 //! - sticking → `perfect_sticking` when the mass outside the largest fragment is at most
 //!   f_perfect · m_S (5 %, Güttler's S1: the projectile sticks with no mass loss), else
 //!   `partial_sticking`;
-//! - bouncing → `at_rest_without_sticking` when the relative speed of the two remnants is
-//!   at most f_rest · v_impact (5 %: their relative motion then carries at most 0.25 % of
-//!   the impact energy, the study's "vanishing relative velocity" with Q < 0.003), else
-//!   `still_approaching` when they close in along the line of centres (the run ended before
-//!   the collision did), else `bouncing_with_mass_transfer` when the two remnants hold, between them, at least
-//!   f_transfer · m_S of each other's material (Güttler's B2), else `bouncing`;
+//! - at rest without sticking → `at_rest_without_sticking`;
+//! - bouncing → `still_approaching` when they close in along the line of centres (the run
+//!   ended before the collision did), else `bouncing_with_mass_transfer` when the two
+//!   remnants hold, between them, at least f_transfer · m_S of each other's material
+//!   (Güttler's B2), else `bouncing`;
 //! - fragmentation, judged by the largest fragment and its parent body p (the body that
 //!   contributed most to it): `fragmentation` when it kept less than f_disrupt (½) of p
 //!   (disruption; Güttler's F1 — this includes a welded neck of both bodies with the rest
@@ -40,14 +56,16 @@
 //!   (one body intact, the other broke up), else `erosion` (Güttler's F2: the survivor lost
 //!   a notable part of itself).
 //!
-//! Whether the two largest fragments touch is reported as evidence, not used by the rule:
-//! fragments closer than the kernel support still interact through the material, so a
-//! `bouncing`/`at_rest_without_sticking` pair that `touching` may yet be held together by
-//! tension.
+//! Whether the two largest fragments touch is reported as evidence (`touching`, `gap`).
+//!
+//! # Settled
+//!
+//! [`Outcome::settled`] says whether the outcome had stopped changing at the end of the run
+//! ([`crate::Settledness`]); a class with `settled: false` is provisional.
 
 use serde::{Deserialize, Serialize};
 
-use crate::Fragment;
+use crate::{ContactProbe, Fragment, PartsMotion, Settledness};
 
 /// The thresholds of the rule (module documentation); defaults as given there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,6 +84,10 @@ pub struct ClassificationThresholds {
     pub mass_transfer_fraction: f64,
     /// f_disrupt: fraction of its parent the largest fragment keeps at least in erosion.
     pub disruption_fraction: f64,
+    /// A test pull held when the parts' mean separation speed stayed below this fraction
+    /// of the pull speed (default ½: free parts drift apart at the full pull speed, a bond
+    /// turns the pull into an oscillation with a mean near zero).
+    pub probe_hold_fraction: f64,
 }
 
 impl Default for ClassificationThresholds {
@@ -77,6 +99,7 @@ impl Default for ClassificationThresholds {
             rest_speed_fraction: 0.05,
             mass_transfer_fraction: 0.05,
             disruption_fraction: 0.5,
+            probe_hold_fraction: 0.5,
         }
     }
 }
@@ -85,6 +108,8 @@ impl Default for ClassificationThresholds {
 #[serde(rename_all = "snake_case")]
 pub enum OutcomeClass {
     Sticking,
+    /// Two remnants that do not stick but end with vanishing relative velocity.
+    AtRestWithoutSticking,
     Bouncing,
     Fragmentation,
     /// Fewer than two parent bodies: there was no collision to classify.
@@ -97,8 +122,11 @@ pub enum SubLabel {
     PerfectSticking,
     PartialSticking,
     AtRestWithoutSticking,
-    /// Two separate remnants that still close in on each other: the run ended too early.
+    /// Two remnants (or two parts of one group) that still close in on each other: the run
+    /// ended too early.
     StillApproaching,
+    /// The two bodies' parts are still in contact but move apart.
+    Separating,
     BouncingWithMassTransfer,
     Bouncing,
     MassTransfer,
@@ -148,15 +176,27 @@ pub struct OutcomeEvidence {
     /// Inside the largest fragment, the speed of the smaller body's part relative to the
     /// larger body's part [m/s]; ≈ 0 for a body that moves as one.
     pub parent_relative_speed: Option<f64>,
+    /// The main parts of the two largest bodies at the end, before any split.
+    pub parts: Option<PartsMotion>,
+    /// The test pull on the two parts, when one was made (they touched, at rest).
+    pub contact_probe: Option<ContactProbe>,
+    /// Whether the pull held; `None` without a pull.
+    pub contact_held: Option<bool>,
+    /// The parts' group was split because the pull did not hold.
+    pub split_by_probe: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
     pub class: OutcomeClass,
     pub sub_label: SubLabel,
+    /// Whether the outcome had settled at the end (`None`: not assessed). A class with
+    /// `false` is provisional.
+    pub settled: Option<bool>,
     /// One sentence: which condition decided.
     pub reason: String,
     pub evidence: OutcomeEvidence,
+    pub settledness: Option<Settledness>,
 }
 
 /// What the classifier needs besides the fragments.
@@ -172,6 +212,10 @@ pub struct PairContext<'a> {
     /// See [`OutcomeEvidence::parent_gap`] and [`OutcomeEvidence::parent_relative_speed`].
     pub parent_gap: Option<f64>,
     pub parent_relative_speed: Option<f64>,
+    pub parts: Option<PartsMotion>,
+    pub contact_probe: Option<ContactProbe>,
+    pub split_by_probe: bool,
+    pub settledness: Option<Settledness>,
 }
 
 /// Classify the outcome from `fragments` sorted by mass, largest first.
@@ -224,16 +268,29 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         interaction_range: ctx.interaction_range,
         parent_gap: ctx.parent_gap,
         parent_relative_speed: ctx.parent_relative_speed,
+        parts: ctx.parts.clone(),
+        contact_probe: ctx.contact_probe.clone(),
+        contact_held: ctx.contact_probe.as_ref().map(|p| p.held(t.probe_hold_fraction)),
+        split_by_probe: ctx.split_by_probe,
+    };
+    let settled = ctx.settledness.as_ref().map(|s| s.settled);
+    let done = |class, sub_label, reason: String, evidence| Outcome {
+        class,
+        sub_label,
+        settled,
+        reason,
+        evidence,
+        settledness: ctx.settledness.clone(),
     };
     let pct = |x: f64| format!("{:.1} %", 100.0 * x);
 
     let Some(b_small) = b_small else {
-        return Outcome {
-            class: OutcomeClass::NotACollision,
-            sub_label: SubLabel::SingleBody,
-            reason: "fewer than two parent bodies".into(),
+        return done(
+            OutcomeClass::NotACollision,
+            SubLabel::SingleBody,
+            "fewer than two parent bodies".into(),
             evidence,
-        };
+        );
     };
     let b_large = b_large.expect("a second body implies a first");
 
@@ -246,19 +303,41 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
             ),
             _ => String::new(),
         };
-        return Outcome {
-            class: OutcomeClass::Sticking,
-            sub_label: if perfect { SubLabel::PerfectSticking } else { SubLabel::PartialSticking },
-            reason: format!(
-                "largest fragment holds {} of the mass, above the sticking threshold {} (larger body + {} of the smaller); \
-                 mass outside it is {} of the smaller body{joint}",
-                pct(evidence.largest_fraction),
-                pct(evidence.sticking_threshold),
-                t.sticking_smaller_fraction,
-                pct(lost / m_small),
+        let rest = t.rest_speed_fraction * impact_speed.unwrap_or(0.0);
+        let normal = ctx.parts.as_ref().filter(|p| p.same_fragment).map(|p| p.normal_speed);
+        let (class, sub_label, how) = match normal {
+            Some(vn) if rest > 0.0 && vn < -rest => (
+                OutcomeClass::Sticking,
+                SubLabel::StillApproaching,
+                format!("; the parts still approach at {:.3} m/s: the collision was not over", -vn),
             ),
-            evidence,
+            Some(vn) if rest > 0.0 && vn > rest => (
+                OutcomeClass::Bouncing,
+                SubLabel::Separating,
+                format!("; the parts are still in contact but separate at {vn:.3} m/s"),
+            ),
+            _ => {
+                let probe = match (&ctx.contact_probe, evidence.contact_held) {
+                    (Some(p), Some(true)) => format!(
+                        "; a test pull of {:.3} m/s held (mean separation speed {:.3} m/s)",
+                        p.pull_speed, p.separation_speed
+                    ),
+                    _ if normal.is_some() => "; no test pull was made, so friends-of-friends alone joins them".into(),
+                    _ => String::new(),
+                };
+                let sub = if perfect { SubLabel::PerfectSticking } else { SubLabel::PartialSticking };
+                (OutcomeClass::Sticking, sub, probe)
+            }
         };
+        let reason = format!(
+            "largest fragment holds {} of the mass, above the sticking threshold {} (larger body + {} of the smaller); \
+             mass outside it is {} of the smaller body{joint}{how}",
+            pct(evidence.largest_fraction),
+            pct(evidence.sticking_threshold),
+            t.sticking_smaller_fraction,
+            pct(lost / m_small),
+        );
+        return done(class, sub_label, reason, evidence);
     }
 
     let pair_of_bodies = matches!((d1, d2), (Some(p1), Some(p2))
@@ -266,42 +345,49 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
     let kept =
         |m: f64, parent: Option<usize>| parent.is_some_and(|p| m >= t.bouncing_retained_fraction * ctx.body_masses[p]);
     if pair_of_bodies && kept(m1, d1) && kept(m2, d2) {
-        let (sub_label, why) = if relative_speed_ratio.is_some_and(|r| r <= t.rest_speed_fraction) {
+        let (class, sub_label, why) = if relative_speed_ratio.is_some_and(|r| r <= t.rest_speed_fraction) {
+            let contact = match (evidence.touching, evidence.contact_probe.as_ref()) {
+                (_, Some(p)) if ctx.split_by_probe => format!(
+                    "; they touch, but a test pull of {:.3} m/s separated them at {:.3} m/s (no bond)",
+                    p.pull_speed, p.separation_speed
+                ),
+                (true, _) => "; they touch".to_string(),
+                (false, _) => "; they are apart".to_string(),
+            };
             (
+                OutcomeClass::AtRestWithoutSticking,
                 SubLabel::AtRestWithoutSticking,
                 format!(
-                    "relative speed {} of the impact speed ≤ {}",
+                    "relative speed {} of the impact speed ≤ {}{contact}",
                     pct(relative_speed_ratio.unwrap_or(0.0)),
                     pct(t.rest_speed_fraction)
                 ),
             )
         } else if normal_speed.is_some_and(|vn| vn < 0.0) {
             (
+                OutcomeClass::Bouncing,
                 SubLabel::StillApproaching,
                 "they still approach each other: the collision was not over at the end".to_string(),
             )
         } else if evidence.exchanged_fraction >= t.mass_transfer_fraction {
             (
+                OutcomeClass::Bouncing,
                 SubLabel::BouncingWithMassTransfer,
                 format!("they exchanged {} of the smaller body's mass", pct(evidence.exchanged_fraction)),
             )
         } else {
-            (SubLabel::Bouncing, "they move apart without notable exchange of mass".to_string())
+            (OutcomeClass::Bouncing, SubLabel::Bouncing, "they move apart without notable exchange of mass".to_string())
         };
-        return Outcome {
-            class: OutcomeClass::Bouncing,
-            sub_label,
-            reason: format!(
-                "two separate remnants of bodies {} and {} each keep at least {} of their parent's mass \
-                 ({} and {} of the total); {why}",
-                d1.unwrap_or(0),
-                d2.unwrap_or(0),
-                pct(t.bouncing_retained_fraction),
-                pct(evidence.largest_fraction),
-                pct(evidence.second_fraction),
-            ),
-            evidence,
-        };
+        let reason = format!(
+            "two separate remnants of bodies {} and {} each keep at least {} of their parent's mass \
+             ({} and {} of the total); {why}",
+            d1.unwrap_or(0),
+            d2.unwrap_or(0),
+            pct(t.bouncing_retained_fraction),
+            pct(evidence.largest_fraction),
+            pct(evidence.second_fraction),
+        );
+        return done(class, sub_label, reason, evidence);
     }
 
     let (sub_label, why) = match (first, d1) {
@@ -332,17 +418,13 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         }
         _ => (SubLabel::Fragmentation, "no fragment remains".to_string()),
     };
-    Outcome {
-        class: OutcomeClass::Fragmentation,
-        sub_label,
-        reason: format!(
-            "neither sticking (largest {} ≤ {}) nor two remnants that each keep {} of their parent; {why}",
-            pct(evidence.largest_fraction),
-            pct(evidence.sticking_threshold),
-            pct(t.bouncing_retained_fraction),
-        ),
-        evidence,
-    }
+    let reason = format!(
+        "neither sticking (largest {} ≤ {}) nor two remnants that each keep {} of their parent; {why}",
+        pct(evidence.largest_fraction),
+        pct(evidence.sticking_threshold),
+        pct(t.bouncing_retained_fraction),
+    );
+    done(OutcomeClass::Fragmentation, sub_label, reason, evidence)
 }
 
 /// Indices of the most and second most massive bodies (lowest index first on ties).

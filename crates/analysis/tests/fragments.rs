@@ -139,7 +139,11 @@ fn census_counts_large_fragments_and_debris() {
         cloud.push(Vector3::new(10.0 + k as f64, 0.0, 0.0), Vector3::zeros(), 1);
     }
     let params = AnalysisParams::for_spacing(SPACING);
-    let ctx = CollisionContext { body_masses: vec![cloud.body_mass(0), cloud.body_mass(1)], impact_speed: None };
+    let ctx = CollisionContext {
+        body_masses: vec![cloud.body_mass(0), cloud.body_mass(1)],
+        impact_speed: None,
+        ..Default::default()
+    };
     let a = analyse(&cloud.state(), &params, &ctx).unwrap();
     assert_eq!(a.counts.total, 31);
     assert_eq!(a.counts.large, 1);
@@ -160,7 +164,7 @@ fn invalid_states_are_rejected_with_the_field() {
     assert!(err.to_string().starts_with("mass"), "{err}");
     let origin = [Vector3::zeros()];
     let ok = ParticleState::new(&origin, &v, &[1.0], &[1.0], &[3]).unwrap();
-    let ctx = CollisionContext { body_masses: vec![1.0], impact_speed: None };
+    let ctx = CollisionContext { body_masses: vec![1.0], impact_speed: None, ..Default::default() };
     let err = analyse(&ok, &AnalysisParams::for_spacing(0.1), &ctx).unwrap_err();
     assert!(err.to_string().contains("body[0] = 3"), "{err}");
 }

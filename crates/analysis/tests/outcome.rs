@@ -11,7 +11,7 @@ const IMPACT_SPEED: f64 = 20.0;
 fn run(cloud: &Cloud, body_masses: Vec<f64>) -> Analysis {
     let mut params = AnalysisParams::for_spacing(SPACING);
     params.solid_density = Some(1000.0);
-    let ctx = CollisionContext { body_masses, impact_speed: Some(IMPACT_SPEED) };
+    let ctx = CollisionContext { body_masses, impact_speed: Some(IMPACT_SPEED), ..Default::default() };
     analyse(&cloud.state(), &params, &ctx).unwrap()
 }
 
@@ -77,7 +77,7 @@ fn spheres_at_rest_side_by_side_are_the_fourth_case() {
     // sticking.
     let cloud = two_spheres(1.8 * SPACING, 0.02 * IMPACT_SPEED);
     let a = run(&cloud, masses(&cloud));
-    assert_eq!(a.outcome.class, OutcomeClass::Bouncing, "{}", a.outcome.reason);
+    assert_eq!(a.outcome.class, OutcomeClass::AtRestWithoutSticking, "{}", a.outcome.reason);
     assert_eq!(a.outcome.sub_label, SubLabel::AtRestWithoutSticking);
     assert!(a.outcome.evidence.touching);
     let gap = a.outcome.evidence.gap.unwrap();

@@ -6,6 +6,7 @@
 //! science the analysis crate's (`accrete-analysis`); this crate only joins them.
 
 pub mod axes;
+pub mod evidence;
 mod identity;
 pub mod presets;
 mod result;

@@ -1,7 +1,7 @@
 //! What a run produces: the serialisable [`RunResult`] (`result.json`, the service's stored
 //! result) and [`RunFailure`].
 
-use accrete_analysis::{AnalysisParams, Fragment, FragmentCounts, Outcome, Restitution};
+use accrete_analysis::{AnalysisParams, Fragment, FragmentCounts, MotionSample, Outcome, Restitution};
 use accrete_sph::Scenario;
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +35,11 @@ pub struct RunResult {
     pub restitution_components: Option<Restitution>,
     /// Relative speed of the two bodies' centres of mass at the start [m/s].
     pub impact_speed: Option<f64>,
+    /// The collision sampled at 21 fixed times after contact (0, t_end/20, …, t_end): the
+    /// main parts' relative motion, the two largest fragments, the kinetic energy and the
+    /// force across the interface (+ tension) — the evidence behind `outcome.settled`.
+    #[serde(default)]
+    pub motion_history: Vec<MotionSample>,
     /// The analysis parameters used (linking length, thresholds).
     pub analysis: AnalysisParams,
     pub diagnostics: RunDiagnostics,

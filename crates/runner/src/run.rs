@@ -6,12 +6,14 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use accrete_analysis::{
-    analyse, energy_ratio, AnalysisError, AnalysisParams, ClassificationThresholds, CollisionContext, ParticleState,
+    analyse, assess_settledness, energy_ratio, friends_of_friends, main_parts_motion, AnalysisError, AnalysisParams,
+    ClassificationThresholds, CollisionContext, ContactProbe, ParticleState,
 };
 use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::{FailureKind, Observer, Particles, Scenario, Simulation, SimulationError};
 use nalgebra::Vector3;
 
+use crate::evidence::{self, Sampler};
 use crate::result::{EnergyBudget, Remnant, RunDiagnostics, RunFailure, RunResult};
 
 /// The support of the kernel's cubic spline in units of h (physics-model.md §3).
@@ -142,14 +144,30 @@ fn simulate(
     let mut sim =
         Simulation::new(scenario).map_err(|e| RunFailure::new(RunFailure::INVALID_SCENARIO, e.to_string()))?;
     let initial = InitialState::of(sim.particles(), sim.body_masses().len());
-    let stepping = Instant::now();
-    let summary = sim.run(observer, cancel).map_err(kernel_failure)?;
-    let stepping_seconds = stepping.elapsed().as_secs_f64();
-
     let params = analysis_params(scenario, &sim, options);
-    let p = sim.particles();
+    let stepping = Instant::now();
+    let mut sampler = Sampler::new(observer, &params, scenario.t_end);
+    let summary = sim.run(&mut sampler, cancel).map_err(kernel_failure)?;
+    let stepping_seconds = stepping.elapsed().as_secs_f64();
+    let motion_history = sampler.samples;
+
+    // The final state is analysed as it was at t_end: the test pull changes the simulation.
+    let p = sim.particles().clone();
     let state = ParticleState::new(&p.position, &p.velocity, &p.mass, &p.density, &p.body).map_err(analysis_failure)?;
-    let ctx = CollisionContext { body_masses: sim.body_masses().to_vec(), impact_speed: initial.impact_speed };
+    let contact_probe = probe_if_resting(&mut sim, scenario, &state, &params, initial.impact_speed, cancel)?;
+    let settledness = assess_settledness(
+        &motion_history,
+        scenario.t_end,
+        initial.impact_speed,
+        summary.initial.kinetic_energy,
+        &params.settle,
+    );
+    let ctx = CollisionContext {
+        body_masses: sim.body_masses().to_vec(),
+        impact_speed: initial.impact_speed,
+        contact_probe,
+        settledness: Some(settledness),
+    };
     let analysis = analyse(&state, &params, &ctx).map_err(analysis_failure)?;
 
     let (first, last) = (&summary.initial, &summary.last);
@@ -225,9 +243,33 @@ fn simulate(
         fragment_counts: analysis.counts,
         fragments,
         remnants,
+        motion_history,
         analysis: params,
         diagnostics,
     })
+}
+
+/// The test pull, made when the two largest bodies' main parts end in one fragment at
+/// rest along their line of centres (|v_n| ≤ f_rest · v_impact): only then can touching be
+/// mistaken for sticking. Approaching or separating parts are classified by their motion.
+fn probe_if_resting(
+    sim: &mut Simulation,
+    scenario: &Scenario,
+    state: &ParticleState,
+    params: &AnalysisParams,
+    impact_speed: Option<f64>,
+    cancel: &AtomicBool,
+) -> Result<Option<ContactProbe>, RunFailure> {
+    let Some(v) = impact_speed.filter(|v| *v > 0.0) else { return Ok(None) };
+    let groups = friends_of_friends(state.position, params.linking_length());
+    let range = params.interaction_range();
+    let Some((motion, a, b)) = main_parts_motion(state, &groups, sim.body_masses(), range) else { return Ok(None) };
+    if !motion.same_fragment || motion.normal_speed.abs() > params.thresholds.rest_speed_fraction * v {
+        return Ok(None);
+    }
+    evidence::test_pull(sim, scenario, &a, &b, params.pull_speed_fraction * v, range, cancel)
+        .map(Some)
+        .map_err(kernel_failure)
 }
 
 /// Analysis defaults tied to this run: the lattice spacing, the kernel support 2h as the

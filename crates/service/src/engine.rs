@@ -54,10 +54,12 @@ fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
         message: format!("result does not serialise: {e}"),
         diagnostics_json: None,
     })?;
-    let class = match serde_json::to_value(&result.outcome.class) {
+    let label = |v: serde_json::Result<serde_json::Value>| match v {
         Ok(serde_json::Value::String(s)) => s,
         other => format!("{other:?}"),
     };
+    let class = label(serde_json::to_value(result.outcome.class));
+    let sub_label = Some(label(serde_json::to_value(result.outcome.sub_label)));
     Ok(NewResult {
         scenario_hash: result.scenario_hash.clone(),
         code_version: result.code_version.clone(),
@@ -70,6 +72,8 @@ fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
         wall_seconds: result.diagnostics.wall_seconds,
         particle_steps_per_second: result.diagnostics.particle_steps_per_second,
         result_json: json,
+        sub_label,
+        settled: result.outcome.settled,
     })
 }
 

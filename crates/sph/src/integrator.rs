@@ -37,7 +37,7 @@ impl Stage {
         mut stress: Vec<Matrix3<f64>>,
     ) -> Self {
         let m = &sim.material;
-        let convention = sim.numerics.j2_convention;
+        let (convention, rule) = (sim.numerics.j2_convention, sim.numerics.plastic_return);
         let reference = &sim.particles.reference_density;
         let eos: Vec<(f64, f64, f64)> = density
             .par_iter()
@@ -45,7 +45,7 @@ impl Stage {
             .zip(stress.par_iter_mut())
             .map(|((&rho, &r), s)| {
                 let e = m.equation_of_state(rho, r);
-                *s *= plasticity::yield_factor(s, m.yield_strength(rho), convention);
+                *s *= plasticity::deviator_scale(plasticity::yield_factor(s, m.yield_strength(rho), convention), rule);
                 (e.pressure, e.sound_speed, m.shear_modulus(e.reference_density))
             })
             .collect();
@@ -185,7 +185,7 @@ fn heun(sim: &mut Simulation, dt: f64) {
 /// flowed plastically, and scale the deviator back to the yield surface.
 pub(crate) fn commit_equation_of_state(sim: &mut Simulation) {
     let m = &sim.material;
-    let convention = sim.numerics.j2_convention;
+    let (convention, rule) = (sim.numerics.j2_convention, sim.numerics.plastic_return);
     let p = &mut sim.particles;
     let n = p.len();
     sim.shear_modulus.resize(n, 0.0);
@@ -207,7 +207,7 @@ pub(crate) fn commit_equation_of_state(sim: &mut Simulation) {
             *c = e.sound_speed;
             *branch = e.branch;
             *f = plasticity::yield_factor(s, m.yield_strength(rho), convention);
-            *s *= *f;
+            *s *= plasticity::deviator_scale(*f, rule);
             *mu = m.shear_modulus(e.reference_density);
         });
 }
@@ -256,7 +256,10 @@ pub(crate) fn stable_time_step(sim: &Simulation) -> (f64, StepLimit) {
         .into_par_iter()
         .map(|i| {
             let r = &sim.rates[i];
-            let mut signal = m.longitudinal_wave_speed(p.density[i], p.reference_density[i]);
+            // The equation of state's own sound speed can exceed the elastic P-wave speed on
+            // the compaction cap (√(dΣ/dρ) grows as ϕ^(α−1)/2 while K stays K(ρ′₀), e.g. with
+            // compaction history off), so the faster of the two sets the Courant limit.
+            let mut signal = m.longitudinal_wave_speed(p.density[i], p.reference_density[i]).max(p.sound_speed[i]);
             // The viscous signal speed counts only where viscosity acted on this particle:
             // with Sirono's switch most pairs are inviscid and the elastic Courant limit
             // alone is stable there (this halves the step count of slow impacts).

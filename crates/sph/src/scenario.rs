@@ -163,6 +163,37 @@ pub enum J2Convention {
     Full,
 }
 
+/// How the deviator is brought back to the von Mises surface once √(3J₂) > Y.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PlasticReturn {
+    /// S → f S with f = min(Y²/(3J₂), 1) (Benz & Asphaug 1994, as in the study): lands
+    /// inside the yield surface, so yielding also dissipates the elastic shear energy.
+    #[default]
+    BenzAsphaug,
+    /// S → √f S: the radial return, landing exactly on the yield surface.
+    RadialReturn,
+}
+
+/// How particles of *different* bodies interact (physics-model.md §7: in the ordinary sums
+/// the interface carries the material's full tension and welds). The rule is a pair rule
+/// applied identically in both pair passes (velocity gradient and force), so a pair either
+/// is part of one continuum or is not there at all; a dropped pair leaves each side with a
+/// free surface, which the correction tensor handles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum BodyInterface {
+    /// One continuum: cross-body pairs are ordinary pairs (the study's equations as stated).
+    #[default]
+    Continuum,
+    /// A cross-body pair interacts only while the pair is in compression, ½(p_i + p_j) ≥ 0:
+    /// the interface carries pressure and (while pressed) shear, never tension.
+    Compressive,
+    /// A cross-body pair interacts while ½(p_i + p_j) ≥ −`tension_fraction` · T₀: the
+    /// interface carries tension up to a fraction of the material's tensile strength T₀.
+    LimitedTension { tension_fraction: f64 },
+}
+
 /// Monaghan–Gingold artificial viscosity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -227,6 +258,10 @@ pub struct Numerics {
     pub artificial_viscosity: ArtificialViscosity,
     #[serde(default)]
     pub j2_convention: J2Convention,
+    #[serde(default)]
+    pub plastic_return: PlasticReturn,
+    #[serde(default)]
+    pub body_interface: BodyInterface,
     /// Extra neighbour-list radius as a fraction of 2h (Verlet skin).
     #[serde(default = "default_skin")]
     pub neighbour_skin: f64,
@@ -300,6 +335,8 @@ impl Default for Numerics {
             mirror_symmetry: false,
             artificial_viscosity: ArtificialViscosity::default(),
             j2_convention: J2Convention::default(),
+            plastic_return: PlasticReturn::default(),
+            body_interface: BodyInterface::default(),
             neighbour_skin: default_skin(),
             reorder_interval: default_reorder(),
             max_particles: default_max_particles(),
@@ -397,6 +434,14 @@ impl Scenario {
         match &self.material {
             MaterialSpec::Sirono(m) => m.validate("material")?,
             MaterialSpec::Elastic(m) => m.validate("material")?,
+        }
+        if matches!(self.numerics.body_interface, BodyInterface::LimitedTension { .. })
+            && !matches!(self.material, MaterialSpec::Sirono(_))
+        {
+            return Err(ScenarioError::new(
+                "numerics.body_interface",
+                "limited_tension needs a material with a tensile strength (kind = \"sirono\")",
+            ));
         }
         match &self.setup {
             Setup::Collision(c) => {
@@ -533,6 +578,13 @@ impl Numerics {
         }
         if self.max_particles == 0 {
             return Err(ScenarioError::new(format!("{n}.max_particles"), "must be at least 1"));
+        }
+        if let BodyInterface::LimitedTension { tension_fraction } = self.body_interface {
+            let field = format!("{n}.body_interface.tension_fraction");
+            non_negative(&field, tension_fraction)?;
+            if tension_fraction > 1.0 {
+                return Err(ScenarioError::new(field, "must be at most 1 (1 is the material's full tensile strength)"));
+            }
         }
         Ok(())
     }

@@ -12,7 +12,7 @@ use crate::kernel::{CubicSpline, SmoothingKernel};
 use crate::material::{Material, MaterialModel};
 use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::Particles;
-use crate::scenario::{Numerics, Scenario, ScenarioError};
+use crate::scenario::{BodyInterface, MaterialSpec, Numerics, Scenario, ScenarioError};
 use crate::setup;
 use crate::symmetry::{self, MirrorGhosts};
 use crate::terms::{evaluate_rates, ParticleRates, TermsConfig};
@@ -133,6 +133,7 @@ impl Simulation {
             correction_tensor: numerics.correction_tensor,
             corrected_momentum: numerics.corrected_momentum && numerics.correction_tensor,
             artificial_viscosity: numerics.artificial_viscosity.clone(),
+            interface_tension_limit: interface_tension_limit(scenario),
         };
         let mut body_masses = vec![0.0; built.body_count];
         for (b, m) in built.particles.body.iter().zip(&built.particles.mass) {
@@ -248,6 +249,34 @@ impl Simulation {
             Some(t) => t + self.t_end,
             None => self.no_contact_deadline,
         }
+    }
+
+    /// Add `dv_by_body[b]` to the velocity of every particle of body `b` (a probe of the end
+    /// state, e.g. a test pull). With mirror symmetry only body 0 is simulated: it gets
+    /// `dv_by_body[0]` and the image body follows as its mirror image, so a caller must
+    /// pass a mirror-symmetric kick (x components opposite, y and z equal). The rates at the
+    /// kicked state are evaluated afresh, so the next step starts consistently.
+    pub fn kick_bodies(&mut self, dv_by_body: &[nalgebra::Vector3<f64>]) {
+        let p = &mut self.particles;
+        p.velocity.par_iter_mut().zip(&p.body).for_each(|(v, b)| {
+            if let Some(dv) = dv_by_body.get(*b as usize) {
+                *v += dv;
+            }
+        });
+        self.evaluate_committed_rates();
+        (self.dt, self.dt_limit) = integrator::stable_time_step(self);
+        self.refresh_whole();
+    }
+
+    /// Make [`Simulation::run`] go on for `duration` simulated seconds from now (after a
+    /// probe such as [`Simulation::kick_bodies`]).
+    pub fn continue_for(&mut self, duration: f64) {
+        let stop = self.time + duration.max(0.0);
+        match self.contact_time {
+            Some(t) => self.t_end = stop - t,
+            None => self.no_contact_deadline = stop,
+        }
+        self.stop_requested.store(false, Ordering::Relaxed);
     }
 
     /// Ask [`Simulation::run`] to end successfully after the current step, before the end
@@ -420,5 +449,19 @@ impl Simulation {
 
     fn failure(&self, kind: FailureKind, message: String) -> SimulationError {
         SimulationError { kind, message, step: self.step, time: self.time, diagnostics: self.latest.clone() }
+    }
+}
+
+/// The pressure below which pairs of different bodies stop interacting, by
+/// `numerics.body_interface`: none for one continuum, 0 for a compressive-only contact,
+/// a fraction of T₀ for a limited tension (validation guarantees a Sirono material then).
+fn interface_tension_limit(scenario: &Scenario) -> Option<f64> {
+    match scenario.numerics.body_interface {
+        BodyInterface::Continuum => None,
+        BodyInterface::Compressive => Some(0.0),
+        BodyInterface::LimitedTension { tension_fraction } => match &scenario.material {
+            MaterialSpec::Sirono(m) => Some(tension_fraction * m.tensile_strength),
+            MaterialSpec::Elastic(_) => Some(0.0),
+        },
     }
 }

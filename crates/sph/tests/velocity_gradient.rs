@@ -28,6 +28,7 @@ fn gradients(a: &Matrix3<f64>, corrected: bool) -> (Vec<Vector3<f64>>, Vec<Parti
         correction_tensor: corrected,
         corrected_momentum: false,
         artificial_viscosity: ArtificialViscosity::default(),
+        interface_tension_limit: None,
     };
     let input = StageInput {
         position: &x,

@@ -50,12 +50,16 @@ pub async fn get(
         let mut out = String::new();
         let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
         out.push_str(&names.join(","));
-        out.push_str(",run_id,state,class,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density\n");
+        out.push_str(
+            ",run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density\n",
+        );
         for (cell, values, _) in &selected {
             let mut fields: Vec<String> = values.iter().map(|v| v.to_string()).collect();
             fields.push(cell.run_id.to_string());
             fields.push(cell.state.as_str().to_string());
             fields.push(cell.class.clone().unwrap_or_default());
+            fields.push(cell.sub_label.clone().unwrap_or_default());
+            fields.push(cell.settled.map(|b| b.to_string()).unwrap_or_default());
             fields.push(opt(cell.q));
             fields.push(cell.fragment_count.map(|n| n.to_string()).unwrap_or_default());
             fields.push(opt(cell.largest_remnant_mass_fraction));
@@ -77,6 +81,8 @@ pub async fn get(
                 "iy": slice.y.and_then(|k| index[k]),
                 "state": cell.state,
                 "class": cell.class,
+                "sub_label": cell.sub_label,
+                "settled": cell.settled,
                 "q": cell.q,
                 "fragment_count": cell.fragment_count,
                 "largest_remnant_mass_fraction": cell.largest_remnant_mass_fraction,

@@ -166,6 +166,9 @@ pub struct OutcomeCell {
     pub fragment_count: Option<i64>,
     pub largest_remnant_mass_fraction: Option<f64>,
     pub largest_remnant_density: Option<f64>,
+    pub sub_label: Option<String>,
+    /// Whether the outcome had settled at t_end (`None`: not assessed).
+    pub settled: Option<bool>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -237,6 +240,8 @@ pub struct NewResult {
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     pub result_json: String,
+    pub sub_label: Option<String>,
+    pub settled: Option<bool>,
 }
 
 #[derive(Clone, Debug)]

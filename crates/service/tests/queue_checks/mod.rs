@@ -49,6 +49,8 @@ pub fn result(hash: &str) -> NewResult {
         wall_seconds: 0.1,
         particle_steps_per_second: 1e6,
         result_json: "{}".into(),
+        sub_label: Some("perfect_sticking".into()),
+        settled: Some(true),
     }
 }
 

@@ -8,7 +8,7 @@ mod elastic;
 mod sirono;
 
 pub use elastic::ElasticSolid;
-pub use sirono::SironoPorous;
+pub use sirono::{ShearStrengthLaw, SironoPorous};
 
 use serde::{Deserialize, Serialize};
 

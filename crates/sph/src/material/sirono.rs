@@ -41,6 +41,26 @@ pub struct SironoPorous {
     /// ρ′₀ never falls below this fraction of ρ₀ (guards runaway dilation).
     #[serde(default = "d_floor")]
     pub reference_density_floor: f64,
+    /// Whether plastic flow moves the reference density ρ′₀ (permanent compaction and
+    /// dilation, the model as stated). With `false`, ρ′₀ stays at ρ₀: the caps still limit
+    /// the pressure, but a compacted particle springs back to ρ₀ when unloaded
+    /// (recoverable compaction: p = clamp(K₀(ρ/ρ₀ − 1), −T(ρ), Σ(ρ)), path independent).
+    #[serde(default = "d_history")]
+    pub compaction_history: bool,
+    /// The shear (von Mises yield) strength law.
+    #[serde(default)]
+    pub shear_strength_law: ShearStrengthLaw,
+}
+
+/// Y(ϕ) from the compressive and tensile strengths (physics-model.md §2 and §7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ShearStrengthLaw {
+    /// Y = √(2 T Σ / 3): the specification's reading of the study.
+    #[default]
+    TwoThirdsGeometricMean,
+    /// Y = √(Σ |T|): the group's later code (miluphcuda), 22 % above the former.
+    GeometricMean,
 }
 
 fn d_rho0() -> f64 {
@@ -73,6 +93,9 @@ fn d_mu_ratio() -> f64 {
 fn d_floor() -> f64 {
     1e-3
 }
+fn d_history() -> bool {
+    true
+}
 
 impl Default for SironoPorous {
     fn default() -> Self {
@@ -87,6 +110,8 @@ impl Default for SironoPorous {
             tensile_strength_exponent: d_beta(),
             shear_modulus_ratio: d_mu_ratio(),
             reference_density_floor: d_floor(),
+            compaction_history: d_history(),
+            shear_strength_law: ShearStrengthLaw::default(),
         }
     }
 }
@@ -187,6 +212,23 @@ impl SironoPorous {
     }
 }
 
+impl SironoPorous {
+    /// The equation of state with ρ′₀ held at ρ₀ (`compaction_history = false`).
+    fn recoverable_state(&self, density: f64, cap: f64, tension: f64) -> EosState {
+        let rho0 = self.initial_density;
+        let trial = self.elastic_pressure(density, rho0);
+        let elastic_speed = (self.bulk_modulus / rho0).sqrt();
+        let (pressure, sound_speed, branch) = if trial > cap {
+            (cap, self.compressive_strength_slope(density).sqrt(), Branch::Compaction)
+        } else if trial < -tension {
+            (-tension, elastic_speed, Branch::Tension)
+        } else {
+            (trial, elastic_speed, Branch::Elastic)
+        };
+        EosState { pressure, sound_speed, reference_density: rho0, branch }
+    }
+}
+
 impl Material for SironoPorous {
     fn initial_density(&self) -> f64 {
         self.initial_density
@@ -195,9 +237,12 @@ impl Material for SironoPorous {
     fn equation_of_state(&self, density: f64, reference_density: f64) -> EosState {
         let floor = self.reference_density_floor * self.initial_density;
         let reference_density = reference_density.max(floor);
-        let trial = self.elastic_pressure(density, reference_density);
         let cap = self.compressive_strength_at(density);
         let tension = self.tensile_strength_at(density);
+        if !self.compaction_history {
+            return self.recoverable_state(density, cap, tension);
+        }
+        let trial = self.elastic_pressure(density, reference_density);
         if trial > cap {
             // Beyond the critical density ρ_c: flow plastically along Σ(ρ) and move ρ′₀ up
             // so that the elastic line passes through the current state.
@@ -235,9 +280,14 @@ impl Material for SironoPorous {
         self.shear_modulus_ratio * self.bulk_modulus_at(reference_density)
     }
 
-    /// Y(ϕ) = √(2 T(ϕ) Σ(ϕ) / 3): the spec's reading of the study's (ambiguous) formula.
+    /// Y(ϕ) by [`ShearStrengthLaw`]; the default √(2 T(ϕ) Σ(ϕ) / 3) is the spec's reading
+    /// of the study's (ambiguous) formula.
     fn yield_strength(&self, density: f64) -> f64 {
-        (2.0 * self.tensile_strength_at(density) * self.compressive_strength_at(density) / 3.0).sqrt()
+        let product = self.tensile_strength_at(density) * self.compressive_strength_at(density);
+        match self.shear_strength_law {
+            ShearStrengthLaw::TwoThirdsGeometricMean => (2.0 * product / 3.0).sqrt(),
+            ShearStrengthLaw::GeometricMean => product.abs().sqrt(),
+        }
     }
 }
 
@@ -330,5 +380,34 @@ mod tests {
     fn yield_strength_is_the_documented_law() {
         let m = study();
         assert!((m.yield_strength(100.0) - (2.0f64 * 6000.0 * 600.0 / 3.0).sqrt()).abs() < 1e-9);
+        // The later code's law: √(Σ T) at ϕ = 1.2, i.e. √(600·1.2⁶ · 6000·1.2⁵).
+        let later = SironoPorous { shear_strength_law: ShearStrengthLaw::GeometricMean, ..study() };
+        let expected = (600.0 * 1.2f64.powi(6) * 6000.0 * 1.2f64.powi(5)).sqrt();
+        assert!((later.yield_strength(120.0) - expected).abs() <= 1e-12 * expected);
+        assert!((later.yield_strength(100.0) / m.yield_strength(100.0) - 1.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    /// Without compaction history ρ′₀ never moves: loading past the cap follows Σ(ρ), and
+    /// unloading retraces the same curve back to ρ₀ (no permanent compaction, path
+    /// independent), the tension cap likewise.
+    #[test]
+    fn recoverable_compaction_retraces_the_loading_curve() {
+        let m = SironoPorous { compaction_history: false, ..study() };
+        let loaded = m.equation_of_state(200.0, 100.0);
+        assert_eq!(loaded.branch, Branch::Compaction);
+        assert_eq!(loaded.reference_density, 100.0);
+        assert!((loaded.pressure - m.compressive_strength_at(200.0)).abs() <= 1e-12 * loaded.pressure);
+        // Whatever ρ′₀ the caller passes, the state depends on ρ alone.
+        for r in [100.0, 150.0, 199.0] {
+            assert_eq!(m.equation_of_state(150.0, r), m.equation_of_state(150.0, 100.0));
+        }
+        let back = m.equation_of_state(100.0, loaded.reference_density);
+        assert_eq!(back.branch, Branch::Elastic);
+        assert!(back.pressure.abs() < 1e-12, "stress free again at ρ₀: {}", back.pressure);
+        let stretched = m.equation_of_state(95.0, 100.0);
+        assert_eq!(stretched.branch, Branch::Tension);
+        assert!((stretched.pressure + m.tensile_strength_at(95.0)).abs() <= 1e-12 * stretched.pressure.abs());
+        // The history model moves ρ′₀ on the same path: the switch is what differs.
+        assert!(study().equation_of_state(200.0, 100.0).reference_density > 150.0);
     }
 }

@@ -2,7 +2,7 @@
 
 use nalgebra::Matrix3;
 
-use crate::scenario::J2Convention;
+use crate::scenario::{J2Convention, PlasticReturn};
 
 /// Second invariant of the deviator in the chosen convention.
 #[inline]
@@ -25,9 +25,36 @@ pub fn yield_factor(stress: &Matrix3<f64>, yield_strength: f64, convention: J2Co
     (yield_strength * yield_strength / (3.0 * j2)).min(1.0)
 }
 
+/// The factor the deviator is multiplied by for a yield factor `f`: f itself (Benz &
+/// Asphaug) or √f (radial return, which lands exactly on √(3J₂) = Y).
+#[inline]
+pub fn deviator_scale(f: f64, rule: PlasticReturn) -> f64 {
+    match rule {
+        PlasticReturn::BenzAsphaug => f,
+        PlasticReturn::RadialReturn => f.sqrt(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Radial return puts a yielded state exactly on the von Mises surface √(3 J₂) = Y;
+    /// the Benz & Asphaug factor lands inside it (at √f · Y); elastic states are untouched.
+    #[test]
+    fn radial_return_lands_on_the_yield_surface() {
+        let s = Matrix3::new(30.0, 12.0, 0.0, 12.0, -10.0, 4.0, 0.0, 4.0, -20.0);
+        let y = 15.0;
+        let f = yield_factor(&s, y, J2Convention::Half);
+        assert!(f < 1.0);
+        let on_surface = s * deviator_scale(f, PlasticReturn::RadialReturn);
+        let vm = (3.0 * second_invariant(&on_surface, J2Convention::Half)).sqrt();
+        assert!((vm - y).abs() <= 1e-12 * y, "√(3J₂) = {vm}, Y = {y}");
+        let inside = s * deviator_scale(f, PlasticReturn::BenzAsphaug);
+        let vm_ba = (3.0 * second_invariant(&inside, J2Convention::Half)).sqrt();
+        assert!((vm_ba - f.sqrt() * y).abs() <= 1e-12 * y);
+        assert_eq!(deviator_scale(1.0, PlasticReturn::RadialReturn), 1.0);
+    }
 
     #[test]
     fn elastic_states_are_untouched_and_yielded_ones_scaled() {

@@ -27,6 +27,21 @@ pub struct TermsConfig {
     /// consistent adjoint of the corrected velocity gradient) instead of the study's form.
     pub corrected_momentum: bool,
     pub artificial_viscosity: ArtificialViscosity,
+    /// Pairs of particles of different bodies interact only while ½(p_i + p_j) is at least
+    /// minus this tension [Pa] (`numerics.body_interface`); `None`: always (one continuum).
+    pub interface_tension_limit: Option<f64>,
+}
+
+impl TermsConfig {
+    /// Whether the pair (i, j) takes part in the sums. Same bodies always do; different
+    /// bodies by the interface rule, on the pressures both passes read from the same state.
+    #[inline]
+    fn pair_interacts(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
+        match self.interface_tension_limit {
+            None => true,
+            Some(limit) => state.body[i] == state.body[j] || 0.5 * (state.pressure[i] + state.pressure[j]) >= -limit,
+        }
+    }
 }
 
 /// The state at which rates are evaluated.
@@ -58,6 +73,9 @@ pub struct ParticleRates {
     pub neighbours: u32,
     /// Whether a neighbour inside 2h belongs to another body.
     pub touches_other_body: bool,
+    /// The part of `acceleration` due to particles of other bodies (stress and viscosity):
+    /// m_i times it, summed over a body, is the force the interface exerts on that body.
+    pub interface_acceleration: Vector3<f64>,
 }
 
 /// r² and (dW/dr)/r for a pair inside the support, or `None`.
@@ -99,8 +117,11 @@ pub fn gradient_pass<K: SmoothingKernel>(
             let j = j as usize;
             let x_ij = xi - state.position[j];
             let Some((_, f)) = kernel_factor(kernel, &scale, support2, &x_ij) else { continue };
-            count += 1;
             touches |= state.body[j] != state.body[i];
+            if !config.pair_interacts(state, i, j) {
+                continue;
+            }
+            count += 1;
             // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W with ∇W = f x_ij.
             let u = (volume[j] * f) * x_ij;
             g -= (vi - state.velocity[j]) * u.transpose();
@@ -152,11 +173,15 @@ pub fn force_pass<K: SmoothingKernel>(
         let vi = state.velocity[i];
         let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
         let mut acc = Vector3::zeros();
+        let mut interface = Vector3::zeros();
         let mut max_mu: f64 = 0.0;
         for &j in neighbours.of(i) {
             let j = j as usize;
             let x_ij = xi - state.position[j];
             let Some((r2, f)) = kernel_factor(kernel, &scale, support2, &x_ij) else { continue };
+            if !config.pair_interacts(state, i, j) {
+                continue;
+            }
             let grad_w = f * x_ij;
             let (pi, mu) = artificial_viscosity::viscous_pressure(
                 &config.artificial_viscosity,
@@ -169,9 +194,14 @@ pub fn force_pass<K: SmoothingKernel>(
             );
             max_mu = max_mu.max(mu);
             let weight = if corrected { state.mass[j] / (rho_i * state.density[j]) } else { state.mass[j] };
-            acc += momentum::pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &grad_w);
+            let a = momentum::pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &grad_w);
+            acc += a;
+            if state.body[j] != state.body[i] {
+                interface += a;
+            }
         }
         rates.acceleration = acc;
+        rates.interface_acceleration = interface;
         rates.max_viscous_mu = max_mu;
     });
 }

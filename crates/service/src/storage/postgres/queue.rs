@@ -86,8 +86,8 @@ impl PgStore {
                 let inserted: Option<i64> = sqlx::query_scalar(
                     "INSERT INTO results (scenario_hash, code_version, class, q, fragment_count, \
                      largest_remnant_mass_fraction, largest_remnant_density, wall_seconds, \
-                     particle_steps_per_second, result_json, run_id, attempt, created_at) \
-                     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) \
+                     particle_steps_per_second, result_json, run_id, attempt, created_at, sub_label, settled) \
+                     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15) \
                      ON CONFLICT (scenario_hash) DO NOTHING RETURNING id",
                 )
                 .bind(&r.scenario_hash)
@@ -103,6 +103,8 @@ impl PgStore {
                 .bind(lease.run_id)
                 .bind(lease.attempt)
                 .bind(now)
+                .bind(&r.sub_label)
+                .bind(r.settled)
                 .fetch_optional(&mut *tx)
                 .await?;
                 match inserted {

@@ -82,8 +82,8 @@ impl SqliteStore {
                 let inserted: Option<i64> = sqlx::query_scalar(
                     "INSERT INTO results (scenario_hash, code_version, class, q, fragment_count, \
                      largest_remnant_mass_fraction, largest_remnant_density, wall_seconds, \
-                     particle_steps_per_second, result_json, run_id, attempt, created_at) \
-                     VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
+                     particle_steps_per_second, result_json, run_id, attempt, created_at, sub_label, settled) \
+                     VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
                      ON CONFLICT (scenario_hash) DO NOTHING RETURNING id",
                 )
                 .bind(&r.scenario_hash)
@@ -99,6 +99,8 @@ impl SqliteStore {
                 .bind(lease.run_id)
                 .bind(lease.attempt)
                 .bind(now)
+                .bind(&r.sub_label)
+                .bind(r.settled)
                 .fetch_optional(&mut *tx)
                 .await?;
                 match inserted {

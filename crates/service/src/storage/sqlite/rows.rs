@@ -119,6 +119,8 @@ pub(super) fn outcome_cell(row: &SqliteRow) -> StoreResult<OutcomeCell> {
         fragment_count: row.try_get("fragment_count")?,
         largest_remnant_mass_fraction: row.try_get("largest_remnant_mass_fraction")?,
         largest_remnant_density: row.try_get("largest_remnant_density")?,
+        sub_label: row.try_get("sub_label")?,
+        settled: row.try_get("settled")?,
     })
 }
 

@@ -117,7 +117,7 @@ impl SqliteStore {
     pub(super) async fn outcome_cells_impl(&self, sweep_id: i64) -> StoreResult<Vec<OutcomeCell>> {
         let found = sqlx::query(
             "SELECT r.id, r.point_index, r.params_json, r.state, x.class, x.q, x.fragment_count, \
-             x.largest_remnant_mass_fraction, x.largest_remnant_density \
+             x.largest_remnant_mass_fraction, x.largest_remnant_density, x.sub_label, x.settled \
              FROM runs r LEFT JOIN results x ON x.id = r.result_id WHERE r.sweep_id = ? ORDER BY r.point_index",
         )
         .bind(sweep_id)

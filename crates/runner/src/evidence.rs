@@ -1,0 +1,148 @@
+//! Evidence gathered around the kernel for the outcome class: motion samples during the run
+//! (settledness and the force the interface between the bodies carries) and the test pull
+//! after it (does the contact hold?). The decisions themselves are the analysis crate's
+//! ([`accrete_analysis::contact`]); this module only drives the kernel to measure.
+
+use std::sync::atomic::AtomicBool;
+
+use accrete_analysis::{
+    closest_approach, friends_of_friends, main_parts_motion, AnalysisParams, BodyPart, ContactProbe, MotionSample,
+    ParticleState,
+};
+use accrete_sph::{Material, Observer, Particles, Progress, Scenario, Simulation, SimulationError};
+use nalgebra::Vector3;
+
+/// Samples over the run after contact: at 0, 1/20, …, 20/20 of `t_end`, so the default
+/// settling window (the last fifth) holds five of them.
+pub const MOTION_SAMPLES: usize = 20;
+/// The test pull lasts this many longitudinal wave crossings of the larger body's radius:
+/// long enough for a bond to turn the pull into oscillations about the joint state (the
+/// contact region rings at about one crossing of the body per period), short against t_end.
+pub const PROBE_WAVE_CROSSINGS: f64 = 8.0;
+
+fn state_of(p: &Particles) -> ParticleState<'_> {
+    ParticleState { position: &p.position, velocity: &p.velocity, mass: &p.mass, density: &p.density, body: &p.body }
+}
+
+/// The collision's state now: the two main parts, the two largest fragments, the energy
+/// and the interface force.
+pub fn sample(sim: &Simulation, params: &AnalysisParams) -> MotionSample {
+    let p = sim.particles();
+    let state = state_of(p);
+    let groups = friends_of_friends(&p.position, params.linking_length());
+    let total: f64 = p.mass.iter().sum();
+    let mut masses: Vec<f64> = groups.members.iter().map(|g| g.iter().map(|&i| p.mass[i as usize]).sum()).collect();
+    masses.sort_by(|a, b| b.total_cmp(a));
+    let parts = main_parts_motion(&state, &groups, sim.body_masses(), params.interaction_range()).map(|(m, _, _)| m);
+    // Rates cover the simulated particles, which are the first of `particles()` (with mirror
+    // symmetry the simulated half is body 0, the first part's body for equal masses).
+    let interface_force = parts.as_ref().map(|m| {
+        let normal = Vector3::from(m.normal);
+        let force: Vector3<f64> = sim
+            .rates()
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| p.body[*i] as usize == m.bodies[0])
+            .map(|(i, r)| r.interface_acceleration * p.mass[i])
+            .sum();
+        // Pointing from the first part towards the second: a pull on the first (tension).
+        force.dot(&normal)
+    });
+    MotionSample {
+        time_after_contact: sim.contact_time().map_or(0.0, |t| sim.time() - t),
+        kinetic_energy: sim.diagnostics().kinetic_energy,
+        parts,
+        largest_fraction: masses.first().map_or(0.0, |m| m / total),
+        second_fraction: masses.get(1).map_or(0.0, |m| m / total),
+        interface_force,
+    }
+}
+
+/// Passes every call on to the caller's observer and takes [`MOTION_SAMPLES`] + 1 samples
+/// at fixed times after contact.
+pub struct Sampler<'a> {
+    inner: &'a mut dyn Observer,
+    params: &'a AnalysisParams,
+    t_end: f64,
+    next: usize,
+    pub samples: Vec<MotionSample>,
+}
+
+impl<'a> Sampler<'a> {
+    pub fn new(inner: &'a mut dyn Observer, params: &'a AnalysisParams, t_end: f64) -> Self {
+        Sampler { inner, params, t_end, next: 0, samples: Vec::new() }
+    }
+}
+
+impl Observer for Sampler<'_> {
+    fn on_progress(&mut self, p: &Progress) {
+        self.inner.on_progress(p);
+    }
+
+    fn on_step(&mut self, sim: &Simulation) {
+        self.inner.on_step(sim);
+        let Some(contact) = sim.contact_time() else { return };
+        let after = sim.time() - contact;
+        let due = |k: usize| self.t_end * k as f64 / MOTION_SAMPLES as f64;
+        if self.next <= MOTION_SAMPLES && after >= due(self.next) * (1.0 - 1e-9) {
+            self.samples.push(sample(sim, self.params));
+            while self.next <= MOTION_SAMPLES && after >= due(self.next) * (1.0 - 1e-9) {
+                self.next += 1;
+            }
+        }
+    }
+}
+
+/// Pull the two parts apart at a relative speed `pull_speed` along their line of centres
+/// (momentum-free: each whole body gets its share by mass) and let the contact act for
+/// [`PROBE_WAVE_CROSSINGS`] wave crossings. `a` and `b` index [`Simulation::particles`] now.
+pub fn test_pull(
+    sim: &mut Simulation,
+    scenario: &Scenario,
+    a: &BodyPart,
+    b: &BodyPart,
+    pull_speed: f64,
+    range: f64,
+    cancel: &AtomicBool,
+) -> Result<ContactProbe, SimulationError> {
+    let ids = |part: &BodyPart| -> Vec<u32> { part.members.iter().map(|&i| sim.particles().id[i as usize]).collect() };
+    let (ids_a, ids_b) = (ids(a), ids(b));
+    let normal = (b.centre - a.centre).try_normalize(0.0).unwrap_or_else(Vector3::x);
+    let before = (b.velocity - a.velocity).dot(&normal);
+    let start = (b.centre - a.centre).dot(&normal);
+    let masses = sim.body_masses().to_vec();
+    let (ma, mb) = (masses[a.body], masses[b.body]);
+    let mut kick = vec![Vector3::zeros(); masses.len()];
+    kick[a.body] = -normal * (pull_speed * mb / (ma + mb));
+    kick[b.body] = normal * (pull_speed * ma / (ma + mb));
+    let radius = scenario.body_radii().into_iter().fold(0.0, f64::max);
+    let rho0 = scenario.material.initial_density();
+    let duration = PROBE_WAVE_CROSSINGS * radius / sim.material().longitudinal_wave_speed(rho0, rho0);
+    let (steps_before, time_before) = (sim.step_count(), sim.time());
+    sim.kick_bodies(&kick);
+    sim.continue_for(duration);
+    sim.run(&mut (), cancel)?;
+    let duration = sim.time() - time_before;
+
+    let p = sim.particles();
+    let mut index_of = vec![u32::MAX; p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
+    for (k, &id) in p.id.iter().enumerate() {
+        index_of[id as usize] = k as u32;
+    }
+    let members = |ids: &[u32]| -> Vec<u32> { ids.iter().map(|&id| index_of[id as usize]).collect() };
+    let (ma_now, mb_now) = (members(&ids_a), members(&ids_b));
+    let centre = |m: &[u32]| {
+        let (mass, x) = m.iter().fold((0.0, Vector3::zeros()), |(s, x), &i| {
+            (s + p.mass[i as usize], x + p.position[i as usize] * p.mass[i as usize])
+        });
+        x / mass
+    };
+    let end = (centre(&mb_now) - centre(&ma_now)).dot(&normal);
+    Ok(ContactProbe {
+        pull_speed,
+        duration,
+        separation_speed: (end - start) / duration - before,
+        touching_after: closest_approach(&p.position, &ma_now, &mb_now, range).is_some(),
+        steps: sim.step_count() - steps_before,
+    })
+}
