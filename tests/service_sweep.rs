@@ -34,7 +34,11 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
         assert_eq!(run["state"], "succeeded", "{run}");
         assert_eq!(run["attempt"], 1);
         let result = &run["result"];
-        assert!(["sticking", "bouncing", "fragmentation"].contains(&result["class"].as_str().unwrap()), "{result}");
+        assert!(
+            ["sticking", "at_rest_without_sticking", "bouncing", "fragmentation"]
+                .contains(&result["class"].as_str().unwrap()),
+            "{result}"
+        );
         assert!(result["q"].as_f64().unwrap().is_finite());
         assert!(result["fragment_count"].as_i64().unwrap() >= 1);
         let f = result["largest_remnant_mass_fraction"].as_f64().unwrap();

@@ -125,10 +125,11 @@ impl PartsMotion {
 pub struct ContactProbe {
     /// Separating relative speed u added along the line of centres [m/s].
     pub pull_speed: f64,
-    /// How long the contact acted on the pull [s].
+    /// How long the drift was measured [s] (the second half of the probe; the first lets
+    /// a pressed contact unload).
     pub duration: f64,
-    /// Mean normal separation speed of the parts' centres over the probe, minus their
-    /// normal speed before it [m/s]: ≈ u when nothing holds them, ≈ 0 for a bond.
+    /// Mean normal separation speed of the parts' centres over `duration`, minus their
+    /// normal speed before the pull [m/s]: ≈ u when nothing holds them, ≈ 0 for a bond.
     pub separation_speed: f64,
     /// The parts still touch (within the interaction range) at the end of the probe.
     pub touching_after: bool,

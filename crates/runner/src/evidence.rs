@@ -95,7 +95,8 @@ impl Observer for Sampler<'_> {
 
 /// Pull the two parts apart at a relative speed `pull_speed` along their line of centres
 /// (momentum-free: each whole body gets its share by mass) and let the contact act for
-/// [`PROBE_WAVE_CROSSINGS`] wave crossings. `a` and `b` index [`Simulation::particles`] now.
+/// [`PROBE_WAVE_CROSSINGS`] wave crossings; the drift is measured over the second half.
+/// `a` and `b` index [`Simulation::particles`] now.
 pub fn test_pull(
     sim: &mut Simulation,
     scenario: &Scenario,
@@ -109,7 +110,6 @@ pub fn test_pull(
     let (ids_a, ids_b) = (ids(a), ids(b));
     let normal = (b.centre - a.centre).try_normalize(0.0).unwrap_or_else(Vector3::x);
     let before = (b.velocity - a.velocity).dot(&normal);
-    let start = (b.centre - a.centre).dot(&normal);
     let masses = sim.body_masses().to_vec();
     let (ma, mb) = (masses[a.body], masses[b.body]);
     let mut kick = vec![Vector3::zeros(); masses.len()];
@@ -118,31 +118,45 @@ pub fn test_pull(
     let radius = scenario.body_radii().into_iter().fold(0.0, f64::max);
     let rho0 = scenario.material.initial_density();
     let duration = PROBE_WAVE_CROSSINGS * radius / sim.material().longitudinal_wave_speed(rho0, rho0);
-    let (steps_before, time_before) = (sim.step_count(), sim.time());
+    let steps_before = sim.step_count();
     sim.kick_bodies(&kick);
-    sim.continue_for(duration);
+    // Two halves: the first lets a pressed contact unload (a compressed interface pushes
+    // the parts apart or holds them back briefly whether or not it can carry tension), the
+    // second measures the drift: ≈ u for free parts, ≈ 0 for a bond that rings.
+    sim.continue_for(0.5 * duration);
     sim.run(&mut (), cancel)?;
-    let duration = sim.time() - time_before;
+    let halfway = (sim.time(), separation(sim, &ids_a, &ids_b, &normal));
+    sim.continue_for(0.5 * duration);
+    sim.run(&mut (), cancel)?;
+    let end = separation(sim, &ids_a, &ids_b, &normal);
+    let (ma_now, mb_now) = (members(sim, &ids_a), members(sim, &ids_b));
+    Ok(ContactProbe {
+        pull_speed,
+        duration: sim.time() - halfway.0,
+        separation_speed: (end - halfway.1) / (sim.time() - halfway.0) - before,
+        touching_after: closest_approach(&sim.particles().position, &ma_now, &mb_now, range).is_some(),
+        steps: sim.step_count() - steps_before,
+    })
+}
 
+/// Current indices of the particles with ids `ids` (particles are re-sorted in memory).
+fn members(sim: &Simulation, ids: &[u32]) -> Vec<u32> {
     let p = sim.particles();
     let mut index_of = vec![u32::MAX; p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0)];
     for (k, &id) in p.id.iter().enumerate() {
         index_of[id as usize] = k as u32;
     }
-    let members = |ids: &[u32]| -> Vec<u32> { ids.iter().map(|&id| index_of[id as usize]).collect() };
-    let (ma_now, mb_now) = (members(&ids_a), members(&ids_b));
+    ids.iter().map(|&id| index_of[id as usize]).collect()
+}
+
+/// Distance along `normal` from the centre of mass of particles `a` to that of `b` [m].
+fn separation(sim: &Simulation, a: &[u32], b: &[u32], normal: &Vector3<f64>) -> f64 {
+    let p = sim.particles();
     let centre = |m: &[u32]| {
         let (mass, x) = m.iter().fold((0.0, Vector3::zeros()), |(s, x), &i| {
             (s + p.mass[i as usize], x + p.position[i as usize] * p.mass[i as usize])
         });
         x / mass
     };
-    let end = (centre(&mb_now) - centre(&ma_now)).dot(&normal);
-    Ok(ContactProbe {
-        pull_speed,
-        duration,
-        separation_speed: (end - start) / duration - before,
-        touching_after: closest_approach(&p.position, &ma_now, &mb_now, range).is_some(),
-        steps: sim.step_count() - steps_before,
-    })
+    (centre(&members(sim, b)) - centre(&members(sim, a))).dot(normal)
 }

@@ -66,7 +66,7 @@ fn touching_spheres_at_rest_are_not_stuck() {
         let (probe, outcome) = pull_and_classify(interface);
         eprintln!("{interface:?}: {probe:?}\n{}", outcome.reason);
         assert!((probe.separation_speed / probe.pull_speed - 1.0).abs() < 0.05, "{interface:?}: {probe:?}");
-        assert!((probe.duration - 0.04).abs() < 1e-9, "8 wave crossings of 0.5 m at 100 m/s");
+        assert!((probe.duration - 0.02).abs() < 1e-9, "second half of 8 wave crossings of 0.5 m at 100 m/s");
         assert_eq!(outcome.class, OutcomeClass::AtRestWithoutSticking, "{}", outcome.reason);
         assert!(outcome.evidence.split_by_probe);
     }
@@ -74,10 +74,12 @@ fn touching_spheres_at_rest_are_not_stuck() {
 
 #[test]
 fn a_welded_contact_holds_the_test_pull_and_sticks() {
-    // The study's head-on case in one continuum at 300 per body: the bodies press into one
-    // lump with a contact as wide as the body (a neck of the full cross-section). At rest at
-    // the end, the pull of 2 % of the impact speed is held: sticking, by the probe.
+    // The study's head-on case in one continuum (the kernel's default interface, not the
+    // preset's) at 300 per body: the bodies press into one lump with a contact as wide as
+    // the body (a neck of the full cross-section). At rest at the end, the pull of 2 % of
+    // the impact speed is held: sticking, by the probe.
     let mut scenario = presets::resolve("study-v20-b0", Some(300), None).unwrap();
+    scenario.numerics.body_interface = BodyInterface::Continuum;
     scenario.numerics.mirror_symmetry = true;
     let result = run(&scenario, &RunOptions { threads: Some(2) }, &mut (), &AtomicBool::new(false)).unwrap();
     let o = &result.outcome;

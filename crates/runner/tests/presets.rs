@@ -2,7 +2,7 @@
 
 use accrete_runner::presets;
 use accrete_sph::material::SironoPorous;
-use accrete_sph::scenario::{MaterialSpec, Setup};
+use accrete_sph::scenario::{MaterialSpec, Numerics, Setup};
 use accrete_sph::Scenario;
 
 /// (v, b, Σ₀, T₀, t_end, radii) read off a preset name.
@@ -58,7 +58,9 @@ fn every_preset_matches_its_name() {
         // Everything else is the study's material (physics-model.md §2).
         let study = SironoPorous { compressive_strength: sigma0, tensile_strength: t0, ..SironoPorous::default() };
         assert_eq!(m, &study, "{name}");
-        assert_eq!(s.numerics, Default::default(), "{name}: production numerics");
+        // Production numerics with the interface chosen on series 1 (the next test).
+        let chosen = accrete_sph::scenario::BodyInterface::Compressive;
+        assert_eq!(s.numerics, Numerics { body_interface: chosen, ..Numerics::default() }, "{name}");
     }
 }
 
@@ -75,4 +77,19 @@ fn resolve_overrides_and_names_bad_input() {
     assert_eq!(presets::resolve("sirono-3to10", None, Some(-1.0)).unwrap_err().field, "t_end");
     assert_eq!(presets::resolve("sirono-3to10", Some(3), None).unwrap_err().field, "resolution.particles");
     assert_eq!(presets::get("nope"), None);
+}
+
+/// The presets use the model variant chosen on the study's series 1 (docs/fidelity.md §4):
+/// a contact-only interface between the bodies, everything else as the kernel's defaults.
+#[test]
+fn presets_use_the_variant_chosen_on_series_1() {
+    use accrete_sph::scenario::BodyInterface;
+    for p in presets::list() {
+        let s = presets::get(&p.name).unwrap();
+        assert_eq!(s.numerics.body_interface, BodyInterface::Compressive, "{}", p.name);
+        let rest = Numerics { body_interface: BodyInterface::Compressive, ..Numerics::default() };
+        assert_eq!(s.numerics, rest, "{}: no other numerics differ from the defaults", p.name);
+        let MaterialSpec::Sirono(m) = &s.material else { panic!("{} is not porous", p.name) };
+        assert!(m.compaction_history, "{}", p.name);
+    }
 }
