@@ -76,6 +76,12 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
         assert_eq!(cell["fragment_count"], run["result"]["fragment_count"]);
         assert_eq!(cell["largest_remnant_density"], run["result"]["largest_remnant_density"]);
         assert_eq!(cell["params"], run["params"]);
+        // Sub-label and settledness as the run's own result.json says.
+        let (_, doc) = server.get(&format!("/api/v1/runs/{}", cell["run_id"])).await;
+        let outcome = &doc["result"]["outcome"];
+        assert_eq!(cell["sub_label"], outcome["sub_label"], "{cell}");
+        assert!(cell["settled"].is_boolean(), "{cell}");
+        assert_eq!(cell["settled"], outcome["settled"], "{cell}");
     }
 
     // The same map as CSV, by Accept header and by query parameter.
@@ -91,8 +97,9 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        "v,b,run_id,state,class,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density"
+        "v,b,run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density"
     );
+    assert!(lines[1..].iter().all(|l| l.split(',').nth(6).is_some_and(|s| s == "true" || s == "false")), "{text}");
     assert_eq!(lines.len(), 5);
     let by_query = server
         .client
