@@ -6,7 +6,8 @@
 //! - [`image`]: PNG pictures of a particle state projected along a view direction,
 //!   coloured by density in g/cm³ with a colour bar and a length scale bar;
 //! - [`plot`]: PNG time-series plots of the kinetic energy and Q(t);
-//! - [`timeseries`]: the per-step series behind the plot and its CSV form.
+//! - [`timeseries`]: the per-step series behind the plot and its CSV form;
+//! - [`outcome_map`]: a sweep's outcome map as an SVG or PNG figure, and the class palette.
 //!
 //! It depends on no simulation crate: callers hand in a [`Snapshot`] (borrowed plain
 //! slices) or a [`TimeSeries`], so the kernel can change its memory layout freely.
@@ -17,6 +18,7 @@ pub mod colour;
 mod font;
 pub mod image;
 pub mod loglog;
+pub mod outcome_map;
 pub mod plot;
 pub mod snapshot;
 pub mod timeseries;

@@ -73,6 +73,18 @@ pub struct Config {
     #[arg(long, env = "ACCRETE_MAX_PARTICLES", default_value_t = 200_000)]
     pub max_particles_per_run: u64,
 
+    /// Largest total size of one run's artifacts (final density PNGs, energy plot, time
+    /// series CSV, gzip-compressed final VTU) [bytes]; files past it are not kept, the
+    /// VTU first. 0 keeps no artifacts. They are stored in the database unless
+    /// `--artifact-dir` is given.
+    #[arg(long, env = "ACCRETE_ARTIFACT_MAX_BYTES", default_value_t = 32 * 1024 * 1024)]
+    pub artifact_max_bytes: u64,
+
+    /// Keep run artifacts as files under this directory instead of in the database (for
+    /// large deployments; every node serving the API must see the same directory).
+    #[arg(long, env = "ACCRETE_ARTIFACT_DIR")]
+    pub artifact_dir: Option<std::path::PathBuf>,
+
     /// Time given to running runs to give their claims back on shutdown [s].
     #[arg(long, env = "ACCRETE_SHUTDOWN_GRACE_SECONDS", default_value_t = 30.0)]
     pub shutdown_grace_seconds: f64,

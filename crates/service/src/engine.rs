@@ -6,7 +6,8 @@ use std::sync::Arc;
 
 use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scenario};
 
-use crate::storage::{FailureRecord, NewResult};
+use crate::artifacts::{self, ArtifactSettings, Collector};
+use crate::storage::{FailureRecord, NewArtifact, NewResult};
 
 /// Latest progress fraction of a run, written by the simulation thread every step and read
 /// by the heartbeat at its own (bounded) rate.
@@ -22,29 +23,53 @@ impl ProgressCell {
     }
 }
 
-struct ProgressObserver(Arc<ProgressCell>);
+struct RunObserver {
+    progress: Arc<ProgressCell>,
+    collector: Option<Collector>,
+}
 
-impl Observer for ProgressObserver {
+impl Observer for RunObserver {
     fn on_progress(&mut self, p: &Progress) {
         // Only an atomic store: cheap enough for every step.
         if p.fraction.is_finite() {
-            self.0.set(p.fraction);
+            self.progress.set(p.fraction);
+        }
+    }
+    fn on_step(&mut self, sim: &accrete_sph::Simulation) {
+        if let Some(c) = self.collector.as_mut() {
+            c.on_step(sim);
         }
     }
 }
 
-/// Run one scenario to the end (blocking: call from a blocking thread).
+/// A finished run: its outcome, and the artifacts rendered from it (none on failure).
+pub struct Executed {
+    pub outcome: Result<NewResult, FailureRecord>,
+    pub artifacts: Vec<NewArtifact>,
+}
+
+/// Run one scenario to the end (blocking: call from a blocking thread), then render its
+/// artifacts as `settings` says.
 pub fn execute(
     scenario: &Scenario,
     threads: usize,
     progress: Arc<ProgressCell>,
     cancel: &AtomicBool,
-) -> Result<NewResult, FailureRecord> {
-    let mut observer = ProgressObserver(progress);
+    settings: &ArtifactSettings,
+) -> Executed {
+    let collector = (settings.max_bytes > 0).then(|| Collector::new(scenario));
+    let mut observer = RunObserver { progress, collector };
     let options = RunOptions { threads: Some(threads) };
     match accrete_runner::run(scenario, &options, &mut observer, cancel) {
-        Ok(result) => to_record(&result),
-        Err(failure) => Err(failure_record(&failure)),
+        Ok(result) => {
+            let artifacts = observer
+                .collector
+                .as_ref()
+                .map(|c| artifacts::render(scenario, c, &result.scenario_hash, settings))
+                .unwrap_or_default();
+            Executed { outcome: to_record(&result), artifacts }
+        }
+        Err(failure) => Executed { outcome: Err(failure_record(&failure)), artifacts: Vec::new() },
     }
 }
 

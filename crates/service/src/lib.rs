@@ -3,12 +3,13 @@
 //! several machines), and workers run every point through the SPH kernel via
 //! `accrete-runner`, reporting results and outcome maps.
 //!
-//! Layout: [`config`] (every setting), [`storage`] (all SQL, behind the [`storage::Store`]
+//! Layout: [`config`] (every setting), [`artifacts`] (figures and snapshot kept per run), [`storage`] (all SQL, behind the [`storage::Store`]
 //! trait), [`queue`] (claim, heartbeat, rescue, retry), [`worker`], [`engine`] (the only
 //! caller of the runner), [`spec`] (sweep requests), `api` (one module per resource) and
 //! [`server`] (start-up and shutdown).
 
 mod api;
+pub mod artifacts;
 pub mod config;
 pub mod engine;
 pub mod error;

@@ -10,6 +10,7 @@ use tokio::sync::{watch, Notify};
 use tokio::task::JoinSet;
 
 use crate::api::{self, AppState};
+use crate::artifacts::ArtifactSettings;
 use crate::config::Config;
 use crate::metrics::WorkerStats;
 use crate::queue::{self, Rescuer, RetryPolicy};
@@ -61,6 +62,7 @@ impl Service {
         let wake = Arc::new(Notify::new());
         let stats = Arc::new(WorkerStats::default());
         let mut tasks = JoinSet::new();
+        let artifacts = Arc::new(ArtifactSettings { max_bytes: config.artifact_max_bytes, dir: config.artifact_dir.clone() });
 
         let ctx = WorkerContext {
             store: store.clone(),
@@ -73,6 +75,7 @@ impl Service {
             wake: wake.clone(),
             shutdown: shutdown_rx.clone(),
             stats: stats.clone(),
+            artifacts: artifacts.clone(),
         };
         stats.workers.store(config.workers, Ordering::Relaxed);
         for index in 0..config.workers {
@@ -91,6 +94,7 @@ impl Service {
             token: config.token.as_deref().map(Arc::from),
             wake,
             stats,
+            artifact_dir: config.artifact_dir.clone().map(Arc::from),
         };
         let app = api::router(state);
         let mut http_shutdown = shutdown_rx;

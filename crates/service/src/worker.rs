@@ -8,7 +8,8 @@ use std::time::Duration;
 use tokio::sync::{watch, Notify};
 use tracing::Instrument;
 
-use crate::engine::{self, ProgressCell};
+use crate::artifacts::ArtifactSettings;
+use crate::engine::{self, Executed, ProgressCell};
 use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
 use crate::storage::{now_millis, Claim, Completion, DynStore, FailureRecord, StoreResult};
 
@@ -26,6 +27,7 @@ pub struct WorkerContext {
     pub wake: Arc<Notify>,
     pub shutdown: watch::Receiver<bool>,
     pub stats: Arc<crate::metrics::WorkerStats>,
+    pub artifacts: Arc<ArtifactSettings>,
 }
 
 /// One worker: runs one simulation at a time until shutdown.
@@ -96,24 +98,33 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
     tracing::info!("started");
     let _busy = ctx.stats.busy();
     let threads = ctx.threads_per_run;
-    let (p, c) = (progress.clone(), control.clone());
-    let outcome = tokio::task::spawn_blocking(move || engine::execute(&scenario, threads, p, &c.cancel)).await;
+    let (p, c, settings) = (progress.clone(), control.clone(), ctx.artifacts.clone());
+    let executed =
+        tokio::task::spawn_blocking(move || engine::execute(&scenario, threads, p, &c.cancel, &settings)).await;
     let _ = finished_tx.send(true);
     let _ = heartbeat.await;
 
     let now = now_millis();
-    let outcome = outcome.unwrap_or_else(|join| {
-        Err(FailureRecord {
+    let Executed { outcome, artifacts } = executed.unwrap_or_else(|join| Executed {
+        outcome: Err(FailureRecord {
             kind: "panic".into(),
             message: format!("the run's thread died: {join}"),
             diagnostics_json: None,
-        })
+        }),
+        artifacts: Vec::new(),
     });
     match outcome {
         Ok(result) => {
             let seconds = result.wall_seconds;
             if ctx.store.complete(lease, now, Completion::Computed(result)).await? {
                 tracing::info!(seconds, "succeeded");
+                // After the result, not with it: a result never waits on (or is lost with)
+                // its figures. Only the attempt that wrote the result attaches them.
+                if !artifacts.is_empty() {
+                    let bytes: u64 = artifacts.iter().map(|a| a.size()).sum();
+                    let stored = ctx.store.put_artifacts(lease, &artifacts, now_millis()).await?;
+                    tracing::info!(stored, bytes, "artifacts kept");
+                }
             } else {
                 tracing::warn!("finished, but the lease was lost meanwhile: result discarded");
             }

@@ -28,6 +28,13 @@ async fn known_hashes_are_reused_and_idempotency_keys_dedupe() {
     queue_checks::known_hashes_are_reused_and_idempotency_keys_dedupe(&s).await;
 }
 
+#[tokio::test]
+async fn artifacts_are_kept_per_result() {
+    let db = ScratchDb::new();
+    let s = db.store().await;
+    queue_checks::artifacts_are_kept_per_result(&s).await;
+}
+
 /// Four stores (four connection pools) stand for four machines, four claimers each.
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn concurrent_claimers_never_share_a_run() {

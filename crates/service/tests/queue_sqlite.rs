@@ -33,6 +33,12 @@ async fn known_hashes_are_reused_and_idempotency_keys_dedupe() {
     queue_checks::known_hashes_are_reused_and_idempotency_keys_dedupe(&s).await;
 }
 
+#[tokio::test]
+async fn artifacts_are_kept_per_result() {
+    let (_dir, s) = store().await;
+    queue_checks::artifacts_are_kept_per_result(&s).await;
+}
+
 /// Several stores on one file stand for several processes on one machine.
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn concurrent_claimers_never_share_a_run() {

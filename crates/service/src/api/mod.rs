@@ -1,11 +1,14 @@
 //! The HTTP API: one module per resource, the router and the bearer-token check here.
 
+mod artifacts;
 mod docs;
 pub use docs::OPENAPI_JSON;
+mod figures;
 mod health;
 mod outcomes;
 mod runs;
 mod sweeps;
+mod ui;
 mod views;
 
 use std::sync::Arc;
@@ -32,6 +35,8 @@ pub struct AppState {
     /// Poked after a submission or retry so idle workers look at once.
     pub wake: Arc<Notify>,
     pub stats: Arc<WorkerStats>,
+    /// Where file artifacts are read from (`--artifact-dir`).
+    pub artifact_dir: Option<Arc<std::path::Path>>,
 }
 
 /// Every route of the service. `api/openapi.json` describes exactly these (a test checks).
@@ -41,16 +46,22 @@ pub fn router(state: AppState) -> Router {
         .route("/api/v1/sweeps/{id}", get(sweeps::get))
         .route("/api/v1/sweeps/{id}/runs", get(runs::list))
         .route("/api/v1/sweeps/{id}/outcomes", get(outcomes::get))
+        .route("/api/v1/sweeps/{id}/outcomes.svg", get(figures::svg))
+        .route("/api/v1/sweeps/{id}/outcomes.png", get(figures::png))
         .route("/api/v1/sweeps/{id}/cancel", post(sweeps::cancel))
         .route("/api/v1/sweeps/{id}/retry-failed", post(sweeps::retry_failed))
         .route("/api/v1/runs/{id}", get(runs::get))
         .route("/api/v1/runs/{id}/retry", post(runs::retry))
+        .route("/api/v1/runs/{id}/artifacts", get(artifacts::list))
+        .route("/api/v1/runs/{id}/artifacts/{name}", get(artifacts::get))
         .route("/api/v1/presets", get(sweeps::presets))
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/metrics", get(health::metrics))
         .route("/api/openapi.json", get(docs::openapi))
         .route("/docs", get(docs::page))
+        .route("/", get(ui::index))
+        .route("/ui/{asset}", get(ui::asset))
         .fallback(no_route)
         .method_not_allowed_fallback(wrong_method)
         .layer(middleware::from_fn_with_state(state.clone(), require_token))

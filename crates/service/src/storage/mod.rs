@@ -94,6 +94,14 @@ pub trait Store: Send + Sync + 'static {
     async fn leases_of(&self, worker_prefix: &str) -> StoreResult<Vec<LeaseInfo>>;
 
     async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
+
+    /// Keep the artifacts of the result this lease computed (a run that completed with a
+    /// result another run wrote first stores none). Returns how many were stored; names
+    /// already stored for the result are kept as they are.
+    async fn put_artifacts(&self, lease: Lease, artifacts: &[NewArtifact], now: Millis) -> StoreResult<u64>;
+    /// The artifacts of a result, by name.
+    async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>>;
+    async fn get_artifact(&self, result_id: i64, name: &str) -> StoreResult<Option<Artifact>>;
 }
 
 pub type DynStore = Arc<dyn Store>;

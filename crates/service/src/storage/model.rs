@@ -270,3 +270,52 @@ pub struct MetricsSnapshot {
     /// Particle-steps per second of every computed result.
     pub particle_steps_per_second: Vec<f64>,
 }
+
+/// A file rendered at the end of a computed run, stored with its result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NewArtifact {
+    /// File name, e.g. `final_density.png` (`[a-z0-9_.-]`, unique per result).
+    pub name: String,
+    pub content_type: String,
+    /// `Some("gzip")` when the stored bytes are compressed.
+    pub content_encoding: Option<String>,
+    pub body: ArtifactBody,
+}
+
+/// Where an artifact's bytes are kept.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArtifactBody {
+    /// In the database (the default).
+    Bytes(Vec<u8>),
+    /// A file under the artifact directory: its relative path and size in bytes.
+    File { path: String, size: u64 },
+}
+
+impl NewArtifact {
+    pub fn size(&self) -> u64 {
+        match &self.body {
+            ArtifactBody::Bytes(b) => b.len() as u64,
+            ArtifactBody::File { size, .. } => *size,
+        }
+    }
+}
+
+/// A stored artifact without its bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArtifactInfo {
+    pub name: String,
+    pub content_type: String,
+    pub content_encoding: Option<String>,
+    /// Stored bytes (the compressed size for gzip).
+    pub size: u64,
+    pub created_at: Millis,
+    /// Relative path under the artifact directory; `None` when the bytes are in the database.
+    pub path: Option<String>,
+}
+
+/// A stored artifact with its bytes, when they are in the database.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Artifact {
+    pub info: ArtifactInfo,
+    pub data: Option<Vec<u8>>,
+}

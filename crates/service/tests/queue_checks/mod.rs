@@ -6,6 +6,7 @@
 //! mechanics look at.
 #![allow(dead_code)]
 
+mod artifacts;
 pub mod pg;
 mod races;
 
@@ -14,6 +15,7 @@ use std::time::Duration;
 use accrete_service::queue::{self, RetryPolicy};
 use accrete_service::storage::*;
 
+pub use artifacts::*;
 pub use races::*;
 
 pub fn sweep(points: u32, hash_prefix: &str) -> NewSweep {

@@ -15,6 +15,7 @@
 //! migrated from `migrations/postgres/`; sqlx holds an advisory lock while migrating, so
 //! several processes may start at once.
 
+mod artifacts;
 mod queue;
 mod rows;
 mod sweeps;
@@ -166,5 +167,14 @@ impl Store for PgStore {
     }
     async fn metrics(&self) -> StoreResult<MetricsSnapshot> {
         self.metrics_impl().await
+    }
+    async fn put_artifacts(&self, lease: Lease, artifacts: &[NewArtifact], now: Millis) -> StoreResult<u64> {
+        self.put_artifacts_impl(lease, artifacts, now).await
+    }
+    async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>> {
+        self.list_artifacts_impl(result_id).await
+    }
+    async fn get_artifact(&self, result_id: i64, name: &str) -> StoreResult<Option<Artifact>> {
+        self.get_artifact_impl(result_id, name).await
     }
 }

@@ -5,6 +5,7 @@
 //! with `BEGIN IMMEDIATE` so a second process on the same file waits (busy timeout) rather
 //! than failing on a lock upgrade. Reads use a separate pool and never block on WAL.
 
+mod artifacts;
 mod queue;
 mod rows;
 mod sweeps;
@@ -137,5 +138,14 @@ impl Store for SqliteStore {
     }
     async fn metrics(&self) -> StoreResult<MetricsSnapshot> {
         self.metrics_impl().await
+    }
+    async fn put_artifacts(&self, lease: Lease, artifacts: &[NewArtifact], now: Millis) -> StoreResult<u64> {
+        self.put_artifacts_impl(lease, artifacts, now).await
+    }
+    async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>> {
+        self.list_artifacts_impl(result_id).await
+    }
+    async fn get_artifact(&self, result_id: i64, name: &str) -> StoreResult<Option<Artifact>> {
+        self.get_artifact_impl(result_id, name).await
     }
 }

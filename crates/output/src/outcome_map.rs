@@ -1,0 +1,364 @@
+//! The outcome map of a sweep as a figure: a grid over two sweep axes, one cell per grid
+//! point coloured by its outcome class, with failed, not yet computed and unsettled points
+//! marked, axis labels, a legend and a title. SVG (vector, for papers) or PNG.
+//!
+//! The class colours are the Okabe–Ito palette (Okabe & Ito 2008, "Color Universal
+//! Design"), which stays distinguishable under the common colour-vision deficiencies.
+//! [`PALETTE`] is the one table of them: the service hands it to the dashboard, so the
+//! browser and the figures agree.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::font::{ensure_registered, FAMILY};
+use crate::{OutputError, Result};
+
+/// How one outcome class is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ClassStyle {
+    /// The class string (or its stem, see [`class_style`]).
+    pub key: &'static str,
+    /// Legend text.
+    pub label: &'static str,
+    pub rgb: [u8; 3],
+}
+
+/// Class colours, in legend order. `unsettled`, `failed` and `pending` are states of a
+/// point rather than physics, and have their own entries so that every cell has a colour.
+pub const PALETTE: &[ClassStyle] = &[
+    ClassStyle { key: "sticking", label: "sticking", rgb: [0, 114, 178] },
+    ClassStyle { key: "at_rest", label: "at rest, no sticking", rgb: [0, 158, 115] },
+    ClassStyle { key: "bouncing", label: "bouncing", rgb: [230, 159, 0] },
+    ClassStyle { key: "mass_transfer", label: "mass transfer", rgb: [86, 180, 233] },
+    ClassStyle { key: "fragmentation", label: "fragmentation", rgb: [213, 94, 0] },
+    ClassStyle { key: "erosion", label: "erosion", rgb: [204, 121, 167] },
+    ClassStyle { key: "not_a_collision", label: "not a collision", rgb: [153, 153, 153] },
+    ClassStyle { key: "unsettled", label: "unsettled", rgb: [240, 228, 66] },
+    ClassStyle { key: "failed", label: "failed", rgb: [0, 0, 0] },
+    ClassStyle { key: "pending", label: "not computed (yet)", rgb: [235, 235, 235] },
+];
+
+/// Colours for class strings that are in no table entry (a classifier newer than this
+/// table): two of the Okabe–Ito colours (shared with rarer classes above), chosen by a
+/// byte sum so that a class keeps its colour across figures and in the browser
+/// (`crates/service/ui/app.js` does the same).
+pub const FALLBACK: [[u8; 3]; 2] = [[86, 180, 233], [204, 121, 167]];
+
+/// The style of a class string: its own entry, else the entry it starts with
+/// (`at_rest_without_sticking` → `at_rest`), else the one it ends with
+/// (`partial_sticking` → `sticking`); `None` for an unknown class.
+pub fn class_style(class: &str) -> Option<&'static ClassStyle> {
+    PALETTE
+        .iter()
+        .find(|s| s.key == class)
+        .or_else(|| PALETTE.iter().find(|s| class.starts_with(&format!("{}_", s.key))))
+        .or_else(|| PALETTE.iter().find(|s| class.ends_with(&format!("_{}", s.key))))
+}
+
+/// The colour of a class string, with the [`FALLBACK`] for unknown ones.
+pub fn class_colour(class: &str) -> [u8; 3] {
+    class_style(class).map_or_else(|| fallback_colour(class), |s| s.rgb)
+}
+
+fn fallback_colour(class: &str) -> [u8; 3] {
+    let sum: u32 = class.bytes().map(u32::from).sum();
+    FALLBACK[(sum % FALLBACK.len() as u32) as usize]
+}
+
+/// One axis of the map: its label (with units) and its values, in grid order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapAxis {
+    pub label: String,
+    pub values: Vec<f64>,
+}
+
+/// What is known about one grid point.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PointState {
+    /// A result: its class, and whether the bodies had settled by the end of the run.
+    Done { class: String, settled: bool },
+    Failed,
+    /// Pending, running or cancelled: no result.
+    Pending,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapCell {
+    pub ix: usize,
+    /// 0 for a one-axis map.
+    pub iy: usize,
+    pub state: PointState,
+}
+
+/// A whole figure.
+#[derive(Clone, Debug)]
+pub struct OutcomeMapFigure {
+    pub title: String,
+    /// Second line, e.g. the values of the axes held fixed.
+    pub subtitle: String,
+    pub x: MapAxis,
+    /// `None` for a map over one axis (a single row).
+    pub y: Option<MapAxis>,
+    pub cells: Vec<MapCell>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl OutcomeMapFigure {
+    fn check(&self) -> Result<()> {
+        if !(400..=4000).contains(&self.width) || !(300..=4000).contains(&self.height) {
+            return Err(OutputError::Invalid("figure must be 400 to 4000 × 300 to 4000 pixels".into()));
+        }
+        let ny = self.y.as_ref().map_or(1, |y| y.values.len());
+        if self.x.values.is_empty() || ny == 0 {
+            return Err(OutputError::Invalid("an outcome map needs at least one value per axis".into()));
+        }
+        if let Some(c) = self.cells.iter().find(|c| c.ix >= self.x.values.len() || c.iy >= ny) {
+            return Err(OutputError::Invalid(format!("cell ({}, {}) is outside the grid", c.ix, c.iy)));
+        }
+        Ok(())
+    }
+}
+
+/// The figure as an SVG document.
+pub fn render_outcome_map_svg(fig: &OutcomeMapFigure) -> Result<String> {
+    fig.check()?;
+    ensure_registered();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (fig.width, fig.height)).into_drawing_area();
+        draw(&root, fig).map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
+        root.present().map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
+    }
+    Ok(svg)
+}
+
+/// The figure as PNG bytes.
+pub fn render_outcome_map_png(fig: &OutcomeMapFigure) -> Result<Vec<u8>> {
+    fig.check()?;
+    ensure_registered();
+    let (w, h) = (fig.width, fig.height);
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw(&root, fig).map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
+        root.present().map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
+    }
+    let mut png = Vec::new();
+    use image::ImageEncoder as _;
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
+    Ok(png)
+}
+
+const TITLE_BAND: u32 = 86;
+const LEGEND_BAND: u32 = 250;
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+/// Tick label of an axis value: at most four significant digits, no trailing zeros, so
+/// that 0.30000000000000004 from a linear range reads 0.3.
+pub fn format_value(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.3e}");
+        let (m, e) = s.split_once('e').unwrap_or((s.as_str(), "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        return format!("{m}e{e}");
+    }
+    let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Legend entries for the cells present, in palette order, unknown classes after.
+fn legend(cells: &[MapCell]) -> (Vec<(String, [u8; 3])>, bool) {
+    let mut keys: Vec<(usize, String, [u8; 3])> = Vec::new();
+    let mut unsettled = false;
+    for c in cells {
+        let (rank, label, colour) = match &c.state {
+            PointState::Done { class, settled } => {
+                unsettled |= !settled;
+                match class_style(class) {
+                    Some(s) => (PALETTE.iter().position(|p| p == s).unwrap_or(0), s.label.to_string(), s.rgb),
+                    None => (PALETTE.len(), class.replace('_', " "), fallback_colour(class)),
+                }
+            }
+            PointState::Failed => (PALETTE.len() - 2, "failed".to_string(), PALETTE[PALETTE.len() - 2].rgb),
+            PointState::Pending => {
+                let p = PALETTE[PALETTE.len() - 1];
+                (PALETTE.len() - 1, p.label.to_string(), p.rgb)
+            }
+        };
+        if !keys.iter().any(|(_, l, _)| *l == label) {
+            keys.push((rank, label, colour));
+        }
+    }
+    keys.sort_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+    (keys.into_iter().map(|(_, l, c)| (l, c)).collect(), unsettled)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &OutcomeMapFigure,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let (top, body) = root.split_vertically(TITLE_BAND);
+    let (plot_area, legend_area) = body.split_horizontally(fig.width.saturating_sub(LEGEND_BAND));
+
+    let centre = |size: f64, text: &str| {
+        let w = (FAMILY, size).into_font().box_size(text).map(|(w, _)| w as i32).unwrap_or(0);
+        (fig.width as i32 - w) / 2
+    };
+    top.draw(&Text::new(fig.title.clone(), (centre(26.0, &fig.title), 16), (FAMILY, 26).into_font()))?;
+    top.draw(&Text::new(
+        fig.subtitle.clone(),
+        (centre(17.0, &fig.subtitle), 54),
+        (FAMILY, 17).into_font().color(&RGBColor(70, 70, 70)),
+    ))?;
+
+    let nx = fig.x.values.len() as i32;
+    let ny = fig.y.as_ref().map_or(1, |y| y.values.len()) as i32;
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin(18)
+        .margin_top(8)
+        .x_label_area_size(64)
+        .y_label_area_size(if fig.y.is_some() { 96 } else { 24 })
+        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())?;
+    let label = |axis: &MapAxis, v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
+            axis.values.get(*i as usize).map(|x| format_value(*x)).unwrap_or_default()
+        }
+        SegmentValue::Last => String::new(),
+    };
+    let y_axis = fig.y.clone().unwrap_or(MapAxis { label: String::new(), values: vec![f64::NAN] });
+    let x_fmt = |v: &SegmentValue<i32>| label(&fig.x, v);
+    let y_fmt = |v: &SegmentValue<i32>| if fig.y.is_some() { label(&y_axis, v) } else { String::new() };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(fig.x.label.as_str())
+        .y_desc(y_axis.label.as_str())
+        .axis_desc_style((FAMILY, 19).into_font())
+        .label_style((FAMILY, 16).into_font())
+        .x_labels(nx.min(16) as usize)
+        .y_labels(ny.min(16) as usize)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .draw()?;
+
+    let grey = RGBColor(250, 250, 250);
+    chart.draw_series(fig.cells.iter().map(|c| {
+        let colour = match &c.state {
+            PointState::Done { class, .. } => rgb(class_colour(class)),
+            PointState::Failed => rgb(PALETTE[PALETTE.len() - 2].rgb),
+            PointState::Pending => rgb(PALETTE[PALETTE.len() - 1].rgb),
+        };
+        let (x, y) = (c.ix as i32, c.iy as i32);
+        Rectangle::new([(SegmentValue::Exact(x), SegmentValue::Exact(y + 1)), (SegmentValue::Exact(x + 1), SegmentValue::Exact(y))], colour.filled())
+    }))?;
+    // White gaps between cells, so neighbours of one class still read as separate points.
+    chart.draw_series(fig.cells.iter().map(|c| {
+        let (x, y) = (c.ix as i32, c.iy as i32);
+        Rectangle::new(
+            [(SegmentValue::Exact(x), SegmentValue::Exact(y + 1)), (SegmentValue::Exact(x + 1), SegmentValue::Exact(y))],
+            grey.stroke_width(2),
+        )
+    }))?;
+    // Marks: × on failed points, a ring on unsettled ones.
+    let cell_px = {
+        let a = chart.backend_coord(&(SegmentValue::Exact(0), SegmentValue::Exact(0)));
+        let b = chart.backend_coord(&(SegmentValue::Exact(1), SegmentValue::Exact(1)));
+        (a.0 - b.0).abs().min((a.1 - b.1).abs())
+    };
+    let r = (cell_px / 6).clamp(3, 18);
+    for c in &fig.cells {
+        let at = (SegmentValue::CenterOf(c.ix as i32), SegmentValue::CenterOf(c.iy as i32));
+        match &c.state {
+            PointState::Failed => {
+                let s = WHITE.stroke_width(3);
+                chart.plotting_area().draw(
+                    &(EmptyElement::at(at.clone())
+                        + PathElement::new(vec![(-r, -r), (r, r)], s)
+                        + PathElement::new(vec![(-r, r), (r, -r)], s)),
+                )?;
+            }
+            PointState::Done { settled: false, .. } => {
+                chart.plotting_area().draw(
+                    &(EmptyElement::at(at.clone())
+                        + Circle::new((0, 0), r, WHITE.filled())
+                        + Circle::new((0, 0), r, BLACK.stroke_width(2))),
+                )?;
+            }
+            _ => {}
+        }
+    }
+
+    // Legend: a swatch and a label per class present.
+    let (entries, unsettled) = legend(&fig.cells);
+    let font = (FAMILY, 17).into_font();
+    legend_area.draw(&Text::new("outcome", (16, 12), (FAMILY, 19).into_font()))?;
+    let mut y = 46;
+    for (text, colour) in &entries {
+        legend_area.draw(&Rectangle::new([(16, y), (44, y + 20)], rgb(*colour).filled()))?;
+        legend_area.draw(&Rectangle::new([(16, y), (44, y + 20)], RGBColor(120, 120, 120).stroke_width(1)))?;
+        if text == "failed" {
+            let s = WHITE.stroke_width(2);
+            legend_area.draw(&PathElement::new(vec![(24, y + 4), (36, y + 16)], s))?;
+            legend_area.draw(&PathElement::new(vec![(24, y + 16), (36, y + 4)], s))?;
+        }
+        legend_area.draw(&Text::new(text.clone(), (54, y + 1), font.clone()))?;
+        y += 30;
+    }
+    if unsettled {
+        legend_area.draw(&Circle::new((30, y + 10), 7, WHITE.filled()))?;
+        legend_area.draw(&Circle::new((30, y + 10), 7, BLACK.stroke_width(2)))?;
+        legend_area.draw(&Text::new("not settled at the end", (54, y + 1), font.clone()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn class_strings_find_their_colours() {
+        assert_eq!(class_colour("sticking"), [0, 114, 178]);
+        assert_eq!(class_colour("at_rest_without_sticking"), class_colour("at_rest"));
+        assert_eq!(class_colour("partial_sticking"), class_colour("sticking"));
+        assert_eq!(class_colour("bouncing_with_mass_transfer"), class_colour("bouncing"));
+        let unknown = class_colour("something_new");
+        assert!(FALLBACK.contains(&unknown));
+        assert_eq!(unknown, class_colour("something_new"), "stable");
+    }
+
+    #[test]
+    fn palette_colours_are_distinct() {
+        for (i, a) in PALETTE.iter().enumerate() {
+            for b in &PALETTE[i + 1..] {
+                assert_ne!(a.rgb, b.rgb, "{} and {} share a colour", a.key, b.key);
+            }
+        }
+    }
+
+    #[test]
+    fn tick_values_read_cleanly() {
+        assert_eq!(format_value(0.30000000000000004), "0.3");
+        assert_eq!(format_value(20.0), "20");
+        assert_eq!(format_value(600.0), "600");
+        assert_eq!(format_value(0.0), "0");
+        assert_eq!(format_value(1.5e-5), "1.5e-5");
+        assert_eq!(format_value(123456.0), "1.235e5");
+    }
+}

@@ -1,0 +1,190 @@
+//! The dashboard in a real headless browser (Debian's `chromium` and `chromium-driver`)
+//! against a real `accrete serve` with a tiny, completed sweep: the sweep is listed with
+//! its progress; the outcome map has one cell per point in the class colours; a click opens
+//! the run with its density image loaded; the submit form shows the server's 422 next to the
+//! field; cancel is refused without the token and works with it. Screenshots go to
+//! `target/browser-test/`. Without chromium or chromedriver the test prints
+//! "skipped: ..." and passes (`.ci/run` installs both).
+
+mod browser_support;
+mod service_support;
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use browser_support::{find_program, Browser, Guard};
+use serde_json::{json, Value};
+use service_support::*;
+
+const TOKEN: &str = "browser-test-token";
+
+fn spawn_server(db: &std::path::Path) -> (Guard, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_accrete"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "1", "--threads-per-run", "2"])
+        .args(["--heartbeat-seconds", "0.2", "--poll-seconds", "0.2", "--node-id", "browser-node", "--token", TOKEN])
+        .arg("--database-url")
+        .arg(format!("sqlite://{}", db.display()))
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("the accrete binary starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("server prints its address");
+    let base = line.trim().rsplit(' ').next().expect("address on the line").to_string();
+    assert!(base.starts_with("http://127.0.0.1:"), "unexpected first line {line:?}");
+    (Guard(child), base)
+}
+
+async fn submit(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
+    let r = client.post(format!("{base}/api/v1/sweeps")).bearer_auth(TOKEN).json(body).send().await.unwrap();
+    assert_eq!(r.status().as_u16(), 201);
+    r.json::<Value>().await.unwrap()["id"].as_i64().unwrap()
+}
+
+fn hex(c: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn dashboard_in_headless_chromium() {
+    let (Some(chromium), Some(driver)) = (
+        find_program(&["chromium", "chromium-browser", "google-chrome"]),
+        find_program(&["chromedriver"]),
+    ) else {
+        println!("skipped: chromium and chromedriver are needed (apt-get install chromium chromium-driver)");
+        return;
+    };
+    let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("browser-test");
+    std::fs::create_dir_all(&out).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (_server, base) = spawn_server(&dir.path().join("dashboard.db"));
+    let client = reqwest::Client::new();
+
+    // A tiny sweep over two axes, run to the end before the browser looks.
+    let body = tiny_sweep("browser map", 0.01, json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]));
+    let id = submit(&client, &base, &body).await;
+    let sweep = wait_sweep(&client, &base, id, is_terminal).await;
+    assert_eq!(sweep["status"], "succeeded", "{sweep}");
+
+    let browser = match Browser::start(&driver, &chromium).await {
+        Ok(b) => b,
+        Err(e) => panic!("chromium and chromedriver are installed but no session starts: {e}"),
+    };
+
+    // Sweeps list: the sweep with its status and a full progress bar.
+    browser.goto(&format!("{base}/#/")).await;
+    let row = browser
+        .wait(
+            &format!(
+                "const r = document.querySelector('#sweeps-body tr[data-sweep=\"{id}\"]'); \
+                 return r && {{ text: r.textContent, progress: r.querySelector('[data-progress]').dataset.progress }};"
+            ),
+            "the sweep in the list",
+        )
+        .await;
+    assert!(row["text"].as_str().unwrap().contains("browser map"), "{row}");
+    assert!(row["text"].as_str().unwrap().contains("succeeded"), "{row}");
+    assert_eq!(row["progress"], "1", "{row}");
+    browser.screenshot(&out.join("sweeps.png")).await;
+
+    // The sweep page: one cell per point, each in its class colour from the shared palette.
+    browser.goto(&format!("{base}/#/sweeps/{id}")).await;
+    let cells = browser
+        .wait(
+            "const c = [...document.querySelectorAll('#map rect.cell')]; \
+             return c.length === 4 && c.map(r => ({ fill: r.getAttribute('fill'), class: r.dataset.class, run: r.dataset.run }));",
+            "four map cells",
+        )
+        .await;
+    let runs = runs(&client, &base, id).await;
+    for cell in cells.as_array().unwrap() {
+        let run = runs.iter().find(|r| r["id"].to_string() == cell["run"].as_str().unwrap()).expect("cell's run");
+        let class = run["result"]["class"].as_str().unwrap();
+        assert_eq!(cell["class"], class, "{cell}");
+        assert_eq!(cell["fill"], hex(accrete_output::outcome_map::class_colour(class)), "{cell}");
+    }
+    let legend = browser.eval("return document.querySelector('#legend').textContent;", json!([])).await;
+    assert!(legend.as_str().unwrap().contains("Legend"), "{legend}");
+    browser.screenshot(&out.join("outcome-map.png")).await;
+
+    // Hover shows the numbers; a click opens the run, whose density image loads.
+    browser.click("#map rect.cell").await;
+    let image = browser
+        .wait(
+            "const i = document.querySelector('img[data-artifact=\"final_density.png\"]'); \
+             return location.hash.startsWith('#/runs/') && i && i.complete && i.naturalWidth > 0 && \
+                    { w: i.naturalWidth, h: i.naturalHeight, hash: location.hash };",
+            "the run page with its final density image",
+        )
+        .await;
+    assert_eq!(image["w"], 1100, "{image}");
+    assert_eq!(image["h"], 860, "{image}");
+    let energy = browser
+        .wait(
+            "const i = document.querySelector('img[data-artifact=\"energy.png\"]'); \
+             return i && i.complete && i.naturalWidth;",
+            "the energy plot",
+        )
+        .await;
+    assert!(energy.as_u64().unwrap() > 0);
+    let page = browser.eval("return document.querySelector('main').textContent;", json!([])).await;
+    let page = page.as_str().unwrap();
+    for expected in ["result.json", "final.vtu", "Evidence", "Q = E_kin(end)/E_kin(start)"] {
+        assert!(page.contains(expected), "run page lacks {expected:?}");
+    }
+    browser.screenshot(&out.join("run.png")).await;
+
+    // Cancel: refused without the token, done with it (a longer sweep that is still queued).
+    let long = tiny_sweep("to cancel", 0.3, json!([{ "name": "v", "values": [10, 12, 14, 16, 18, 20] }]));
+    let long_id = submit(&client, &base, &long).await;
+    browser.goto(&format!("{base}/#/sweeps/{long_id}")).await;
+    browser.wait("return document.querySelector('#cancel-sweep');", "the cancel button").await;
+    browser.click("#cancel-sweep").await;
+    let refused = browser
+        .wait("const m = document.querySelector('#action-message .error'); return m && m.textContent;", "a refusal")
+        .await;
+    assert!(refused.as_str().unwrap().contains("token"), "{refused}");
+    let (_, still) = get(&client, &format!("{base}/api/v1/sweeps/{long_id}")).await;
+    assert!(still["cancelled_at"].is_null(), "cancel without the token changed nothing: {still}");
+    browser.screenshot(&out.join("cancel-refused.png")).await;
+
+    browser.type_into("#token", TOKEN).await;
+    browser.click("#token-form button[type=submit]").await;
+    let stored = browser.eval("return sessionStorage.getItem('accrete-token');", json!([])).await;
+    assert_eq!(stored, TOKEN);
+    browser.click("#cancel-sweep").await;
+    let done = browser
+        .wait("const m = document.querySelector('#action-message .ok'); return m && m.textContent;", "cancel confirmed")
+        .await;
+    assert!(done.as_str().unwrap().contains("Cancelled"), "{done}");
+    let cancelled = wait_sweep(&client, &base, long_id, |s| !s["cancelled_at"].is_null()).await;
+    assert!(["cancelled", "cancelling"].contains(&cancelled["status"].as_str().unwrap()), "{cancelled}");
+    browser.screenshot(&out.join("cancelled.png")).await;
+
+    // Submit form: a bad end time comes back as a 422 shown beside its field.
+    browser.goto(&format!("{base}/#/submit")).await;
+    browser.wait("return document.querySelector('#submit-form select[name=preset] option');", "the presets").await;
+    browser.type_into("#submit-form input[name=t_end]", "-1").await;
+    browser.click("#submit-sweep").await;
+    let error = browser
+        .wait(
+            "const f = document.querySelector('.field[data-field=\"base.t_end\"]'); \
+             return f && f.classList.contains('invalid') && f.querySelector('.field-error').textContent;",
+            "the field error",
+        )
+        .await;
+    assert!(error.as_str().unwrap().contains("base.t_end"), "{error}");
+    let general = browser.eval("return document.querySelector('#submit-message').textContent;", json!([])).await;
+    assert_eq!(general, "", "the error is at the field, not in the general box");
+    browser.screenshot(&out.join("submit-422.png")).await;
+
+    browser.close().await;
+    println!("dashboard screenshots in {}", out.display());
+}
+
+async fn get(client: &reqwest::Client, url: &str) -> (u16, Value) {
+    let r = client.get(url).send().await.unwrap();
+    (r.status().as_u16(), r.json().await.unwrap_or(Value::Null))
+}

@@ -1,0 +1,231 @@
+//! End to end: the artifacts a worker keeps for every computed run (listed, downloaded with
+//! their content types, the VTU gzip-negotiated), served for reused results from the run
+//! that computed them, kept in a directory when asked, capped by size; and the outcome-map
+//! figures (SVG and PNG, opened and checked for the class colours).
+
+mod service_support;
+
+use accrete_output::outcome_map::class_colour;
+use serde_json::{json, Value};
+use service_support::*;
+
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "a PNG file");
+    let be = |k: usize| u32::from_be_bytes(bytes[k..k + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+async fn bytes(server: &TestServer, path: &str, gzip: bool) -> (u16, reqwest::header::HeaderMap, Vec<u8>) {
+    let mut req = server.client.get(server.url(path));
+    if gzip {
+        req = req.header("accept-encoding", "gzip");
+    }
+    let r = req.send().await.unwrap();
+    let status = r.status().as_u16();
+    let headers = r.headers().clone();
+    (status, headers, r.bytes().await.unwrap().to_vec())
+}
+
+fn names(list: &Value) -> Vec<String> {
+    list["artifacts"].as_array().unwrap().iter().map(|a| a["name"].as_str().unwrap().to_string()).collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
+    let server = TestServer::start().await;
+    let body = tiny_sweep("artifacts", 0.01, json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]));
+    let (status, created) = server.post("/api/v1/sweeps", &body).await;
+    assert_eq!(status, 201, "{created}");
+    let id = created["id"].as_i64().unwrap();
+    let sweep = server.wait_sweep(id, is_terminal).await;
+    assert_eq!(sweep["status"], "succeeded", "{sweep}");
+    let all = runs(&server.client, &server.base, id).await;
+    let run = &all[0];
+    let run_id = run["id"].as_i64().unwrap();
+
+    let (status, list) = server.get(&format!("/api/v1/runs/{run_id}/artifacts")).await;
+    assert_eq!(status, 200, "{list}");
+    assert_eq!(list["computed_by"]["run_id"], run_id);
+    assert_eq!(
+        names(&list),
+        [
+            "result.json",
+            "final_density.png",
+            "energy.png",
+            "final_density_y.png",
+            "final_density_x.png",
+            "timeseries.csv",
+            "final.vtu"
+        ]
+    );
+
+    // Images are PNGs of the size `accrete run` draws, served inline.
+    let (status, headers, image) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
+    assert_eq!(status, 200);
+    assert_eq!(headers["content-type"], "image/png");
+    assert!(headers["content-disposition"].to_str().unwrap().starts_with("inline"));
+    assert_eq!(png_size(&image), (1100, 860));
+    let listed = list["artifacts"].as_array().unwrap().iter().find(|a| a["name"] == "final_density.png").unwrap();
+    assert_eq!(listed["size"].as_u64().unwrap(), image.len() as u64);
+    let (_, _, energy) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/energy.png"), false).await;
+    assert_eq!(png_size(&energy), (1000, 800));
+
+    // result.json is the stored result; the CSV has the time series' header.
+    let (status, headers, json_bytes) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/result.json"), false).await;
+    assert_eq!(status, 200);
+    assert_eq!(headers["content-type"], "application/json");
+    assert!(headers["content-disposition"].to_str().unwrap().contains(&format!("run-{run_id}-result.json")));
+    let result: Value = serde_json::from_slice(&json_bytes).unwrap();
+    assert_eq!(result["scenario_hash"], run["scenario_hash"]);
+    let (_, headers, csv) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/timeseries.csv"), false).await;
+    assert!(headers["content-type"].to_str().unwrap().starts_with("text/csv"));
+    assert!(String::from_utf8(csv).unwrap().starts_with("step,time,"));
+
+    // The VTU: gzip to clients that take it, plain XML otherwise, one point per particle.
+    let (_, headers, packed) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final.vtu"), true).await;
+    assert_eq!(headers["content-encoding"], "gzip");
+    assert_eq!(&packed[..2], b"\x1f\x8b");
+    let (status, headers, plain) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final.vtu"), false).await;
+    assert_eq!(status, 200);
+    assert!(headers.get("content-encoding").is_none());
+    assert_eq!(headers["content-type"], "application/xml");
+    let xml = String::from_utf8(plain).unwrap();
+    assert!(plain_len_ok(&xml, packed.len()));
+    let particles = result["diagnostics"]["particles"].as_u64().unwrap();
+    assert!(xml.contains(&format!("NumberOfPoints=\"{particles}\"")), "VTU has one point per particle");
+
+    // Unknown or unsafe names are not found.
+    for bad in ["nothing.png", "..", "Final.PNG", "%2e%2e%2fetc"] {
+        let (status, _, _) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/{bad}"), false).await;
+        assert_eq!(status, 404, "{bad}");
+    }
+    let (status, _) = server.get("/api/v1/runs/999999/artifacts").await;
+    assert_eq!(status, 404);
+
+    // A resubmission reuses every result and serves the computing run's files.
+    let (_, again) = server.post("/api/v1/sweeps", &body).await;
+    assert_eq!(again["reused"], 4);
+    let reruns = runs(&server.client, &server.base, again["id"].as_i64().unwrap()).await;
+    let twin = reruns.iter().find(|r| r["scenario_hash"] == run["scenario_hash"]).unwrap();
+    let twin_id = twin["id"].as_i64().unwrap();
+    let (_, twin_list) = server.get(&format!("/api/v1/runs/{twin_id}/artifacts")).await;
+    assert_eq!(twin_list["computed_by"]["run_id"], run_id);
+    assert_eq!(names(&twin_list), names(&list));
+    let (_, _, twin_image) = bytes(&server, &format!("/api/v1/runs/{twin_id}/artifacts/final_density.png"), false).await;
+    assert_eq!(twin_image, image);
+
+    // The outcome map as figures: SVG with labels, units and legend; PNG in the class colours.
+    let (status, headers, svg) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?x=v&y=b"), false).await;
+    assert_eq!(status, 200);
+    assert_eq!(headers["content-type"], "image/svg+xml");
+    let svg = String::from_utf8(svg).unwrap();
+    assert!(svg.starts_with("<svg"), "{}", &svg[..80.min(svg.len())]);
+    for text in ["impact speed v [m/s]", "impact parameter b [m]", "outcome", "artifacts (sweep", "4 of 4 points computed"] {
+        assert!(svg.contains(text), "the SVG lacks {text:?}");
+    }
+    let classes: Vec<String> = all.iter().map(|r| r["result"]["class"].as_str().unwrap().to_string()).collect();
+    let (status, headers, png) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.png"), false).await;
+    assert_eq!(status, 200);
+    assert_eq!(headers["content-type"], "image/png");
+    assert_eq!(png_size(&png), (1100, 760));
+    let decoded = image::load_from_memory(&png).unwrap().to_rgb8();
+    for class in &classes {
+        let c = class_colour(class);
+        let n = decoded.pixels().filter(|p| p.0 == c).count();
+        // Each cell is roughly 190 × 150 pixels; one cell of a class is far above this.
+        assert!(n > 5000, "class {class} colour {c:?} covers only {n} pixels");
+        let hex = format!("#{:02X}{:02X}{:02X}", c[0], c[1], c[2]);
+        assert!(svg.to_uppercase().contains(&hex), "SVG lacks the colour {hex} of {class}");
+    }
+    let (_, _, wide) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.png?x=b&y=v&width=800&height=600"), false).await;
+    assert_eq!(png_size(&wide), (800, 600));
+    let (status, _, one_axis) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?x=v&b=0.5"), false).await;
+    assert_eq!(status, 200);
+    assert!(String::from_utf8(one_axis).unwrap().contains("b = 0.5"), "the fixed axis is named in the subtitle");
+    for (query, field) in [("x=sigma0", "x"), ("width=10", "width"), ("x=v&b=0.3", "b"), ("format=csv", "format")] {
+        let (status, err) = server.get(&format!("/api/v1/sweeps/{id}/outcomes.svg?{query}")).await;
+        assert_eq!(status, 422, "{query}: {err}");
+        assert_eq!(err["field"], field, "{query}");
+    }
+    let (status, _) = server.get("/api/v1/sweeps/999999/outcomes.png").await;
+    assert_eq!(status, 404);
+
+    // The dashboard's palette is the figures' palette.
+    let palette = server.client.get(server.url("/ui/palette.js")).send().await.unwrap().text().await.unwrap();
+    for s in accrete_output::outcome_map::PALETTE {
+        let hex = format!("#{:02x}{:02x}{:02x}", s.rgb[0], s.rgb[1], s.rgb[2]);
+        assert!(palette.contains(&format!("key: {:?}, label: {:?}, colour: {hex:?}", s.key, s.label)), "{palette}");
+    }
+    server.service.shutdown().await;
+}
+
+fn plain_len_ok(xml: &str, packed: usize) -> bool {
+    xml.starts_with("<?xml") && xml.len() > packed
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn artifacts_in_a_directory_and_the_size_cap() {
+    let files = tempfile::tempdir().unwrap();
+    let dir = files.path().to_path_buf();
+    let server = TestServer::start_with(|c| c.artifact_dir = Some(dir.clone())).await;
+    let (_, created) = server.post("/api/v1/sweeps", &tiny_sweep("in a dir", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
+    let id = created["id"].as_i64().unwrap();
+    server.wait_sweep(id, is_terminal).await;
+    let run = &runs(&server.client, &server.base, id).await[0];
+    let run_id = run["id"].as_i64().unwrap();
+    let hash = run["scenario_hash"].as_str().unwrap();
+    let on_disk = dir.join(&hash[..2]).join(hash).join("final_density.png");
+    let file = std::fs::read(&on_disk).expect("the image is a file in the artifact directory");
+    let (status, _, served) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
+    assert_eq!(status, 200);
+    assert_eq!(served, file);
+    // A file that disappeared is reported as gone, not as a server error.
+    std::fs::remove_file(&on_disk).unwrap();
+    let (status, _, _) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
+    assert_eq!(status, 410);
+    server.service.shutdown().await;
+
+    // A cap of 0 keeps no files; result.json is always there.
+    let capped = TestServer::start_with(|c| c.artifact_max_bytes = 0).await;
+    let (_, created) = capped.post("/api/v1/sweeps", &tiny_sweep("capped", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
+    let id = created["id"].as_i64().unwrap();
+    capped.wait_sweep(id, is_terminal).await;
+    let run_id = runs(&capped.client, &capped.base, id).await[0]["id"].as_i64().unwrap();
+    let (_, list) = capped.get(&format!("/api/v1/runs/{run_id}/artifacts")).await;
+    assert_eq!(names(&list), ["result.json"]);
+    capped.service.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_without_a_result_has_no_artifacts_and_the_dashboard_is_served() {
+    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let (_, created) = server.post("/api/v1/sweeps", &tiny_sweep("waiting", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
+    let id = created["id"].as_i64().unwrap();
+    let run_id = runs(&server.client, &server.base, id).await[0]["id"].as_i64().unwrap();
+    let (status, list) = server.get(&format!("/api/v1/runs/{run_id}/artifacts")).await;
+    assert_eq!(status, 200);
+    assert_eq!(list, json!({ "run_id": run_id, "computed_by": null, "artifacts": [] }));
+    let (status, err) = server.get(&format!("/api/v1/runs/{run_id}/artifacts/final.vtu")).await;
+    assert_eq!(status, 404, "{err}");
+    // The pending point is drawn (grey) in the figure.
+    let (status, _, svg) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg"), false).await;
+    assert_eq!(status, 200);
+    assert!(String::from_utf8(svg).unwrap().contains("0 of 1 points computed"));
+
+    // The dashboard: a page and its scripts from the binary, nothing from elsewhere.
+    let page = server.client.get(server.url("/")).send().await.unwrap();
+    assert!(page.headers()["content-type"].to_str().unwrap().starts_with("text/html"));
+    let html = page.text().await.unwrap();
+    for asset in ["/ui/app.js", "/ui/style.css", "/ui/palette.js"] {
+        assert!(html.contains(asset));
+        let r = server.client.get(server.url(asset)).send().await.unwrap();
+        assert_eq!(r.status().as_u16(), 200, "{asset}");
+        // The SVG namespace is a name, not a download.
+        let text = r.text().await.unwrap().replace("http://www.w3.org/2000/svg", "");
+        assert!(!text.contains("http://") && !text.contains("https://"), "{asset} loads nothing from elsewhere");
+    }
+    assert!(!html.contains("http://") && !html.contains("https://"));
+    let (status, _) = server.get("/ui/missing.js").await;
+    assert_eq!(status, 404);
+    server.service.shutdown().await;
+}
