@@ -49,10 +49,9 @@ fn hex(c: [u8; 3]) -> String {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn dashboard_in_headless_chromium() {
-    let (Some(chromium), Some(driver)) = (
-        find_program(&["chromium", "chromium-browser", "google-chrome"]),
-        find_program(&["chromedriver"]),
-    ) else {
+    let (Some(chromium), Some(driver)) =
+        (find_program(&["chromium", "chromium-browser", "google-chrome"]), find_program(&["chromedriver"]))
+    else {
         println!("skipped: chromium and chromedriver are needed (apt-get install chromium chromium-driver)");
         return;
     };
@@ -63,7 +62,11 @@ async fn dashboard_in_headless_chromium() {
     let client = reqwest::Client::new();
 
     // A tiny sweep over two axes, run to the end before the browser looks.
-    let body = tiny_sweep("browser map", 0.01, json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]));
+    let body = tiny_sweep(
+        "browser map",
+        0.01,
+        json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]),
+    );
     let id = submit(&client, &base, &body).await;
     let sweep = wait_sweep(&client, &base, id, is_terminal).await;
     assert_eq!(sweep["status"], "succeeded", "{sweep}");
@@ -106,8 +109,43 @@ async fn dashboard_in_headless_chromium() {
         assert_eq!(cell["fill"], hex(accrete_output::outcome_map::class_colour(class)), "{cell}");
     }
     let legend = browser.eval("return document.querySelector('#legend').textContent;", json!([])).await;
-    assert!(legend.as_str().unwrap().contains("Legend"), "{legend}");
+    for cell in cells.as_array().unwrap() {
+        let class = cell["class"].as_str().unwrap();
+        let label = accrete_output::outcome_map::class_style(class).map_or(class, |s| s.label);
+        assert!(legend.as_str().unwrap().contains(label), "legend {legend} lacks {label}");
+    }
     browser.screenshot(&out.join("outcome-map.png")).await;
+
+    // Hovering a cell shows its numbers.
+    let tip = browser
+        .eval(
+            "const r = document.querySelector('#map rect.cell'); const b = r.getBoundingClientRect(); \
+             r.dispatchEvent(new MouseEvent('mousemove', { bubbles: true, clientX: b.x + 5, clientY: b.y + 5 })); \
+             const t = document.getElementById('tooltip'); return !t.hidden && t.textContent;",
+            json!([]),
+        )
+        .await;
+    let tip = tip.as_str().expect("a visible tooltip");
+    for part in ["impact speed v [m/s]: ", "Q: ", "M₁/M: ", "remnant density: "] {
+        assert!(tip.contains(part), "tooltip {tip:?} lacks {part:?}");
+    }
+    // Colouring by Q switches the cells to the continuous scale.
+    browser
+        .eval(
+            "const s = document.getElementById('map-colour'); s.value = 'q'; \
+             s.dispatchEvent(new Event('change', { bubbles: true }));",
+            json!([]),
+        )
+        .await;
+    browser
+        .wait(
+            "return [...document.querySelectorAll('#map rect.cell')].every(r => r.getAttribute('fill').startsWith('rgb(')) \
+             && document.querySelector('#legend').textContent.includes('log scale');",
+            "the map coloured by Q",
+        )
+        .await;
+    browser.goto(&format!("{base}/#/sweeps/{id}")).await;
+    browser.wait("return document.querySelectorAll('#map rect.cell').length === 4;", "the map again").await;
 
     // Hover shows the numbers; a click opens the run, whose density image loads.
     browser.click("#map rect.cell").await;
@@ -134,6 +172,7 @@ async fn dashboard_in_headless_chromium() {
     for expected in ["result.json", "final.vtu", "Evidence", "Q = E_kin(end)/E_kin(start)"] {
         assert!(page.contains(expected), "run page lacks {expected:?}");
     }
+    browser.eval("document.querySelector('.images').scrollIntoView();", json!([])).await;
     browser.screenshot(&out.join("run.png")).await;
 
     // Cancel: refused without the token, done with it (a longer sweep that is still queued).

@@ -33,7 +33,11 @@ fn names(list: &Value) -> Vec<String> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     let server = TestServer::start().await;
-    let body = tiny_sweep("artifacts", 0.01, json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]));
+    let body = tiny_sweep(
+        "artifacts",
+        0.01,
+        json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]),
+    );
     let (status, created) = server.post("/api/v1/sweeps", &body).await;
     assert_eq!(status, 201, "{created}");
     let id = created["id"].as_i64().unwrap();
@@ -60,7 +64,8 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     );
 
     // Images are PNGs of the size `accrete run` draws, served inline.
-    let (status, headers, image) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
+    let (status, headers, image) =
+        bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
     assert_eq!(status, 200);
     assert_eq!(headers["content-type"], "image/png");
     assert!(headers["content-disposition"].to_str().unwrap().starts_with("inline"));
@@ -71,7 +76,8 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     assert_eq!(png_size(&energy), (1000, 800));
 
     // result.json is the stored result; the CSV has the time series' header.
-    let (status, headers, json_bytes) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/result.json"), false).await;
+    let (status, headers, json_bytes) =
+        bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/result.json"), false).await;
     assert_eq!(status, 200);
     assert_eq!(headers["content-type"], "application/json");
     assert!(headers["content-disposition"].to_str().unwrap().contains(&format!("run-{run_id}-result.json")));
@@ -111,7 +117,8 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     let (_, twin_list) = server.get(&format!("/api/v1/runs/{twin_id}/artifacts")).await;
     assert_eq!(twin_list["computed_by"]["run_id"], run_id);
     assert_eq!(names(&twin_list), names(&list));
-    let (_, _, twin_image) = bytes(&server, &format!("/api/v1/runs/{twin_id}/artifacts/final_density.png"), false).await;
+    let (_, _, twin_image) =
+        bytes(&server, &format!("/api/v1/runs/{twin_id}/artifacts/final_density.png"), false).await;
     assert_eq!(twin_image, image);
 
     // The outcome map as figures: SVG with labels, units and legend; PNG in the class colours.
@@ -120,7 +127,9 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     assert_eq!(headers["content-type"], "image/svg+xml");
     let svg = String::from_utf8(svg).unwrap();
     assert!(svg.starts_with("<svg"), "{}", &svg[..80.min(svg.len())]);
-    for text in ["impact speed v [m/s]", "impact parameter b [m]", "outcome", "artifacts (sweep", "4 of 4 points computed"] {
+    for text in
+        ["impact speed v [m/s]", "impact parameter b [m]", "outcome", "artifacts (sweep", "4 of 4 points computed"]
+    {
         assert!(svg.contains(text), "the SVG lacks {text:?}");
     }
     let classes: Vec<String> = all.iter().map(|r| r["result"]["class"].as_str().unwrap().to_string()).collect();
@@ -137,7 +146,8 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
         let hex = format!("#{:02X}{:02X}{:02X}", c[0], c[1], c[2]);
         assert!(svg.to_uppercase().contains(&hex), "SVG lacks the colour {hex} of {class}");
     }
-    let (_, _, wide) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.png?x=b&y=v&width=800&height=600"), false).await;
+    let (_, _, wide) =
+        bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.png?x=b&y=v&width=800&height=600"), false).await;
     assert_eq!(png_size(&wide), (800, 600));
     let (status, _, one_axis) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?x=v&b=0.5"), false).await;
     assert_eq!(status, 200);
@@ -168,7 +178,8 @@ async fn artifacts_in_a_directory_and_the_size_cap() {
     let files = tempfile::tempdir().unwrap();
     let dir = files.path().to_path_buf();
     let server = TestServer::start_with(|c| c.artifact_dir = Some(dir.clone())).await;
-    let (_, created) = server.post("/api/v1/sweeps", &tiny_sweep("in a dir", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
+    let (_, created) =
+        server.post("/api/v1/sweeps", &tiny_sweep("in a dir", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
     let id = created["id"].as_i64().unwrap();
     server.wait_sweep(id, is_terminal).await;
     let run = &runs(&server.client, &server.base, id).await[0];
@@ -176,7 +187,8 @@ async fn artifacts_in_a_directory_and_the_size_cap() {
     let hash = run["scenario_hash"].as_str().unwrap();
     let on_disk = dir.join(&hash[..2]).join(hash).join("final_density.png");
     let file = std::fs::read(&on_disk).expect("the image is a file in the artifact directory");
-    let (status, _, served) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
+    let (status, _, served) =
+        bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final_density.png"), false).await;
     assert_eq!(status, 200);
     assert_eq!(served, file);
     // A file that disappeared is reported as gone, not as a server error.
@@ -187,7 +199,8 @@ async fn artifacts_in_a_directory_and_the_size_cap() {
 
     // A cap of 0 keeps no files; result.json is always there.
     let capped = TestServer::start_with(|c| c.artifact_max_bytes = 0).await;
-    let (_, created) = capped.post("/api/v1/sweeps", &tiny_sweep("capped", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
+    let (_, created) =
+        capped.post("/api/v1/sweeps", &tiny_sweep("capped", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
     let id = created["id"].as_i64().unwrap();
     capped.wait_sweep(id, is_terminal).await;
     let run_id = runs(&capped.client, &capped.base, id).await[0]["id"].as_i64().unwrap();
@@ -199,7 +212,8 @@ async fn artifacts_in_a_directory_and_the_size_cap() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_without_a_result_has_no_artifacts_and_the_dashboard_is_served() {
     let server = TestServer::start_with(|c| c.workers = 0).await;
-    let (_, created) = server.post("/api/v1/sweeps", &tiny_sweep("waiting", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
+    let (_, created) =
+        server.post("/api/v1/sweeps", &tiny_sweep("waiting", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
     let id = created["id"].as_i64().unwrap();
     let run_id = runs(&server.client, &server.base, id).await[0]["id"].as_i64().unwrap();
     let (status, list) = server.get(&format!("/api/v1/runs/{run_id}/artifacts")).await;

@@ -9,6 +9,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::font::{ensure_registered, FAMILY};
 use crate::{OutputError, Result};
@@ -76,7 +77,10 @@ pub struct MapAxis {
 #[derive(Clone, Debug, PartialEq)]
 pub enum PointState {
     /// A result: its class, and whether the bodies had settled by the end of the run.
-    Done { class: String, settled: bool },
+    Done {
+        class: String,
+        settled: bool,
+    },
     Failed,
     /// Pending, running or cancelled: no result.
     Pending,
@@ -227,75 +231,80 @@ fn draw<DB: DrawingBackend>(
         (FAMILY, 17).into_font().color(&RGBColor(70, 70, 70)),
     ))?;
 
-    let nx = fig.x.values.len() as i32;
-    let ny = fig.y.as_ref().map_or(1, |y| y.values.len()) as i32;
+    // Cells are unit squares in index space, [ix, ix + 1] × [iy, iy + 1]; the axis values
+    // are drawn as labels at the cell centres (the grid need not be evenly spaced).
+    let nx = fig.x.values.len();
+    let ny = fig.y.as_ref().map_or(1, |y| y.values.len());
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(18)
         .margin_top(8)
         .x_label_area_size(64)
         .y_label_area_size(if fig.y.is_some() { 96 } else { 24 })
-        .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())?;
-    let label = |axis: &MapAxis, v: &SegmentValue<i32>| match v {
-        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
-            axis.values.get(*i as usize).map(|x| format_value(*x)).unwrap_or_default()
-        }
-        SegmentValue::Last => String::new(),
-    };
-    let y_axis = fig.y.clone().unwrap_or(MapAxis { label: String::new(), values: vec![f64::NAN] });
-    let x_fmt = |v: &SegmentValue<i32>| label(&fig.x, v);
-    let y_fmt = |v: &SegmentValue<i32>| if fig.y.is_some() { label(&y_axis, v) } else { String::new() };
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)?;
+    let y_label = fig.y.as_ref().map_or("", |y| y.label.as_str());
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(fig.x.label.as_str())
-        .y_desc(y_axis.label.as_str())
+        .y_desc(y_label)
         .axis_desc_style((FAMILY, 19).into_font())
-        .label_style((FAMILY, 16).into_font())
-        .x_labels(nx.min(16) as usize)
-        .y_labels(ny.min(16) as usize)
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
+        .x_labels(1)
+        .y_labels(1)
+        .x_label_formatter(&|_| String::new())
+        .y_label_formatter(&|_| String::new())
         .draw()?;
+    let tick_font = (FAMILY, 16).into_font();
+    let every = |n: usize| n.div_ceil(16).max(1);
+    for (i, v) in fig.x.values.iter().enumerate().step_by(every(nx)) {
+        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
+        root.draw(&PathElement::new(vec![(px, py), (px, py + 5)], BLACK.stroke_width(1)))?;
+        let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Center, VPos::Top));
+        root.draw(&Text::new(format_value(*v), (px, py + 8), style))?;
+    }
+    if let Some(y) = &fig.y {
+        for (j, v) in y.values.iter().enumerate().step_by(every(ny)) {
+            let (px, py) = chart.backend_coord(&(0.0, j as f64 + 0.5));
+            root.draw(&PathElement::new(vec![(px - 5, py), (px, py)], BLACK.stroke_width(1)))?;
+            let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Right, VPos::Center));
+            root.draw(&Text::new(format_value(*v), (px - 8, py), style))?;
+        }
+    }
 
-    let grey = RGBColor(250, 250, 250);
+    let square = |c: &MapCell| {
+        let (x, y) = (c.ix as f64, c.iy as f64);
+        [(x, y + 1.0), (x + 1.0, y)]
+    };
     chart.draw_series(fig.cells.iter().map(|c| {
         let colour = match &c.state {
             PointState::Done { class, .. } => rgb(class_colour(class)),
             PointState::Failed => rgb(PALETTE[PALETTE.len() - 2].rgb),
             PointState::Pending => rgb(PALETTE[PALETTE.len() - 1].rgb),
         };
-        let (x, y) = (c.ix as i32, c.iy as i32);
-        Rectangle::new([(SegmentValue::Exact(x), SegmentValue::Exact(y + 1)), (SegmentValue::Exact(x + 1), SegmentValue::Exact(y))], colour.filled())
+        Rectangle::new(square(c), colour.filled())
     }))?;
     // White gaps between cells, so neighbours of one class still read as separate points.
-    chart.draw_series(fig.cells.iter().map(|c| {
-        let (x, y) = (c.ix as i32, c.iy as i32);
-        Rectangle::new(
-            [(SegmentValue::Exact(x), SegmentValue::Exact(y + 1)), (SegmentValue::Exact(x + 1), SegmentValue::Exact(y))],
-            grey.stroke_width(2),
-        )
-    }))?;
+    chart.draw_series(fig.cells.iter().map(|c| Rectangle::new(square(c), WHITE.stroke_width(2))))?;
     // Marks: × on failed points, a ring on unsettled ones.
     let cell_px = {
-        let a = chart.backend_coord(&(SegmentValue::Exact(0), SegmentValue::Exact(0)));
-        let b = chart.backend_coord(&(SegmentValue::Exact(1), SegmentValue::Exact(1)));
+        let a = chart.backend_coord(&(0.0, 0.0));
+        let b = chart.backend_coord(&(1.0, 1.0));
         (a.0 - b.0).abs().min((a.1 - b.1).abs())
     };
     let r = (cell_px / 6).clamp(3, 18);
     for c in &fig.cells {
-        let at = (SegmentValue::CenterOf(c.ix as i32), SegmentValue::CenterOf(c.iy as i32));
+        let at = (c.ix as f64 + 0.5, c.iy as f64 + 0.5);
         match &c.state {
             PointState::Failed => {
                 let s = WHITE.stroke_width(3);
                 chart.plotting_area().draw(
-                    &(EmptyElement::at(at.clone())
+                    &(EmptyElement::at(at)
                         + PathElement::new(vec![(-r, -r), (r, r)], s)
                         + PathElement::new(vec![(-r, r), (r, -r)], s)),
                 )?;
             }
             PointState::Done { settled: false, .. } => {
                 chart.plotting_area().draw(
-                    &(EmptyElement::at(at.clone())
+                    &(EmptyElement::at(at)
                         + Circle::new((0, 0), r, WHITE.filled())
                         + Circle::new((0, 0), r, BLACK.stroke_width(2))),
                 )?;
@@ -350,6 +359,75 @@ mod tests {
                 assert_ne!(a.rgb, b.rgb, "{} and {} share a colour", a.key, b.key);
             }
         }
+    }
+
+    fn figure(cells: Vec<MapCell>, nx: usize, ny: Option<usize>) -> OutcomeMapFigure {
+        let axis = |n: usize, label: &str| MapAxis { label: label.into(), values: (0..n).map(|k| k as f64 * 10.0).collect() };
+        OutcomeMapFigure {
+            title: "test map".into(),
+            subtitle: "sub".into(),
+            x: axis(nx, "v [m/s]"),
+            y: ny.map(|n| axis(n, "b [m]")),
+            cells,
+            width: 1100,
+            height: 760,
+        }
+    }
+
+    fn done(ix: usize, iy: usize, class: &str, settled: bool) -> MapCell {
+        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled } }
+    }
+
+    /// Columns of pixels of exactly `c` inside the plot (left of the legend band).
+    fn columns_of(img: &image::RgbImage, c: [u8; 3]) -> Vec<u32> {
+        let plot_right = img.width() - LEGEND_BAND;
+        (0..plot_right).filter(|&x| (0..img.height()).any(|y| img.get_pixel(x, y).0 == c)).collect()
+    }
+
+    /// Opened as an image: two cells side by side fill the plot's width in equal halves, in
+    /// their class colours, with no empty column of the grid left over.
+    #[test]
+    fn png_cells_tile_the_plot() {
+        let fig = figure(vec![done(0, 0, "sticking", true), done(1, 0, "fragmentation", false)], 2, None);
+        let png = render_outcome_map_png(&fig).unwrap();
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (1100, 760));
+        let a = columns_of(&img, class_colour("sticking"));
+        let b = columns_of(&img, class_colour("fragmentation"));
+        let (a0, a1, b0, b1) = (a[0], *a.last().unwrap(), b[0], *b.last().unwrap());
+        assert!(a1 < b0 && b0 - a1 <= 4, "cells are adjacent: {a0}..{a1} then {b0}..{b1}");
+        let (wa, wb) = (a1 - a0, b1 - b0);
+        assert!(wa.abs_diff(wb) <= 3, "equal widths {wa} and {wb}");
+        // The plot spans 1100 − 250 (legend) − 24 (no y labels) − 2 × 18 (margins) pixels.
+        assert!(wa + wb > 760, "the two cells fill the plot: {wa} + {wb}");
+        // The centre of the unsettled cell is its white ring's inside; the settled one's is its colour.
+        let centre = |x0: u32, x1: u32, c: [u8; 3]| {
+            let x = (x0 + x1) / 2;
+            let rows: Vec<u32> = (0..img.height()).filter(|&y| img.get_pixel(x0 + 2, y).0 == c).collect();
+            img.get_pixel(x, (rows[0] + rows[rows.len() - 1]) / 2).0
+        };
+        assert_eq!(centre(a0, a1, class_colour("sticking")), class_colour("sticking"));
+        assert_eq!(centre(b0, b1, class_colour("fragmentation")), [255, 255, 255], "the unsettled cell is ringed");
+    }
+
+    #[test]
+    fn svg_has_labels_legend_and_colours() {
+        let cells = vec![
+            done(0, 0, "sticking", true),
+            done(1, 0, "bouncing", true),
+            MapCell { ix: 0, iy: 1, state: PointState::Failed },
+            MapCell { ix: 1, iy: 1, state: PointState::Pending },
+        ];
+        let svg = render_outcome_map_svg(&figure(cells, 2, Some(2))).unwrap();
+        for text in ["test map", "v [m/s]", "b [m]", "sticking", "bouncing", "failed", "not computed (yet)"] {
+            assert!(svg.contains(text), "SVG lacks {text:?}");
+        }
+        for key in ["sticking", "bouncing"] {
+            let c = class_colour(key);
+            assert!(svg.to_uppercase().contains(&format!("#{:02X}{:02X}{:02X}", c[0], c[1], c[2])), "{key}");
+        }
+        let outside = figure(vec![done(2, 0, "sticking", true)], 2, None);
+        assert!(render_outcome_map_svg(&outside).is_err(), "a cell outside the grid is refused");
     }
 
     #[test]

@@ -190,7 +190,8 @@ fn draw_files(scenario: &Scenario, c: &Collector, scratch: &Path) -> Vec<File> {
             Some(tc) => format!("t − t_contact = {:.3} s", state.time - tc),
             None => format!("t = {:.3} s (no contact)", state.time),
         };
-        for (view, file) in [(View::Z, "final_density.png"), (View::Y, "final_density_y.png"), (View::X, "final_density_x.png")]
+        for (view, file) in
+            [(View::Z, "final_density.png"), (View::Y, "final_density_y.png"), (View::X, "final_density_x.png")]
         {
             let opts = ImageOptions {
                 title: format!("{name}: density"),

@@ -62,7 +62,8 @@ impl Service {
         let wake = Arc::new(Notify::new());
         let stats = Arc::new(WorkerStats::default());
         let mut tasks = JoinSet::new();
-        let artifacts = Arc::new(ArtifactSettings { max_bytes: config.artifact_max_bytes, dir: config.artifact_dir.clone() });
+        let artifacts =
+            Arc::new(ArtifactSettings { max_bytes: config.artifact_max_bytes, dir: config.artifact_dir.clone() });
 
         let ctx = WorkerContext {
             store: store.clone(),

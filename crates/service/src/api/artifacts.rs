@@ -39,9 +39,8 @@ pub async fn list(State(state): State<AppState>, Path(id): Path<String>) -> ApiR
     };
     let mut listed = vec![entry(run.id, RESULT_JSON, JSON, result.result_json.len() as u64, None)];
     let stored: Vec<ArtifactInfo> = state.store.list_artifacts(result.id).await?;
-    listed.extend(
-        stored.iter().map(|a| entry(run.id, &a.name, &a.content_type, a.size, a.content_encoding.as_deref())),
-    );
+    listed
+        .extend(stored.iter().map(|a| entry(run.id, &a.name, &a.content_type, a.size, a.content_encoding.as_deref())));
     Ok(Json(json!({
         "run_id": run.id,
         "computed_by": { "run_id": result.run_id, "attempt": result.attempt },
@@ -66,7 +65,8 @@ pub async fn get(
             .unwrap_or(HeaderValue::from_static("attachment"))
     };
     if name == RESULT_JSON {
-        let headers = [(header::CONTENT_TYPE, HeaderValue::from_static(JSON)), (header::CONTENT_DISPOSITION, disposition(false))];
+        let headers =
+            [(header::CONTENT_TYPE, HeaderValue::from_static(JSON)), (header::CONTENT_DISPOSITION, disposition(false))];
         return Ok((headers, result.result_json).into_response());
     }
     let artifact = state.store.get_artifact(result.id, &name).await?.ok_or_else(missing)?;
@@ -80,14 +80,20 @@ pub async fn get(
                 .map_err(|e| internal(format!("reading the artifact failed: {e}")))?
                 .map_err(|e| {
                     tracing::error!("artifact {name} of result {}: {e}", result.id);
-                    ApiError::new(StatusCode::GONE, "artifact_missing", format!("the file of artifact {name:?} is gone"))
+                    ApiError::new(
+                        StatusCode::GONE,
+                        "artifact_missing",
+                        format!("the file of artifact {name:?} is gone"),
+                    )
                 })?
         }
         (None, _, _) => {
             return Err(ApiError::new(
                 StatusCode::GONE,
                 "artifact_missing",
-                format!("artifact {name:?} is kept in an artifact directory this server was not given (--artifact-dir)"),
+                format!(
+                    "artifact {name:?} is kept in an artifact directory this server was not given (--artifact-dir)"
+                ),
             ))
         }
     };

@@ -113,7 +113,8 @@ async fn outcome_map_json(state: AppState, raw_id: String, q: HashMap<String, St
     let bytes = axum::body::to_bytes(response.into_body(), usize::MAX)
         .await
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
-    serde_json::from_slice(&bytes).map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))
+    serde_json::from_slice(&bytes)
+        .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))
 }
 
 fn map_axis(axis: &Value) -> Option<MapAxis> {
@@ -123,7 +124,8 @@ fn map_axis(axis: &Value) -> Option<MapAxis> {
 }
 
 fn build(map: &Value, sweep_name: &str, id: i64, width: u32, height: u32) -> ApiResult<OutcomeMapFigure> {
-    let corrupt = |what: &str| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("outcome map: {what}"));
+    let corrupt =
+        |what: &str| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("outcome map: {what}"));
     let x = map_axis(&map["x"]).ok_or_else(|| corrupt("no x axis"))?;
     let y = map_axis(&map["y"]);
     let mut cells = Vec::new();
