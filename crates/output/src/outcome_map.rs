@@ -248,8 +248,8 @@ fn draw<DB: DrawingBackend>(
         .x_desc(fig.x.label.as_str())
         .y_desc(y_label)
         .axis_desc_style((FAMILY, 19).into_font())
-        .x_labels(1)
-        .y_labels(1)
+        .x_labels(0)
+        .y_labels(0)
         .x_label_formatter(&|_| String::new())
         .y_label_formatter(&|_| String::new())
         .draw()?;
@@ -257,16 +257,16 @@ fn draw<DB: DrawingBackend>(
     let every = |n: usize| n.div_ceil(16).max(1);
     for (i, v) in fig.x.values.iter().enumerate().step_by(every(nx)) {
         let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
-        root.draw(&PathElement::new(vec![(px, py), (px, py + 5)], BLACK.stroke_width(1)))?;
+        root.draw(&PathElement::new(vec![(px, py), (px, py + 4)], BLACK.stroke_width(1)))?;
         let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Center, VPos::Top));
-        root.draw(&Text::new(format_value(*v), (px, py + 8), style))?;
+        root.draw(&Text::new(format_value(*v), (px, py + 12), style))?;
     }
     if let Some(y) = &fig.y {
         for (j, v) in y.values.iter().enumerate().step_by(every(ny)) {
             let (px, py) = chart.backend_coord(&(0.0, j as f64 + 0.5));
-            root.draw(&PathElement::new(vec![(px - 5, py), (px, py)], BLACK.stroke_width(1)))?;
+            root.draw(&PathElement::new(vec![(px - 4, py), (px, py)], BLACK.stroke_width(1)))?;
             let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Right, VPos::Center));
-            root.draw(&Text::new(format_value(*v), (px - 8, py), style))?;
+            root.draw(&Text::new(format_value(*v), (px - 10, py), style))?;
         }
     }
 
