@@ -52,7 +52,13 @@ async fn dashboard_in_headless_chromium() {
     let (Some(chromium), Some(driver)) =
         (find_program(&["chromium", "chromium-browser", "google-chrome"]), find_program(&["chromedriver"]))
     else {
-        println!("skipped: chromium and chromedriver are needed (apt-get install chromium chromium-driver)");
+        // Straight to the stderr stream, past the test harness's capture, so that a plain
+        // `cargo test` shows it.
+        let _ = std::io::Write::write_all(
+            &mut std::io::stderr(),
+            b"dashboard_in_headless_chromium: skipped: chromium and chromedriver are needed \
+              (apt-get install chromium chromium-driver)\n",
+        );
         return;
     };
     let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target").join("browser-test");

@@ -362,7 +362,8 @@ mod tests {
     }
 
     fn figure(cells: Vec<MapCell>, nx: usize, ny: Option<usize>) -> OutcomeMapFigure {
-        let axis = |n: usize, label: &str| MapAxis { label: label.into(), values: (0..n).map(|k| k as f64 * 10.0).collect() };
+        let axis =
+            |n: usize, label: &str| MapAxis { label: label.into(), values: (0..n).map(|k| k as f64 * 10.0).collect() };
         OutcomeMapFigure {
             title: "test map".into(),
             subtitle: "sub".into(),

@@ -271,7 +271,11 @@ function sweepPage(main, id, p) {
         el("a", { href: "/api/v1/sweeps/" + id + "/outcomes.png?" + q }, "PNG"), " · ",
         el("a", { href: "/api/v1/sweeps/" + id + "/outcomes?format=csv&" + q }, "CSV"));
     }
-    if (runs.status === 200) runsBody.replaceChildren(...runs.body.runs.map(r => runRow(r, refresh, actionsMsg)));
+    if (runs.status === 200) {
+      const rows = runs.body.runs.map(r => runRow(r, refresh, actionsMsg));
+      if (runs.body.next_after) rows.push(el("tr", {}, el("td", { colspan: 9, class: "muted" }, "The first 1000 runs are listed; every point is in the outcome map and its CSV.")));
+      runsBody.replaceChildren(...rows);
+    }
   };
   poll(p, refresh);
 }
@@ -456,7 +460,7 @@ function runView(run, artifacts) {
     out.push(el("h2", {}, "Result"), el("div", { class: "card", id: "result-summary" }, dl([
       ["class", el("strong", { style: "color:" + classColour(res.class) }, res.class)],
       outcome.sub_label ? ["sub-label", outcome.sub_label] : null,
-      outcome.settled !== undefined ? ["settled", String(outcome.settled)] : null,
+      (res.settled ?? outcome.settled) !== undefined ? ["settled", String(res.settled ?? outcome.settled)] : null,
       ["Q = E_kin(end)/E_kin(start)", fmt(res.q)],
       ["fragments (resolved)", fmt(res.fragment_count)],
       ["M₁/M", fmt(res.largest_remnant_mass_fraction)],
