@@ -1,4 +1,4 @@
--- Run artifacts (PostgreSQL): the same table as migrations/sqlite/0002. The files a worker
+-- Run artifacts (PostgreSQL): the same table as migrations/sqlite/0003. The files a worker
 -- renders at the end of a computed run, kept per result so that a reused result serves the
 -- files of the run that computed it and every node can serve them; `data` holds the bytes
 -- (default, size-capped), or `path` names a file under --artifact-dir.
