@@ -220,26 +220,37 @@ fn draw<DB: DrawingBackend>(
     let (top, body) = root.split_vertically(TITLE_BAND);
     let (plot_area, legend_area) = body.split_horizontally(fig.width.saturating_sub(LEGEND_BAND));
 
-    let centre = |size: f64, text: &str| {
-        let w = (FAMILY, size).into_font().box_size(text).map(|(w, _)| w as i32).unwrap_or(0);
-        (fig.width as i32 - w) / 2
-    };
-    top.draw(&Text::new(fig.title.clone(), (centre(26.0, &fig.title), 16), (FAMILY, 26).into_font()))?;
+    // Centred by anchor (not by measured width), so SVG viewers with another sans-serif
+    // font still centre the lines.
+    let centred = |font: FontDesc<'static>| TextStyle::from(font).pos(Pos::new(HPos::Center, VPos::Top));
+    let mid = fig.width as i32 / 2;
+    top.draw(&Text::new(fig.title.clone(), (mid, 16), centred((FAMILY, 26).into_font())))?;
     top.draw(&Text::new(
         fig.subtitle.clone(),
-        (centre(17.0, &fig.subtitle), 54),
-        (FAMILY, 17).into_font().color(&RGBColor(70, 70, 70)),
+        (mid, 54),
+        centred((FAMILY, 17).into_font()).color(&RGBColor(70, 70, 70)),
     ))?;
 
     // Cells are unit squares in index space, [ix, ix + 1] × [iy, iy + 1]; the axis values
     // are drawn as labels at the cell centres (the grid need not be evenly spaced).
     let nx = fig.x.values.len();
     let ny = fig.y.as_ref().map_or(1, |y| y.values.len());
+    let y_area = if fig.y.is_some() { 96 } else { 24 };
+    // A single row is drawn with square cells (at most), not stretched to the full height.
+    let (pw, ph) = plot_area.dim_in_pixel();
+    let spare = match fig.y {
+        Some(_) => 0,
+        None => {
+            let cell = pw.saturating_sub(y_area + 36) / nx as u32;
+            ph.saturating_sub(64 + 8 + 18 + cell)
+        }
+    };
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(18)
         .margin_top(8)
+        .margin_bottom(18 + spare)
         .x_label_area_size(64)
-        .y_label_area_size(if fig.y.is_some() { 96 } else { 24 })
+        .y_label_area_size(y_area)
         .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)?;
     let y_label = fig.y.as_ref().map_or("", |y| y.label.as_str());
     chart
