@@ -67,15 +67,21 @@ async fn dashboard_in_headless_chromium() {
     let (_server, base) = spawn_server(&dir.path().join("dashboard.db"));
     let client = reqwest::Client::new();
 
-    // A tiny sweep over two axes, run to the end before the browser looks.
+    // A tiny sweep over two axes, run to the end before the browser looks. A third axis
+    // makes half the points fail at once: a time-step floor above the natural step.
     let body = tiny_sweep(
         "browser map",
         0.01,
-        json!([{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0, 0.5] }]),
+        json!([
+            { "name": "v", "values": [10, 20] },
+            { "name": "b", "values": [0, 0.5] },
+            { "name": "numerics.dt_floor", "values": [1e-9, 0.005] },
+        ]),
     );
     let id = submit(&client, &base, &body).await;
     let sweep = wait_sweep(&client, &base, id, is_terminal).await;
-    assert_eq!(sweep["status"], "succeeded", "{sweep}");
+    assert_eq!(sweep["counts"]["succeeded"], 4, "{sweep}");
+    assert_eq!(sweep["counts"]["failed"], 4, "{sweep}");
 
     let browser = match Browser::start(&driver, &chromium).await {
         Ok(b) => b,
@@ -94,7 +100,7 @@ async fn dashboard_in_headless_chromium() {
         )
         .await;
     assert!(row["text"].as_str().unwrap().contains("browser map"), "{row}");
-    assert!(row["text"].as_str().unwrap().contains("succeeded"), "{row}");
+    assert!(row["text"].as_str().unwrap().contains("failed 4"), "{row}");
     assert_eq!(row["progress"], "1", "{row}");
     browser.screenshot(&out.join("sweeps.png")).await;
 
@@ -150,8 +156,51 @@ async fn dashboard_in_headless_chromium() {
             "the map coloured by Q",
         )
         .await;
-    browser.goto(&format!("{base}/#/sweeps/{id}")).await;
-    browser.wait("return document.querySelectorAll('#map rect.cell').length === 4;", "the map again").await;
+    // (Navigating to the same address keeps the page: the selectors are set back instead.)
+    browser
+        .eval(
+            "const s = document.getElementById('map-colour'); s.value = 'class'; \
+             s.dispatchEvent(new Event('change', { bubbles: true }));",
+            json!([]),
+        )
+        .await;
+
+    // The third axis, fixed by its selector at the failing value: every cell is marked failed.
+    browser
+        .eval(
+            "const s = document.getElementById('fix-numerics.dt_floor'); s.value = '0.005'; \
+             s.dispatchEvent(new Event('change', { bubbles: true }));",
+            json!([]),
+        )
+        .await;
+    let failed = browser
+        .wait(
+            "const c = [...document.querySelectorAll('#map rect.cell')]; \
+             return c.length === 4 && c.every(r => r.dataset.state === 'failed') && \
+                    { fills: c.map(r => r.getAttribute('fill')), crosses: document.querySelectorAll('#map path').length, \
+                      legend: document.querySelector('#legend').textContent };",
+            "the failed slice",
+        )
+        .await;
+    let black = hex(accrete_output::outcome_map::class_colour("failed"));
+    assert!(failed["fills"].as_array().unwrap().iter().all(|f| *f == json!(black)), "{failed}");
+    assert_eq!(failed["crosses"], 4, "{failed}");
+    assert!(failed["legend"].as_str().unwrap().contains("failed"), "{failed}");
+    browser.screenshot(&out.join("outcome-map-failed.png")).await;
+    browser
+        .eval(
+            "const s = document.getElementById('fix-numerics.dt_floor'); s.value = '1e-9'; \
+             s.dispatchEvent(new Event('change', { bubbles: true }));",
+            json!([]),
+        )
+        .await;
+    browser
+        .wait(
+            "const c = [...document.querySelectorAll('#map rect.cell')]; \
+             return c.length === 4 && c.every(r => r.dataset.state === 'succeeded' && r.getAttribute('fill').startsWith('#'));",
+            "the computed slice again",
+        )
+        .await;
 
     // Hover shows the numbers; a click opens the run, whose density image loads.
     browser.click("#map rect.cell").await;
@@ -207,6 +256,15 @@ async fn dashboard_in_headless_chromium() {
     let cancelled = wait_sweep(&client, &base, long_id, |s| !s["cancelled_at"].is_null()).await;
     assert!(["cancelled", "cancelling"].contains(&cancelled["status"].as_str().unwrap()), "{cancelled}");
     browser.screenshot(&out.join("cancelled.png")).await;
+
+    // Retry failed runs, with the token now in the session.
+    browser.goto(&format!("{base}/#/sweeps/{id}")).await;
+    browser.wait("return document.querySelector('#retry-failed');", "the retry button").await;
+    browser.click("#retry-failed").await;
+    let retried = browser
+        .wait("const m = document.querySelector('#action-message .ok'); return m && m.textContent;", "retry confirmed")
+        .await;
+    assert!(retried.as_str().unwrap().contains("Re-queued 4 failed run(s)"), "{retried}");
 
     // Submit form: a bad end time comes back as a 422 shown beside its field.
     browser.goto(&format!("{base}/#/submit")).await;

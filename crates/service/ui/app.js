@@ -312,9 +312,10 @@ function cellColour(c, colour, scale) {
 }
 
 function drawMap(box, legend, map, colour) {
+  hideTooltip(); // the hovered cell is about to be replaced
   const xs = map.x.values, ys = map.y ? map.y.values : [null];
-  const cellW = Math.max(18, Math.min(64, Math.floor(720 / xs.length)));
-  const cellH = Math.max(18, Math.min(64, Math.floor(480 / ys.length)));
+  const cellW = Math.max(18, Math.min(96, Math.floor(720 / xs.length)));
+  const cellH = Math.max(18, Math.min(96, Math.floor(480 / ys.length)));
   const left = map.y ? 92 : 20, top = 10, bottom = 58;
   const width = left + cellW * xs.length + 20, height = top + cellH * ys.length + bottom;
   const svg = svgEl("svg", { width, height, viewBox: "0 0 " + width + " " + height, role: "img", "aria-label": "outcome map" });
