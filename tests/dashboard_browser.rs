@@ -25,7 +25,8 @@ fn spawn_server(db: &std::path::Path) -> (Guard, String) {
         .args(["--heartbeat-seconds", "0.2", "--poll-seconds", "0.2", "--node-id", "browser-node", "--token", TOKEN])
         .arg("--database-url")
         .arg(format!("sqlite://{}", db.display()))
-        .env("RUST_LOG", "warn")
+        // Half the test's points fail on purpose; their warnings would only be noise here.
+        .env("RUST_LOG", "error")
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
