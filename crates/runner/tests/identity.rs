@@ -23,6 +23,8 @@ fn hash_ignores_how_defaults_were_written_but_not_the_physics() {
         kind = "collision"
         radii = [1.0, 1.0]
         relative_speed = 10.0
+        [numerics]
+        body_interface = { kind = "compressive" }
         "#,
     )
     .unwrap();
@@ -36,7 +38,8 @@ fn hash_ignores_how_defaults_were_written_but_not_the_physics() {
     let mut faster = minimal.clone();
     accrete_runner::axes::apply(&mut faster, "v", 10.000001).unwrap();
     assert_ne!(h, scenario_hash(&faster));
-    // Preset 10 m/s head-on differs from `minimal` only in its name: a different hash.
+    // Preset 10 m/s head-on (with the presets' contact-only interface) differs from
+    // `minimal` only in its name: a different hash.
     let preset = presets::get("study-v10-s600-t6000").unwrap();
     let mut renamed = preset.clone();
     renamed.name = String::new();
