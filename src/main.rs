@@ -32,6 +32,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Start the sweep service: HTTP API and workers (see crates/service/README.md).
     Serve(serve::ServeArgs),
+    /// Workers only, no HTTP listener: claim and compute runs from a shared database
+    /// (cluster jobs, worker pods); SIGTERM/SIGINT give running claims back at once.
+    Work(serve::WorkArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Presets => presets_cmd::list(),
         Command::Bench(args) => bench::bench(args),
         Command::Serve(args) => serve::serve(args),
+        Command::Work(args) => serve::work(args),
     }
 }
 

@@ -1,8 +1,10 @@
-//! `accrete serve`: the sweep service (HTTP API and workers) from `accrete-service`.
+//! `accrete serve` (HTTP API and workers) and `accrete work` (workers only, no HTTP), both
+//! from `accrete-service`.
 
+use std::future::Future;
 use std::process::ExitCode;
 
-use accrete_service::Config;
+use accrete_service::{Config, StartError, WorkConfig};
 
 #[derive(clap::Args)]
 pub struct ServeArgs {
@@ -10,8 +12,23 @@ pub struct ServeArgs {
     config: Config,
 }
 
+#[derive(clap::Args)]
+pub struct WorkArgs {
+    #[command(flatten)]
+    config: WorkConfig,
+}
+
 pub fn serve(args: ServeArgs) -> ExitCode {
-    // Logs go to stderr; `RUST_LOG` refines them (default: info).
+    block_on(accrete_service::serve(args.config))
+}
+
+pub fn work(args: WorkArgs) -> ExitCode {
+    block_on(accrete_service::work(args.config))
+}
+
+/// Logs to stderr (`RUST_LOG` refines them; default: info), then run `service` on a
+/// multi-threaded runtime until it returns.
+fn block_on(service: impl Future<Output = Result<(), StartError>>) -> ExitCode {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,sqlx=warn"));
     tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
@@ -22,7 +39,7 @@ pub fn serve(args: ServeArgs) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    match runtime.block_on(accrete_service::serve(args.config)) {
+    match runtime.block_on(service) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

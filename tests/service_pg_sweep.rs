@@ -8,36 +8,8 @@
 mod service_support;
 
 use serde_json::json;
+use service_support::pg::ScratchDb;
 use service_support::*;
-
-struct ScratchDb {
-    url: String,
-}
-
-impl ScratchDb {
-    fn new() -> ScratchDb {
-        let server = std::env::var("ACCRETE_TEST_PG_URL")
-            .unwrap_or_else(|_| "postgres://postgres@127.0.0.1:5432/test".to_string());
-        let server = server.split('?').next().unwrap_or_default();
-        let base = server.rsplit_once('/').map_or(server, |(base, _)| base);
-        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos();
-        ScratchDb { url: format!("{base}/accrete_test_e2e_{}_{nanos}", std::process::id()) }
-    }
-}
-
-impl Drop for ScratchDb {
-    fn drop(&mut self) {
-        let url = self.url.clone();
-        let dropped = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
-            rt.block_on(accrete_service::storage::postgres::drop_database(&url))
-        })
-        .join();
-        if let Ok(Err(e)) = dropped {
-            eprintln!("could not drop scratch database {}: {e}", self.url);
-        }
-    }
-}
 
 async fn start_node(db: &ScratchDb, node: &str) -> TestServer {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -59,7 +31,7 @@ async fn start_node(db: &ScratchDb, node: &str) -> TestServer {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_nodes_on_one_postgres_database_run_a_sweep_once() {
-    let db = ScratchDb::new();
+    let db = ScratchDb::new("e2e");
     let a = start_node(&db, "pg-node-a").await;
     let b = start_node(&db, "pg-node-b").await;
     let (status, ready) = b.get("/readyz").await;

@@ -1,5 +1,6 @@
 //! Embeds the code version: the crate version plus the git commit ("0.1.0+abc1234", with
-//! "-dirty" when tracked files differ from the commit), or "+unknown" without git.
+//! "-dirty" when tracked files differ from the commit). Where the source has no git
+//! repository (a container build), `ACCRETE_GIT_COMMIT` gives the commit; else "+unknown".
 
 use std::process::Command;
 
@@ -16,8 +17,13 @@ fn main() {
             let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
             format!("{sha}{}", if dirty { "-dirty" } else { "" })
         }
-        _ => "unknown".to_string(),
+        _ => std::env::var("ACCRETE_GIT_COMMIT")
+            .ok()
+            .map(|c| c.trim().to_string())
+            .filter(|c| !c.is_empty() && c.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '-'))
+            .unwrap_or_else(|| "unknown".to_string()),
     };
+    println!("cargo:rerun-if-env-changed=ACCRETE_GIT_COMMIT");
     println!("cargo:rustc-env=ACCRETE_CODE_VERSION={version}+{build}");
     // A new commit or a change to the index re-runs this script; edits that are not yet
     // staged do not, so "-dirty" can lag behind the working tree until the next commit.

@@ -3,6 +3,8 @@
 //! asserting on durations).
 #![allow(dead_code)]
 
+pub mod pg;
+
 use std::time::Duration;
 
 use accrete_service::{Config, Service};

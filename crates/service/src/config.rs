@@ -1,6 +1,7 @@
 //! The service's configuration: every setting, its flag, its environment variable and its
-//! default, in one place. `accrete serve` flattens [`Config`] into its arguments; tests
-//! build one with [`Config::from_args`] and change fields.
+//! default, in one place. `accrete serve` flattens [`Config`] into its arguments and
+//! `accrete work` (workers only, no HTTP) flattens [`WorkConfig`], the worker half of the
+//! same settings; tests build them with `from_args` and change fields.
 
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -108,6 +109,147 @@ impl Config {
         Standalone::try_parse_from(argv).map(|s| s.config)
     }
 
+    /// The worker half of these settings (what `accrete serve` shares with `accrete work`).
+    pub fn work(&self) -> WorkConfig {
+        WorkConfig {
+            database_url: self.database_url.clone(),
+            workers: self.workers,
+            threads_per_run: self.threads_per_run,
+            node_id: self.node_id.clone(),
+            lease_seconds: self.lease_seconds,
+            heartbeat_seconds: self.heartbeat_seconds,
+            poll_seconds: self.poll_seconds,
+            rescue_seconds: self.rescue_seconds,
+            retry_base_seconds: self.retry_base_seconds,
+            retry_max_seconds: self.retry_max_seconds,
+            shutdown_grace_seconds: self.shutdown_grace_seconds,
+            artifact_max_bytes: self.artifact_max_bytes,
+            artifact_dir: self.artifact_dir.clone(),
+        }
+    }
+
+    /// The database URL with a plain path turned into `sqlite://PATH`.
+    pub fn database_url(&self) -> String {
+        self.work().database_url()
+    }
+
+    pub fn threads_per_run(&self) -> usize {
+        self.work().threads_per_run()
+    }
+
+    pub fn node_id(&self) -> String {
+        self.work().node_id()
+    }
+
+    pub fn lease(&self) -> Duration {
+        secs(self.lease_seconds)
+    }
+    pub fn heartbeat(&self) -> Duration {
+        secs(self.heartbeat_seconds)
+    }
+    pub fn poll(&self) -> Duration {
+        secs(self.poll_seconds)
+    }
+    pub fn rescue_interval(&self) -> Duration {
+        secs(self.rescue_seconds)
+    }
+    pub fn shutdown_grace(&self) -> Duration {
+        secs(self.shutdown_grace_seconds)
+    }
+
+    /// Reject settings that cannot work, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        self.work().check()?;
+        if self.max_attempts == 0 {
+            return Err("--max-attempts must be at least 1".into());
+        }
+        if self.token.as_deref().is_some_and(|t| t.trim().is_empty()) {
+            return Err("--token must not be empty".into());
+        }
+        Ok(())
+    }
+}
+
+/// Settings of `accrete work`: workers (and a rescuer) on the shared database without an
+/// HTTP listener, for cluster jobs and worker pods. The same flags, variables and defaults
+/// as the worker settings of [`Config`] (a test checks that they agree).
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct WorkConfig {
+    /// Database: `postgres://USER@HOST/DB` (workers on many machines), or `sqlite://PATH`
+    /// / a plain file path (several processes on one machine).
+    #[arg(long, env = "ACCRETE_DATABASE_URL", default_value = "sqlite://accrete.db")]
+    pub database_url: String,
+
+    /// Runs executed in parallel by this process.
+    #[arg(long, env = "ACCRETE_WORKERS", default_value_t = 1)]
+    pub workers: usize,
+
+    /// Rayon threads per run (default: the cores divided among the workers).
+    #[arg(long, env = "ACCRETE_THREADS_PER_RUN")]
+    pub threads_per_run: Option<usize>,
+
+    /// Name of this process in worker ids; must differ between processes sharing a
+    /// database (default: the host name). At start-up, runs this node left running are
+    /// re-queued at once.
+    #[arg(long, env = "ACCRETE_NODE_ID")]
+    pub node_id: Option<String>,
+
+    /// Lease of a claimed run [s]; a run whose worker stops heartbeating this long is
+    /// re-queued by the rescuer.
+    #[arg(long, env = "ACCRETE_LEASE_SECONDS", default_value_t = 60.0)]
+    pub lease_seconds: f64,
+
+    /// Interval of heartbeats and progress writes of a running run [s].
+    #[arg(long, env = "ACCRETE_HEARTBEAT_SECONDS", default_value_t = 2.0)]
+    pub heartbeat_seconds: f64,
+
+    /// How often an idle worker looks for work [s].
+    #[arg(long, env = "ACCRETE_POLL_SECONDS", default_value_t = 2.0)]
+    pub poll_seconds: f64,
+
+    /// How often the rescuer looks for expired leases [s].
+    #[arg(long, env = "ACCRETE_RESCUE_SECONDS", default_value_t = 10.0)]
+    pub rescue_seconds: f64,
+
+    /// First retry delay [s]; doubles with each failure up to `--retry-max-seconds`.
+    #[arg(long, env = "ACCRETE_RETRY_BASE_SECONDS", default_value_t = 5.0)]
+    pub retry_base_seconds: f64,
+
+    #[arg(long, env = "ACCRETE_RETRY_MAX_SECONDS", default_value_t = 300.0)]
+    pub retry_max_seconds: f64,
+
+    /// Time given to running runs to give their claims back on SIGTERM/SIGINT [s].
+    #[arg(long, env = "ACCRETE_SHUTDOWN_GRACE_SECONDS", default_value_t = 30.0)]
+    pub shutdown_grace_seconds: f64,
+
+    /// Largest total size of one run's artifacts [bytes]; 0 keeps none (as for `serve`).
+    #[arg(long, env = "ACCRETE_ARTIFACT_MAX_BYTES", default_value_t = 32 * 1024 * 1024)]
+    pub artifact_max_bytes: u64,
+
+    /// Keep run artifacts as files under this directory instead of in the database (the API
+    /// nodes must see the same directory).
+    #[arg(long, env = "ACCRETE_ARTIFACT_DIR")]
+    pub artifact_dir: Option<std::path::PathBuf>,
+}
+
+#[derive(clap::Parser)]
+struct StandaloneWork {
+    #[command(flatten)]
+    config: WorkConfig,
+}
+
+impl WorkConfig {
+    /// Parse flags (without the program name) on top of the environment and defaults.
+    pub fn from_args<I, S>(args: I) -> Result<WorkConfig, clap::Error>
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<std::ffi::OsString> + Clone,
+    {
+        use clap::Parser;
+        let argv = std::iter::once(std::ffi::OsString::from("accrete-work")).chain(args.into_iter().map(Into::into));
+        StandaloneWork::try_parse_from(argv).map(|s| s.config)
+    }
+
     /// The database URL with a plain path turned into `sqlite://PATH`.
     pub fn database_url(&self) -> String {
         let url = self.database_url.trim();
@@ -152,7 +294,7 @@ impl Config {
         secs(self.shutdown_grace_seconds)
     }
 
-    /// Reject settings that cannot work, naming the flag.
+    /// Reject worker settings that cannot work, naming the flag.
     pub fn check(&self) -> Result<(), String> {
         let positive = [
             ("--lease-seconds", self.lease_seconds),
@@ -171,11 +313,11 @@ impl Config {
         if !(self.retry_base_seconds >= 0.0 && self.retry_max_seconds >= self.retry_base_seconds) {
             return Err("--retry-base-seconds must be >= 0 and at most --retry-max-seconds".into());
         }
-        if self.max_attempts == 0 {
-            return Err("--max-attempts must be at least 1".into());
-        }
-        if self.token.as_deref().is_some_and(|t| t.trim().is_empty()) {
-            return Err("--token must not be empty".into());
+        if !(self.shutdown_grace_seconds.is_finite() && self.shutdown_grace_seconds >= 0.0) {
+            return Err(format!(
+                "--shutdown-grace-seconds must be a number of seconds >= 0, got {}",
+                self.shutdown_grace_seconds
+            ));
         }
         Ok(())
     }
@@ -183,4 +325,31 @@ impl Config {
 
 fn secs(s: f64) -> Duration {
     Duration::from_secs_f64(s.max(0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `WorkConfig` repeats the worker flags of `Config`: their defaults must not drift.
+    #[test]
+    fn work_settings_agree_with_serve_settings() {
+        let serve = Config::from_args(["--node-id", "n"]).unwrap();
+        let work = WorkConfig::from_args(["--node-id", "n"]).unwrap();
+        assert_eq!(serve.work(), work);
+        let serve = Config::from_args(["--lease-seconds", "7", "--workers", "3", "--poll-seconds", "0.5"]).unwrap();
+        let work = WorkConfig::from_args(["--lease-seconds", "7", "--workers", "3", "--poll-seconds", "0.5"]).unwrap();
+        assert_eq!(serve.work(), work);
+    }
+
+    #[test]
+    fn bad_worker_settings_name_the_flag() {
+        let err = WorkConfig::from_args(["--heartbeat-seconds", "5", "--lease-seconds", "4"]).unwrap().check();
+        assert!(err.unwrap_err().contains("--heartbeat-seconds"));
+        let err = WorkConfig::from_args(["--poll-seconds", "NaN"]).unwrap().check();
+        assert!(err.unwrap_err().contains("--poll-seconds"));
+        let err = WorkConfig::from_args(["--shutdown-grace-seconds", "inf"]).unwrap().check();
+        assert!(err.unwrap_err().contains("--shutdown-grace-seconds"));
+        assert!(WorkConfig::from_args(["--workers", "-1"]).is_err(), "clap rejects negative counts");
+    }
 }

@@ -3,8 +3,10 @@
 //! several machines), and workers run every point through the SPH kernel via
 //! `accrete-runner`, reporting results and outcome maps.
 //!
-//! Layout: [`config`] (every setting), [`artifacts`] (figures and snapshot kept per run), [`storage`] (all SQL, behind the [`storage::Store`]
-//! trait), [`queue`] (claim, heartbeat, rescue, retry), [`worker`], [`engine`] (the only
+//! Layout: [`config`] (every setting), [`artifacts`] (figures and snapshot kept per run),
+//! [`storage`] (all SQL, behind the [`storage::Store`] trait), [`queue`] (claim, heartbeat,
+//! rescue, retry), [`worker`], [`node`] (a process's workers and rescuer, also alone for
+//! `accrete work`), [`engine`] (the only
 //! caller of the runner), [`spec`] (sweep requests), `api` (one module per resource) and
 //! [`server`] (start-up and shutdown).
 
@@ -14,13 +16,15 @@ pub mod config;
 pub mod engine;
 pub mod error;
 pub mod metrics;
+pub mod node;
 pub mod queue;
 pub mod server;
 pub mod spec;
 pub mod storage;
 pub mod worker;
 
-pub use config::Config;
+pub use config::{Config, WorkConfig};
+pub use node::{work, WorkerNode};
 pub use server::{serve, Service, StartError};
 
 /// The OpenAPI description served at `/api/openapi.json`.

@@ -1,8 +1,7 @@
-//! Starting and stopping the service: database, start-up recovery, workers, rescuer and
-//! the HTTP server, with an orderly shutdown that gives running claims back.
+//! Starting and stopping the service: database, start-up recovery, workers and rescuer
+//! (`node`), and the HTTP server, with an orderly shutdown that gives running claims back.
 
 use std::net::SocketAddr;
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use tokio::net::TcpListener;
@@ -13,10 +12,9 @@ use crate::api::{self, AppState};
 use crate::artifacts::ArtifactSettings;
 use crate::config::Config;
 use crate::metrics::WorkerStats;
-use crate::queue::{self, Rescuer, RetryPolicy};
+use crate::node;
 use crate::spec::Limits;
 use crate::storage::{self, DynStore, StoreError};
-use crate::worker::{self, WorkerContext};
 
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
@@ -45,15 +43,6 @@ impl Service {
     pub async fn start(config: Config) -> Result<Service, StartError> {
         config.check().map_err(StartError::Config)?;
         let store = storage::connect(&config.database_url()).await?;
-        let policy = RetryPolicy {
-            base: std::time::Duration::from_secs_f64(config.retry_base_seconds),
-            cap: std::time::Duration::from_secs_f64(config.retry_max_seconds),
-        };
-        let node_id = config.node_id();
-        let recovered = queue::recover_node(&store, &policy, &node_id).await?;
-        if recovered > 0 {
-            tracing::warn!(recovered, node = %node_id, "re-queued runs a previous process left running");
-        }
         let listener =
             TcpListener::bind(config.bind).await.map_err(|source| StartError::Bind { addr: config.bind, source })?;
         let addr = listener.local_addr().map_err(|source| StartError::Bind { addr: config.bind, source })?;
@@ -65,25 +54,16 @@ impl Service {
         let artifacts =
             Arc::new(ArtifactSettings { max_bytes: config.artifact_max_bytes, dir: config.artifact_dir.clone() });
 
-        let ctx = WorkerContext {
-            store: store.clone(),
-            node_id,
-            threads_per_run: config.threads_per_run(),
-            lease: config.lease(),
-            heartbeat: config.heartbeat(),
-            poll: config.poll(),
-            policy,
-            wake: wake.clone(),
-            shutdown: shutdown_rx.clone(),
-            stats: stats.clone(),
-            artifacts: artifacts.clone(),
-        };
-        stats.workers.store(config.workers, Ordering::Relaxed);
-        for index in 0..config.workers {
-            tasks.spawn(worker::run_worker(ctx.clone(), index));
-        }
-        let rescuer = Rescuer { store: store.clone(), policy, interval: config.rescue_interval() };
-        tasks.spawn(rescuer.run(wake.clone(), shutdown_rx.clone()));
+        node::spawn_workers(
+            &config.work(),
+            &store,
+            wake.clone(),
+            stats.clone(),
+            artifacts.clone(),
+            shutdown_rx.clone(),
+            &mut tasks,
+        )
+        .await?;
 
         let state = AppState {
             store: store.clone(),
@@ -124,11 +104,7 @@ impl Service {
     /// leases expire and start-up recovery or the rescuer takes over).
     pub async fn shutdown(mut self) {
         let _ = self.shutdown.send(true);
-        let drain = async { while self.tasks.join_next().await.is_some() {} };
-        if tokio::time::timeout(self.grace, drain).await.is_err() {
-            tracing::warn!("shutdown grace period over; abandoning running tasks");
-            self.tasks.abort_all();
-        }
+        node::drain(&mut self.tasks, self.grace).await;
     }
 }
 
@@ -143,7 +119,7 @@ pub async fn serve(config: Config) -> Result<(), StartError> {
     Ok(())
 }
 
-async fn wait_for_signal() {
+pub(crate) async fn wait_for_signal() {
     let ctrl_c = async {
         let _ = tokio::signal::ctrl_c().await;
     };

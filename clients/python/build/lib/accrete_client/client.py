@@ -1,0 +1,259 @@
+"""A thin client for the accrete HTTP API (``api/openapi.json`` in the repository).
+
+Every method is one or a few HTTP requests; answers are the server's JSON as plain dicts,
+except :meth:`Client.outcomes` (a :class:`pandas.DataFrame`) and :meth:`Client.artifact`
+(bytes). A request the server refuses raises :class:`AccreteError` with the server's code,
+message and offending field; network trouble raises ``httpx`` exceptions.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from urllib.parse import quote
+
+import httpx
+import pandas as pd
+
+from .errors import AccreteError
+
+#: Sweep statuses after which nothing changes any more (``cancelling`` still does).
+TERMINAL = frozenset({"succeeded", "failed", "cancelled"})
+
+SweepRef = Union[int, Mapping[str, Any]]
+
+
+def _sweep_id(ref: SweepRef) -> int:
+    """Accept a sweep id or what :meth:`Client.submit` / :meth:`Client.sweep` returned."""
+    if isinstance(ref, Mapping):
+        ref = ref["id"]
+    if isinstance(ref, bool) or not isinstance(ref, int):
+        raise TypeError(f"expected a sweep id (int) or a sweep dict, got {ref!r}")
+    return ref
+
+
+def _axes(axes: Union[Mapping[str, Any], Sequence[Mapping[str, Any]]]) -> List[Dict[str, Any]]:
+    """``{"v": [10, 20], "b": {"linear": {...}}}`` or the server's list form -> the list form."""
+    if isinstance(axes, Mapping):
+        out = []
+        for name, spec in axes.items():
+            if isinstance(spec, Mapping):
+                out.append({"name": name, **spec})
+            else:
+                out.append({"name": name, "values": list(spec)})
+        return out
+    return [dict(a) for a in axes]
+
+
+class Client:
+    """A connection to one accrete service.
+
+    ``url``: the service, e.g. ``http://127.0.0.1:8080``; ``token``: the bearer token the
+    service was started with (needed for submissions, cancels and retries when it has one);
+    ``timeout``: seconds per HTTP request.
+    """
+
+    def __init__(self, url: str = "http://127.0.0.1:8080", token: Optional[str] = None, timeout: float = 30.0):
+        headers = {"Accept": "application/json"}
+        if token:
+            headers["Authorization"] = f"Bearer {token}"
+        self.url = url.rstrip("/")
+        self._http = httpx.Client(base_url=self.url, headers=headers, timeout=timeout)
+
+    # -- plumbing ---------------------------------------------------------------------------
+
+    def close(self) -> None:
+        self._http.close()
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _request(self, method: str, path: str, **kwargs: Any) -> httpx.Response:
+        response = self._http.request(method, path, **kwargs)
+        if response.is_success:
+            return response
+        try:
+            body = response.json()
+        except ValueError:
+            body = None
+        if isinstance(body, dict) and "message" in body:
+            raise AccreteError(response.status_code, str(body.get("error", "error")), str(body["message"]), body.get("field"))
+        text = response.text.strip() or response.reason_phrase
+        raise AccreteError(response.status_code, "http_error", f"{method} {path}: {text}")
+
+    def _json(self, method: str, path: str, **kwargs: Any) -> Any:
+        return self._request(method, path, **kwargs).json()
+
+    # -- sweeps -----------------------------------------------------------------------------
+
+    def submit(
+        self,
+        sweep: Optional[Mapping[str, Any]] = None,
+        *,
+        preset: Optional[str] = None,
+        axes: Union[Mapping[str, Any], Sequence[Mapping[str, Any]], None] = None,
+        name: Optional[str] = None,
+        particles: Optional[int] = None,
+        t_end: Optional[float] = None,
+        scenario: Optional[Mapping[str, Any]] = None,
+        max_attempts: Optional[int] = None,
+        idempotency_key: Optional[str] = None,
+    ) -> Dict[str, Any]:
+        """Submit a sweep; returns ``{"id", "runs", "reused", "replayed"}``.
+
+        Either a whole request body (``sweep``, as in ``api/examples/sweep.json``), or its
+        parts: ``preset`` (or a full ``scenario``) with optional ``particles`` and ``t_end``,
+        and ``axes`` as ``{"v": [10, 20], "b": {"linear": {"start": 0, "stop": 0.8, "count":
+        3}}}`` or the server's list of axis objects. With ``idempotency_key``, submitting the
+        same request again returns the same sweep (``replayed``: true) instead of a new one.
+        """
+        parts = (preset, axes, name, particles, t_end, scenario, max_attempts)
+        if sweep is not None:
+            if any(p is not None for p in parts):
+                raise ValueError("give either a whole sweep or preset/scenario + axes, not both")
+            body = dict(sweep)
+        else:
+            if (preset is None) == (scenario is None):
+                raise ValueError("give exactly one of preset= or scenario= (or a whole sweep)")
+            if axes is None:
+                raise ValueError("axes= is required")
+            base: Dict[str, Any] = {"preset": preset} if preset is not None else {"scenario": dict(scenario or {})}
+            if particles is not None:
+                base["particles"] = particles
+            if t_end is not None:
+                base["t_end"] = t_end
+            axis_list = _axes(axes)
+            if name is None:
+                names = ", ".join(str(a.get("name")) for a in axis_list)
+                name = f"{preset or 'scenario'} over {names}"
+            body = {"name": name, "base": base, "axes": axis_list}
+            if max_attempts is not None:
+                body["max_attempts"] = max_attempts
+        headers = {"Idempotency-Key": idempotency_key} if idempotency_key is not None else {}
+        return self._json("POST", "/api/v1/sweeps", json=body, headers=headers)
+
+    def sweep(self, sweep_id: SweepRef) -> Dict[str, Any]:
+        """A sweep's status, run counts, progress (0 to 1) and ETA in seconds."""
+        return self._json("GET", f"/api/v1/sweeps/{_sweep_id(sweep_id)}")
+
+    def sweeps(self, limit: int = 100) -> List[Dict[str, Any]]:
+        """The newest sweeps, newest first."""
+        return self._json("GET", "/api/v1/sweeps", params={"limit": limit})["sweeps"]
+
+    def wait(
+        self,
+        sweep_id: SweepRef,
+        progress: bool = True,
+        poll: float = 1.0,
+        timeout: Optional[float] = None,
+    ) -> Dict[str, Any]:
+        """Poll until the sweep is succeeded, failed or cancelled; returns the final sweep.
+
+        With ``progress``, a tqdm bar shows the sweep's progress (its share of simulated
+        work done), the finished runs and the server's ETA. A sweep that ends ``failed``
+        is returned, not raised: look at ``status`` and ``counts``. ``timeout`` (seconds)
+        raises :class:`TimeoutError` when the sweep is still going by then.
+        """
+        sid = _sweep_id(sweep_id)
+        deadline = None if timeout is None else time.monotonic() + timeout
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=100.0, desc=f"sweep {sid}", unit="%", bar_format="{l_bar}{bar}| {n:.0f}% [{elapsed}{postfix}]")
+        try:
+            while True:
+                s = self.sweep(sid)
+                if bar is not None:
+                    c = s.get("counts", {})
+                    done = sum(int(c.get(k, 0)) for k in ("succeeded", "failed", "cancelled"))
+                    eta = s.get("eta_seconds")
+                    eta_text = "?" if eta is None else f"{eta:.0f} s"
+                    bar.n = round(100.0 * float(s.get("progress") or 0.0), 1)
+                    bar.set_postfix_str(f"{done}/{s.get('runs', 0)} runs, {s.get('status')}, ETA {eta_text}", refresh=False)
+                    bar.refresh()
+                if s.get("status") in TERMINAL:
+                    return s
+                if deadline is not None and time.monotonic() >= deadline:
+                    raise TimeoutError(f"sweep {sid} is still {s.get('status')} after {timeout} s")
+                time.sleep(poll)
+        finally:
+            if bar is not None:
+                bar.close()
+
+    def outcomes(self, sweep_id: SweepRef, x: str, y: Optional[str] = None, **fixed: float) -> pd.DataFrame:
+        """The outcome map as a DataFrame: one row per grid point of the slice, with a column
+        per sweep axis, then ``run_id``, ``state``, ``class``, ``q``, ``fragment_count``,
+        ``largest_remnant_mass_fraction``, ``largest_remnant_density`` (empty until a run
+        has succeeded). ``x`` and ``y`` name the map's axes; every other axis is fixed at
+        ``AXIS=VALUE`` given here, or at its first value.
+        """
+        params: Dict[str, Any] = {"x": x, "format": "csv", **fixed}
+        if y is not None:
+            params["y"] = y
+        text = self._request("GET", f"/api/v1/sweeps/{_sweep_id(sweep_id)}/outcomes", params=params).text
+        df = pd.read_csv(io.StringIO(text))
+        df.attrs.update({"sweep_id": _sweep_id(sweep_id), "x": x, "y": y})
+        return df
+
+    def runs(self, sweep_id: SweepRef, state: Optional[str] = None) -> List[Dict[str, Any]]:
+        """Every run of the sweep (all pages), optionally only those in ``state``."""
+        out: List[Dict[str, Any]] = []
+        params: Dict[str, Any] = {"limit": 1000}
+        if state is not None:
+            params["state"] = state
+        while True:
+            page = self._json("GET", f"/api/v1/sweeps/{_sweep_id(sweep_id)}/runs", params=params)
+            out.extend(page["runs"])
+            if page.get("next_after") is None:
+                return out
+            params["after"] = page["next_after"]
+
+    def cancel(self, sweep_id: SweepRef) -> Dict[str, Any]:
+        """Cancel the sweep: pending runs are cancelled, running ones stop at their next step."""
+        return self._json("POST", f"/api/v1/sweeps/{_sweep_id(sweep_id)}/cancel")
+
+    def retry_failed(self, sweep_id: SweepRef) -> Dict[str, Any]:
+        """Put every failed run of the sweep back in the queue; returns ``{"id", "requeued"}``."""
+        return self._json("POST", f"/api/v1/sweeps/{_sweep_id(sweep_id)}/retry-failed")
+
+    # -- runs -------------------------------------------------------------------------------
+
+    def run(self, run_id: int) -> Dict[str, Any]:
+        """One run with its full result (outcome and evidence, fragments, diagnostics) or its
+        error, and the scenario it ran."""
+        return self._json("GET", f"/api/v1/runs/{int(run_id)}")
+
+    def retry(self, run_id: int) -> Dict[str, Any]:
+        """Put one failed or cancelled run back in the queue."""
+        return self._json("POST", f"/api/v1/runs/{int(run_id)}/retry")
+
+    def artifacts(self, run_id: int) -> Any:
+        """The files a run's result keeps (figures, time series), as the server lists them."""
+        return self._json("GET", f"/api/v1/runs/{int(run_id)}/artifacts")
+
+    def artifact(self, run_id: int, name: str, path: Optional[str] = None) -> bytes:
+        """The bytes of one artifact of a run; also written to ``path`` when given."""
+        data = self._request("GET", f"/api/v1/runs/{int(run_id)}/artifacts/{quote(name, safe='')}").content
+        if path is not None:
+            with open(path, "wb") as f:
+                f.write(data)
+        return data
+
+    # -- the service ------------------------------------------------------------------------
+
+    def presets(self) -> List[Dict[str, Any]]:
+        """The named scenarios a sweep's ``preset`` accepts."""
+        return self._json("GET", "/api/v1/presets")["presets"]
+
+    def ready(self) -> bool:
+        """Whether the service answers and its database does."""
+        try:
+            self._request("GET", "/readyz")
+            return True
+        except AccreteError:
+            return False

@@ -1,0 +1,134 @@
+"""The client against a real ``accrete serve`` (see conftest.py): tiny sweeps of the study's
+head-on preset at 300 particles, so each run takes a second or two."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from accrete_client import AccreteError, Client
+
+TINY = {"preset": "study-v20-b0", "particles": 300, "t_end": 0.01}
+
+
+def test_submit_wait_outcomes_and_run(client, capsys):
+    sub = client.submit(
+        preset="study-v20-b0", particles=300, t_end=0.01,
+        axes={"v": [10, 20], "b": [0, 0.5]}, idempotency_key="pytest-map",
+    )
+    assert sub["runs"] == 4 and sub["replayed"] is False
+
+    final = client.wait(sub["id"], progress=True, poll=0.2, timeout=600)
+    assert final["status"] == "succeeded", final
+    assert final["counts"]["succeeded"] == 4 and final["progress"] == 1.0
+    bar = capsys.readouterr().err
+    assert f"sweep {sub['id']}" in bar and "100%" in bar and "4/4 runs" in bar, bar
+
+    df = client.outcomes(sub["id"], x="v", y="b")
+    assert isinstance(df, pd.DataFrame)
+    assert len(df) == 4
+    assert sorted(zip(df["v"], df["b"])) == [(10, 0), (10, 0.5), (20, 0), (20, 0.5)]
+    assert {"run_id", "state", "class", "q", "fragment_count"} <= set(df.columns)
+    assert (df["state"] == "succeeded").all()
+    assert df["q"].notna().all()
+
+    # Each row agrees with the run it names; the run carries its full result.
+    for row in df.to_dict("records"):
+        run = client.run(row["run_id"])
+        assert run["params"] == {"v": row["v"], "b": row["b"]}
+        assert run["result"]["class"] == row["class"]
+        assert run["result"]["q"] == pytest.approx(row["q"], rel=1e-12)
+        assert run["result"]["outcome"] is not None and run["scenario"] is not None
+
+    # Same key, same request: the same sweep, nothing new stored.
+    again = client.submit(
+        preset="study-v20-b0", particles=300, t_end=0.01,
+        axes={"v": [10, 20], "b": [0, 0.5]}, idempotency_key="pytest-map",
+    )
+    assert (again["id"], again["replayed"]) == (sub["id"], True)
+    assert [r["state"] for r in client.runs(sub["id"])] == ["succeeded"] * 4
+
+
+def test_one_axis_slice_and_fixed_axis(client):
+    sub = client.submit({"name": "pytest slice", "base": TINY,
+                         "axes": [{"name": "v", "values": [10, 20]}, {"name": "b", "values": [0, 0.5]}]})
+    client.wait(sub, progress=False, poll=0.2, timeout=600)
+    df = client.outcomes(sub, x="v", b=0.5)
+    assert list(df["v"]) == [10, 20] and list(df["b"]) == [0.5, 0.5]
+
+
+def test_errors_carry_the_servers_field_and_message(client, server):
+    with pytest.raises(AccreteError) as e:
+        client.submit(preset="study-v20-b0", particles=300, axes={"not_an_axis": [1, 2]})
+    assert e.value.status == 422 and e.value.code == "invalid_request"
+    assert e.value.field == "axes[0].name"
+    assert "not_an_axis" in e.value.message
+    assert "axes[0].name" in str(e.value)
+
+    with pytest.raises(AccreteError) as e:
+        client.submit(preset="no-such-preset", axes={"v": [10]})
+    assert e.value.status == 422 and e.value.field is not None and "no-such-preset" in e.value.message
+
+    with pytest.raises(AccreteError) as e:
+        client.run(999_999)
+    assert (e.value.status, e.value.code) == (404, "not_found")
+
+    sub = client.submit({"name": "pytest errors", "base": TINY, "axes": [{"name": "v", "values": [10]}]})
+    with pytest.raises(AccreteError) as e:
+        client.outcomes(sub, x="nope")
+    assert (e.value.status, e.value.field) == (422, "x")
+
+    # Without the token, reads work and writes are refused.
+    with Client(server) as anonymous:
+        assert anonymous.sweep(sub)["id"] == sub["id"]
+        with pytest.raises(AccreteError) as e:
+            anonymous.cancel(sub)
+        assert (e.value.status, e.value.code) == (401, "unauthorized")
+
+    with pytest.raises(ValueError):
+        client.submit({"name": "x"}, preset="study-v20-b0")
+    with pytest.raises(ValueError):
+        client.submit(preset="study-v20-b0")
+
+
+def test_cancel_stops_a_sweep(client):
+    sub = client.submit(preset="study-v20-b0", particles=300, t_end=0.3, axes={"v": [11, 12, 13, 14, 15, 16]})
+    answer = client.cancel(sub)
+    assert answer["id"] == sub["id"] and answer["cancelled"] + answer["stopping"] >= 5
+    final = client.wait(sub, progress=False, poll=0.2, timeout=600)
+    assert final["status"] == "cancelled", final
+    assert final["counts"]["cancelled"] >= 5
+
+
+def test_retry_failed_requeues_failed_runs(client):
+    # A time-step floor far above the stable step: the kernel stops with a deterministic
+    # `time_step_collapse`, which is not retried on its own.
+    sub = client.submit(preset="study-v20-b0", particles=300, t_end=0.01, axes={"numerics.dt_floor": [0.005]})
+    final = client.wait(sub, progress=False, poll=0.2, timeout=600)
+    assert final["status"] == "failed", final
+    (run,) = client.runs(sub, state="failed")
+    assert run["error"]["kind"] == "time_step_collapse", run
+    assert run["attempt"] == 1
+
+    assert client.retry_failed(sub) == {"id": sub["id"], "requeued": 1}
+    final = client.wait(sub, progress=False, poll=0.2, timeout=600)
+    assert final["status"] == "failed"
+    assert client.run(run["id"])["attempt"] == 2, "the retry ran it once more"
+    with pytest.raises(AccreteError) as e:
+        client.retry_failed(987_654)
+    assert e.value.status == 404
+
+
+def test_wait_times_out(client):
+    sub = client.submit(preset="study-v20-b0", particles=300, t_end=0.3, axes={"v": [17, 18, 19]})
+    try:
+        with pytest.raises(TimeoutError):
+            client.wait(sub, progress=False, poll=0.1, timeout=0.3)
+    finally:
+        client.cancel(sub)
+
+
+def test_presets_and_readiness(client):
+    names = [p["name"] for p in client.presets()]
+    assert "study-v20-b0" in names
+    assert client.ready()

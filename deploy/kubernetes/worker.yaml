@@ -1,0 +1,63 @@
+# The workers: one `accrete work` process per pod (no HTTP listener); scale with
+#   kubectl scale deployment/accrete-worker --replicas=8
+# A pod that is evicted or scaled down gets SIGTERM: its running run gives its claim back
+# at once and another pod takes it. A pod that dies without that is rescued after the lease
+# (60 s); a restarted pod has a new name, so the rescuer, not start-up recovery, does it.
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: accrete-worker
+  labels:
+    app.kubernetes.io/name: accrete-worker
+spec:
+  replicas: 2
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: accrete-worker
+  template:
+    metadata:
+      labels:
+        app.kubernetes.io/name: accrete-worker
+    spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+      terminationGracePeriodSeconds: 60
+      containers:
+        - name: worker
+          image: accrete
+          args: ["work"]
+          env:
+            - name: ACCRETE_NODE_ID
+              valueFrom:
+                fieldRef:
+                  fieldPath: metadata.name
+            - name: ACCRETE_WORKERS
+              value: "1"
+            # One rayon thread per requested core (rounded up to whole cores).
+            - name: ACCRETE_THREADS_PER_RUN
+              valueFrom:
+                resourceFieldRef:
+                  containerName: worker
+                  resource: requests.cpu
+                  divisor: "1"
+            - name: ACCRETE_DATABASE_URL
+              valueFrom:
+                secretKeyRef:
+                  name: accrete
+                  key: database-url
+          # No HTTP probes: `accrete work` listens on nothing. It exits (and is restarted)
+          # when the database cannot be reached at start; later database trouble is
+          # retried, and the runs it held are protected by their leases.
+          resources:
+            requests:
+              cpu: "2"
+              memory: 2Gi
+            limits:
+              memory: 4Gi
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities:
+              drop: ["ALL"]

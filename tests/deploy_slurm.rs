@@ -1,0 +1,117 @@
+//! The Slurm job-array script `deploy/slurm/accrete-work.sbatch`, run without Slurm: bash
+//! runs it with the environment Slurm gives an array task (`SLURM_ARRAY_JOB_ID`,
+//! `SLURM_ARRAY_TASK_ID`, `SLURM_CPUS_PER_TASK`) and the real `accrete` binary on a SQLite
+//! database shared with an API-only service, and the test sends the script the SIGTERM that
+//! `--signal=B:TERM@120` delivers before the time limit. What is not tested here: `sbatch`
+//! itself (its parsing of the `#SBATCH` lines and its signal timing).
+
+mod service_support;
+
+use std::io::Read;
+use std::process::{Child, Command, Stdio};
+
+use serde_json::{json, Value};
+use service_support::*;
+
+const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/slurm/accrete-work.sbatch");
+
+struct Task(Child);
+
+impl Drop for Task {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// One array task of job 4242 on a node with `cpus` CPUs for the task.
+fn task(db_url: &str, index: u32, cpus: u32) -> Task {
+    let child = Command::new("bash")
+        .arg(SCRIPT)
+        .env("ACCRETE_DATABASE_URL", db_url)
+        .env("ACCRETE_BIN", env!("CARGO_BIN_EXE_accrete"))
+        .env("SLURM_JOB_ID", "4250")
+        .env("SLURM_ARRAY_JOB_ID", "4242")
+        .env("SLURM_ARRAY_TASK_ID", index.to_string())
+        .env("SLURM_CPUS_PER_TASK", cpus.to_string())
+        .env("ACCRETE_HEARTBEAT_SECONDS", "0.2")
+        .env("ACCRETE_POLL_SECONDS", "0.2")
+        // A lease far longer than the test: a takeover can only come from a give-back.
+        .env("ACCRETE_LEASE_SECONDS", "120")
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("bash runs the script");
+    Task(child)
+}
+
+/// SIGTERM to the batch shell (what `--signal=B:TERM@…` does); returns its exit code and
+/// everything it printed.
+fn terminate(task: &mut Task) -> (Option<i32>, String) {
+    let pid = task.0.id().to_string();
+    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+    let status = task.0.wait().unwrap();
+    let mut out = String::new();
+    task.0.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    (status.code(), out)
+}
+
+#[test]
+fn the_script_is_valid_bash_with_the_directives_it_relies_on() {
+    let check = Command::new("bash").args(["-n", SCRIPT]).status().unwrap();
+    assert!(check.success(), "bash -n {SCRIPT}");
+    let text = std::fs::read_to_string(SCRIPT).unwrap();
+    for directive in ["#SBATCH --array=", "#SBATCH --cpus-per-task=", "#SBATCH --signal=B:TERM@", "#SBATCH --time="] {
+        assert!(text.lines().any(|l| l.starts_with(directive)), "missing {directive}");
+    }
+}
+
+#[test]
+fn without_a_database_url_the_task_fails_saying_so() {
+    let out = Command::new("bash")
+        .arg(SCRIPT)
+        .env_remove("ACCRETE_DATABASE_URL")
+        .env("ACCRETE_BIN", env!("CARGO_BIN_EXE_accrete"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("set ACCRETE_DATABASE_URL"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_array_task_computes_and_gives_its_claim_back_on_sigterm() {
+    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let db_url = format!("sqlite://{}", server.dir.path().join("accrete.db").display());
+    let body = tiny_sweep("slurm", 0.3, json!([{ "name": "v", "values": [15] }]));
+    let (status, created) = server.post("/api/v1/sweeps", &body).await;
+    assert_eq!(status, 201, "{created}");
+    let id = created["id"].as_i64().unwrap();
+
+    let mut first = task(&db_url, 3, 2);
+    let running = wait_running(&server.client, &server.base, id).await;
+    assert!(running["worker_id"].as_str().unwrap().starts_with("slurm-4242-3:"), "node id from job and task: {running}");
+    let (code, out) = terminate(&mut first);
+    assert_eq!(code, Some(0), "a graceful stop: {out}");
+    assert!(out.contains("node slurm-4242-3 on "), "{out}");
+    assert!(out.contains("1 worker(s) x 2 thread(s)"), "threads from SLURM_CPUS_PER_TASK: {out}");
+    assert!(out.contains("SIGTERM received"), "{out}");
+    assert!(out.contains("worker exited with status 0"), "{out}");
+
+    // Given back before the script exited: queued again, no failure counted.
+    let (_, run) = server.get(&format!("/api/v1/runs/{}", running["id"])).await;
+    assert_eq!(run["state"], "pending", "{run}");
+    assert_eq!((run["attempt"].as_i64(), run["failures"].as_i64()), (Some(1), Some(0)), "{run}");
+    assert_eq!(run["error"], Value::Null);
+
+    // The next task takes it and completes it.
+    let mut second = task(&db_url, 4, 1);
+    let sweep = server.wait_sweep(id, is_terminal).await;
+    assert_eq!(sweep["status"], "succeeded", "{sweep}");
+    let (_, run) = server.get(&format!("/api/v1/runs/{}", running["id"])).await;
+    assert!(run["worker_id"].as_str().unwrap().starts_with("slurm-4242-4:"), "{run}");
+    assert_eq!(run["result"]["computed_by"]["attempt"], 2, "{run}");
+    let (code, out) = terminate(&mut second);
+    assert_eq!(code, Some(0), "{out}");
+    server.service.shutdown().await;
+}
