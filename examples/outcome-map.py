@@ -57,13 +57,20 @@ def plot_outcome_map(df, x, y, title, path=None):
         i, j = ys.index(row[y]), xs.index(row[x])
         if isinstance(row["class"], str):
             grid[i][j] = index[row["class"]]
-            ax.text(j, i, f"Q = {row['q']:.2f}", ha="center", va="center", fontsize=9)
+            label = f"Q = {row['q']:.2f}"
         else:
-            ax.text(j, i, row["state"], ha="center", va="center", fontsize=9)
+            label = row["state"]  # not (yet) succeeded
+        ax.text(j, i, label, ha="center", va="center", fontsize=9,
+                bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.7, "linewidth": 0})
     ax.imshow(grid, origin="lower", cmap=ListedColormap(colours or ["#ffffff"]), vmin=-0.5,
               vmax=max(len(classes), 1) - 0.5, aspect="auto")
     ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
     ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+    # White lines between the cells, so that neighbours of one class stay distinct.
+    ax.set_xticks([j - 0.5 for j in range(1, len(xs))], minor=True)
+    ax.set_yticks([i - 0.5 for i in range(1, len(ys))], minor=True)
+    ax.grid(which="minor", color="white", linewidth=2)
+    ax.tick_params(which="minor", length=0)
     ax.set_xlabel(AXIS_LABELS.get(x, x))
     ax.set_ylabel(AXIS_LABELS.get(y, y))
     ax.set_title(title)

@@ -83,7 +83,7 @@ fn without_a_database_url_the_task_fails_saying_so() {
 async fn an_array_task_computes_and_gives_its_claim_back_on_sigterm() {
     let server = TestServer::start_with(|c| c.workers = 0).await;
     let db_url = format!("sqlite://{}", server.dir.path().join("accrete.db").display());
-    let body = tiny_sweep("slurm", 0.3, json!([{ "name": "v", "values": [15] }]));
+    let body = tiny_sweep("slurm", 0.6, json!([{ "name": "v", "values": [15] }]));
     let (status, created) = server.post("/api/v1/sweeps", &body).await;
     assert_eq!(status, 201, "{created}");
     let id = created["id"].as_i64().unwrap();

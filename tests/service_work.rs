@@ -100,7 +100,7 @@ async fn two_worker_processes_and_an_api_node_complete_a_sweep_and_survive_sigte
     }
 
     // 2. One longer run; SIGTERM the worker that holds it while it computes.
-    let body = tiny_sweep("work give-back", 0.3, json!([{ "name": "v", "values": [15] }]));
+    let body = tiny_sweep("work give-back", 0.6, json!([{ "name": "v", "values": [15] }]));
     let created: Value =
         client.post(format!("{base}/api/v1/sweeps")).json(&body).send().await.unwrap().json().await.unwrap();
     let second = created["id"].as_i64().unwrap();

@@ -61,13 +61,13 @@ def test_errors_carry_the_servers_field_and_message(client, server):
     with pytest.raises(AccreteError) as e:
         client.submit(preset="study-v20-b0", particles=300, axes={"not_an_axis": [1, 2]})
     assert e.value.status == 422 and e.value.code == "invalid_request"
-    assert e.value.field == "axes[0].name"
+    assert e.value.field == "axes[0]"
     assert "not_an_axis" in e.value.message
-    assert "axes[0].name" in str(e.value)
+    assert "[field axes[0]]" in str(e.value)
 
     with pytest.raises(AccreteError) as e:
         client.submit(preset="no-such-preset", axes={"v": [10]})
-    assert e.value.status == 422 and e.value.field is not None and "no-such-preset" in e.value.message
+    assert (e.value.status, e.value.field) == (422, "base.preset") and "no-such-preset" in e.value.message
 
     with pytest.raises(AccreteError) as e:
         client.run(999_999)
