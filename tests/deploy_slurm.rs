@@ -1,14 +1,19 @@
-//! The Slurm job-array script `deploy/slurm/accrete-work.sbatch`, run without Slurm: bash
-//! runs it with the environment Slurm gives an array task (`SLURM_ARRAY_JOB_ID`,
-//! `SLURM_ARRAY_TASK_ID`, `SLURM_CPUS_PER_TASK`) and the real `accrete` binary on a SQLite
-//! database shared with an API-only service, and the test sends the script the SIGTERM that
-//! `--signal=B:TERM@120` delivers before the time limit. What is not tested here: `sbatch`
-//! itself (its parsing of the `#SBATCH` lines and its signal timing).
+//! The Slurm job-array script `deploy/slurm/accrete-work.sbatch`, with the real `accrete`
+//! binary on a SQLite database shared with an API-only service:
+//!
+//! - without Slurm: bash runs it with the environment Slurm gives an array task
+//!   (`SLURM_ARRAY_JOB_ID`, `SLURM_ARRAY_TASK_ID`, `SLURM_CPUS_PER_TASK`), and the test sends
+//!   the script the SIGTERM that `--signal=B:TERM@…` delivers before the time limit;
+//! - with Slurm (a one-node cluster that `deploy/slurm/single-node.sh` sets up; `.ci/run`
+//!   runs it): the real `sbatch` runs the script as an array task with a short time limit,
+//!   and Slurm's own signal makes the worker give its claim back before the limit. Where no
+//!   Slurm answers, that test prints "skipped: …".
 
 mod service_support;
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::process::{Child, Command, Stdio};
+use std::time::Duration;
 
 use serde_json::{json, Value};
 use service_support::*;
@@ -113,5 +118,75 @@ async fn an_array_task_computes_and_gives_its_claim_back_on_sigterm() {
     assert_eq!(run["result"]["computed_by"]["attempt"], 2, "{run}");
     let (code, out) = terminate(&mut second);
     assert_eq!(code, Some(0), "{out}");
+    server.service.shutdown().await;
+}
+
+/// Whether a Slurm controller answers with a usable node.
+fn slurm_is_up() -> Result<(), String> {
+    let out = Command::new("sinfo").args(["-h", "-o", "%t"]).output().map_err(|e| format!("no sinfo ({e})"))?;
+    let states = String::from_utf8_lossy(&out.stdout).to_string();
+    if out.status.success() && states.lines().any(|s| matches!(s.trim(), "idle" | "mix" | "alloc")) {
+        Ok(())
+    } else {
+        Err(format!("no Slurm node is up (sinfo: {:?}; `bash deploy/slurm/single-node.sh` makes one)", states.trim()))
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sbatch_array_task_gives_its_claim_back_before_the_time_limit() {
+    if let Err(why) = slurm_is_up() {
+        let _ = writeln!(std::io::stderr(), "deploy_slurm: skipped: {why}");
+        return;
+    }
+    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let db_url = format!("sqlite://{}", server.dir.path().join("accrete.db").display());
+    // Far longer than the job may live: the run can only leave the worker by a give-back.
+    let body = tiny_sweep("sbatch", 30.0, json!([{ "name": "v", "values": [15] }]));
+    let (status, created) = server.post("/api/v1/sweeps", &body).await;
+    assert_eq!(status, 201, "{created}");
+    let id = created["id"].as_i64().unwrap();
+
+    // A 2-minute limit with the signal due 90 s before it; Slurm may send it up to a minute
+    // early, so it arrives between the start and 30 s in. `--wait` returns with the job.
+    let logs = server.dir.path().to_path_buf();
+    let sbatch = Command::new("sbatch")
+        .args(["--wait", "--array=0", "--cpus-per-task=1", "--time=2", "--signal=B:TERM@90", "--parsable"])
+        .arg(format!("--chdir={}", logs.display()))
+        .arg(SCRIPT)
+        .env("ACCRETE_DATABASE_URL", &db_url)
+        .env("ACCRETE_BIN", env!("CARGO_BIN_EXE_accrete"))
+        .env("ACCRETE_HEARTBEAT_SECONDS", "0.2")
+        .env("ACCRETE_POLL_SECONDS", "0.2")
+        .env("ACCRETE_LEASE_SECONDS", "300")
+        .env("RUST_LOG", "info,sqlx=warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("sbatch runs");
+    let done = tokio::task::spawn_blocking(move || sbatch.wait_with_output().unwrap());
+    let out = tokio::time::timeout(Duration::from_secs(300), done).await.expect("the job ends by its time limit").unwrap();
+    let job = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    let log_path = logs.join(format!("accrete-work-{job}_0.log"));
+    let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+    assert!(out.status.success(), "sbatch --wait reports the task's exit status: {out:?}\n{log}");
+    assert!(log.contains(&format!("node slurm-{job}-0 on ")), "{log}");
+    assert!(log.contains("SIGTERM received"), "Slurm's --signal reached the script: {log}");
+    assert!(log.contains("worker exited with status 0"), "{log}");
+
+    eprintln!("sbatch job {job}, its log:\n{log}");
+    let all = runs(&server.client, &server.base, id).await;
+    assert_eq!(all.len(), 1);
+    let run = &all[0];
+    if run["attempt"] == 0 {
+        // The signal came before the worker's first claim: nothing to give back.
+        assert_eq!(run["state"], "pending", "{run}");
+        let _ = writeln!(std::io::stderr(), "deploy_slurm: Slurm signalled the task before it claimed the run");
+    } else {
+        assert!(log.contains("claim given back for shutdown"), "{log}");
+        assert_eq!((run["state"].as_str(), run["failures"].as_i64()), (Some("pending"), Some(0)), "{run}");
+        assert_eq!(run["error"], Value::Null, "{run}");
+    }
+    let (status, _) = server.post(&format!("/api/v1/sweeps/{id}/cancel"), &json!({})).await;
+    assert_eq!(status, 200);
     server.service.shutdown().await;
 }
