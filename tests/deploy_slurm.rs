@@ -95,7 +95,10 @@ async fn an_array_task_computes_and_gives_its_claim_back_on_sigterm() {
 
     let mut first = task(&db_url, 3, 2);
     let running = wait_running(&server.client, &server.base, id).await;
-    assert!(running["worker_id"].as_str().unwrap().starts_with("slurm-4242-3:"), "node id from job and task: {running}");
+    assert!(
+        running["worker_id"].as_str().unwrap().starts_with("slurm-4242-3:"),
+        "node id from job and task: {running}"
+    );
     let (code, out) = terminate(&mut first);
     assert_eq!(code, Some(0), "a graceful stop: {out}");
     assert!(out.contains("node slurm-4242-3 on "), "{out}");
@@ -164,7 +167,8 @@ async fn sbatch_array_task_gives_its_claim_back_before_the_time_limit() {
         .spawn()
         .expect("sbatch runs");
     let done = tokio::task::spawn_blocking(move || sbatch.wait_with_output().unwrap());
-    let out = tokio::time::timeout(Duration::from_secs(300), done).await.expect("the job ends by its time limit").unwrap();
+    let out =
+        tokio::time::timeout(Duration::from_secs(300), done).await.expect("the job ends by its time limit").unwrap();
     let job = String::from_utf8_lossy(&out.stdout).trim().to_string();
     let log_path = logs.join(format!("accrete-work-{job}_0.log"));
     let log = std::fs::read_to_string(&log_path).unwrap_or_default();
