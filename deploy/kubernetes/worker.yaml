@@ -1,8 +1,9 @@
 # The workers: one `accrete work` process per pod (no HTTP listener); scale with
 #   kubectl scale deployment/accrete-worker --replicas=8
 # A pod that is evicted or scaled down gets SIGTERM: its running run gives its claim back
-# at once and another pod takes it. A pod that dies without that is rescued after the lease
-# (60 s); a restarted pod has a new name, so the rescuer, not start-up recovery, does it.
+# at once and another pod takes it. If the container dies instead, its restart in the same
+# pod (same name, so same node id) re-queues the run at start; a pod that is gone for good
+# leaves it to the rescuer after the lease (60 s).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
