@@ -124,8 +124,18 @@ async fn an_array_task_computes_and_gives_its_claim_back_on_sigterm() {
     server.service.shutdown().await;
 }
 
-/// Whether a Slurm controller answers with a usable node.
+/// Whether a Slurm controller answers with a usable node, and it is the one-node test
+/// cluster of `single-node.sh` (never submit test jobs to a real cluster from its login
+/// node, unless asked to with `ACCRETE_TEST_SLURM=1`).
 fn slurm_is_up() -> Result<(), String> {
+    let conf = std::env::var("SLURM_CONF").unwrap_or_else(|_| "/etc/slurm/slurm.conf".into());
+    let ours =
+        std::fs::read_to_string(&conf).is_ok_and(|t| t.contains("written by accrete deploy/slurm/single-node.sh"));
+    if !ours && std::env::var_os("ACCRETE_TEST_SLURM").is_none() {
+        return Err(format!(
+            "{conf} is not the one-node test cluster of deploy/slurm/single-node.sh (ACCRETE_TEST_SLURM=1 uses this Slurm anyway)"
+        ));
+    }
     let out = Command::new("sinfo").args(["-h", "-o", "%t"]).output().map_err(|e| format!("no sinfo ({e})"))?;
     let states = String::from_utf8_lossy(&out.stdout).to_string();
     if out.status.success() && states.lines().any(|s| matches!(s.trim(), "idle" | "mix" | "alloc")) {
