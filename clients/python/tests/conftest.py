@@ -30,28 +30,40 @@ def _binary() -> str:
     return path
 
 
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
-    """URL of the running test server."""
-    db = tmp_path_factory.mktemp("accrete") / "accrete.db"
+def start_server(db: pathlib.Path, port: int = 0):
+    """Start `accrete serve` on 127.0.0.1:PORT (0: a free one) with the SQLite file `db`;
+    returns the process and its URL once it listens."""
     args = [
-        _binary(), "serve", "--bind", "127.0.0.1:0", "--database-url", f"sqlite://{db}",
+        _binary(), "serve", "--bind", f"127.0.0.1:{port}", "--database-url", f"sqlite://{db}",
         "--workers", "1", "--threads-per-run", "1", "--token", TOKEN, "--node-id", "pytest",
         "--heartbeat-seconds", "0.2", "--poll-seconds", "0.2",
     ]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "warn"})
+    line = proc.stdout.readline().strip()
+    if not line.startswith("accrete service listening on http://"):
+        stop_server(proc)
+        pytest.fail(f"accrete serve did not start: {line!r} (exit {proc.poll()})", pytrace=False)
+    return proc, line.rsplit(" ", 1)[-1]
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    """SIGTERM (running runs give their claims back), then wait for the exit."""
+    proc.terminate()
     try:
-        line = proc.stdout.readline().strip()
-        if not line.startswith("accrete service listening on http://"):
-            pytest.fail(f"accrete serve did not start: {line!r} (exit {proc.poll()})", pytrace=False)
-        yield line.rsplit(" ", 1)[-1]
+        proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    """URL of the running test server."""
+    proc, url = start_server(tmp_path_factory.mktemp("accrete") / "accrete.db")
+    try:
+        yield url
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop_server(proc)
 
 
 @pytest.fixture()

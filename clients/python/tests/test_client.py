@@ -3,6 +3,9 @@ head-on preset at 300 particles, so each run takes a second or two."""
 
 from __future__ import annotations
 
+import time
+
+import httpx
 import pandas as pd
 import pytest
 
@@ -126,6 +129,42 @@ def test_wait_times_out(client):
             client.wait(sub, progress=False, poll=0.1, timeout=0.3)
     finally:
         client.cancel(sub)
+
+
+def test_wait_rides_out_a_restart_of_the_service(tmp_path, capsys):
+    """A sweep survives the service restarting under `wait` (SIGTERM gives the running
+    claim back; the restarted service resumes it on the same database and port)."""
+    import socket
+
+    from conftest import TOKEN, start_server, stop_server
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    db = tmp_path / "restart.db"
+    proc, url = start_server(db, port)
+    with Client(url, token=TOKEN) as c:
+        sub = c.submit(preset="study-v20-b0", particles=300, t_end=0.3, axes={"v": [11, 12]})
+        import threading
+
+        result = {}
+        waiter = threading.Thread(target=lambda: result.update(c.wait(sub, progress=True, poll=0.1, timeout=600)))
+        waiter.start()
+        stop_server(proc)  # the service goes away mid-sweep...
+        with pytest.raises(httpx.TransportError):
+            c.sweep(sub)
+        time.sleep(1.0)  # several of the waiter's polls (every 0.1 s) find nobody
+        proc, _ = start_server(db, port)  # ...and comes back on the same database and port
+        try:
+            waiter.join(timeout=600)
+            assert result.get("status") == "succeeded", result
+            assert result["counts"]["succeeded"] == 2
+            assert "service unreachable (ConnectError), retrying" in capsys.readouterr().err
+        finally:
+            stop_server(proc)
+    with Client(f"http://127.0.0.1:{port}") as dead:
+        with pytest.raises(httpx.TransportError):
+            dead.wait(sub, progress=False, poll=0.05, max_unreachable=0.3)
 
 
 def test_presets_and_readiness(client):

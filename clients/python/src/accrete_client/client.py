@@ -150,13 +150,16 @@ class Client:
         progress: bool = True,
         poll: float = 1.0,
         timeout: Optional[float] = None,
+        max_unreachable: float = 300.0,
     ) -> Dict[str, Any]:
         """Poll until the sweep is succeeded, failed or cancelled; returns the final sweep.
 
         With ``progress``, a tqdm bar shows the sweep's progress (its share of simulated
         work done), the finished runs and the server's ETA. A sweep that ends ``failed``
         is returned, not raised: look at ``status`` and ``counts``. ``timeout`` (seconds)
-        raises :class:`TimeoutError` when the sweep is still going by then.
+        raises :class:`TimeoutError` when the sweep is still going by then. A server that
+        does not answer (restarting, a network blip) is polled again; after
+        ``max_unreachable`` seconds without an answer the last network error is raised.
         """
         sid = _sweep_id(sweep_id)
         deadline = None if timeout is None else time.monotonic() + timeout
@@ -165,9 +168,22 @@ class Client:
             from tqdm.auto import tqdm
 
             bar = tqdm(total=100.0, desc=f"sweep {sid}", unit="%", bar_format="{l_bar}{bar}| {n:.0f}% [{elapsed}{postfix}]")
+        unreachable_since = None
         try:
             while True:
-                s = self.sweep(sid)
+                try:
+                    s = self.sweep(sid)
+                    unreachable_since = None
+                except httpx.TransportError as e:
+                    # The sweep goes on in the service's database; only this view of it is lost.
+                    now = time.monotonic()
+                    unreachable_since = unreachable_since or now
+                    if now - unreachable_since >= max_unreachable:
+                        raise
+                    if bar is not None:
+                        bar.set_postfix_str(f"service unreachable ({type(e).__name__}), retrying")
+                    time.sleep(poll)
+                    continue
                 if bar is not None:
                     c = s.get("counts", {})
                     done = sum(int(c.get(k, 0)) for k in ("succeeded", "failed", "cancelled"))
