@@ -117,6 +117,17 @@ def test_retry_failed_requeues_failed_runs(client):
     final = client.wait(sub, progress=False, poll=0.2, timeout=600)
     assert final["status"] == "failed"
     assert client.run(run["id"])["attempt"] == 2, "the retry ran it once more"
+    # One run by hand; a run that succeeded cannot be retried.
+    assert client.retry(run["id"]) == {"id": run["id"], "state": "pending"}
+    client.wait(sub, progress=False, poll=0.2, timeout=600)
+    assert client.run(run["id"])["attempt"] == 3
+    done = client.submit({"name": "pytest done", "base": TINY, "axes": [{"name": "v", "values": [10]}]})
+    assert client.wait(done, progress=False, poll=0.2, timeout=600)["status"] == "succeeded"
+    (ok,) = client.runs(done)
+    assert done["id"] in [s["id"] for s in client.sweeps()]
+    with pytest.raises(AccreteError) as e:
+        client.retry(ok["id"])
+    assert (e.value.status, e.value.code) == (409, "conflict") and "succeeded" in e.value.message
     with pytest.raises(AccreteError) as e:
         client.retry_failed(987_654)
     assert e.value.status == 404
