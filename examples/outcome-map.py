@@ -30,6 +30,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 # Colours of the outcome classes; a class this table does not know gets a grey.
 CLASS_COLOURS = {
     "sticking": "#2c7fb8",
+    "at_rest_without_sticking": "#9ecae1",
     "bouncing": "#fdae61",
     "fragmentation": "#d7191c",
     "not_a_collision": "#bdbdbd",
@@ -45,7 +46,8 @@ AXIS_LABELS = {
 
 
 def plot_outcome_map(df, x, y, title, path=None):
-    """One coloured cell per grid point (its outcome class), labelled with Q."""
+    """One coloured cell per grid point (its outcome class), labelled with Q, and marked
+    where the outcome had not settled by the end of the run."""
     xs = sorted(df[x].unique())
     ys = sorted(df[y].unique())
     classes = sorted(c for c in df["class"].dropna().unique())
@@ -58,6 +60,8 @@ def plot_outcome_map(df, x, y, title, path=None):
         if isinstance(row["class"], str):
             grid[i][j] = index[row["class"]]
             label = f"Q = {row['q']:.2f}"
+            if str(row.get("settled")).lower() == "false":
+                label += "\nnot settled"  # the run ended before the outcome was final
         else:
             label = row["state"]  # not (yet) succeeded
         ax.text(j, i, label, ha="center", va="center", fontsize=9,

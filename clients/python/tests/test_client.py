@@ -31,7 +31,7 @@ def test_submit_wait_outcomes_and_run(client, capsys):
     assert isinstance(df, pd.DataFrame)
     assert len(df) == 4
     assert sorted(zip(df["v"], df["b"])) == [(10, 0), (10, 0.5), (20, 0), (20, 0.5)]
-    assert {"run_id", "state", "class", "q", "fragment_count"} <= set(df.columns)
+    assert {"run_id", "state", "class", "sub_label", "settled", "q", "fragment_count"} <= set(df.columns)
     assert (df["state"] == "succeeded").all()
     assert df["q"].notna().all()
 

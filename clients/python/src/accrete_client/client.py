@@ -203,9 +203,9 @@ class Client:
 
     def outcomes(self, sweep_id: SweepRef, x: str, y: Optional[str] = None, **fixed: float) -> pd.DataFrame:
         """The outcome map as a DataFrame: one row per grid point of the slice, with a column
-        per sweep axis, then ``run_id``, ``state``, ``class``, ``q``, ``fragment_count``,
-        ``largest_remnant_mass_fraction``, ``largest_remnant_density`` (empty until a run
-        has succeeded). ``x`` and ``y`` name the map's axes; every other axis is fixed at
+        per sweep axis, then the server's columns: ``run_id``, ``state``, ``class``,
+        ``sub_label``, ``settled``, ``q``, ``fragment_count``, ``largest_remnant_mass_fraction``,
+        ``largest_remnant_density`` (empty until a run has succeeded). ``x`` and ``y`` name the map's axes; every other axis is fixed at
         ``AXIS=VALUE`` given here, or at its first value.
         """
         params: Dict[str, Any] = {"x": x, "format": "csv", **fixed}
