@@ -3,6 +3,7 @@ head-on preset at 300 particles, so each run takes a second or two."""
 
 from __future__ import annotations
 
+import json
 import time
 
 import httpx
@@ -14,7 +15,7 @@ from accrete_client import AccreteError, Client
 TINY = {"preset": "study-v20-b0", "particles": 300, "t_end": 0.01}
 
 
-def test_submit_wait_outcomes_and_run(client, capsys):
+def test_submit_wait_outcomes_and_run(client, capsys, tmp_path):
     sub = client.submit(
         preset="study-v20-b0", particles=300, t_end=0.01,
         axes={"v": [10, 20], "b": [0, 0.5]}, idempotency_key="pytest-map",
@@ -42,6 +43,23 @@ def test_submit_wait_outcomes_and_run(client, capsys):
         assert run["result"]["class"] == row["class"]
         assert run["result"]["q"] == pytest.approx(row["q"], rel=1e-12)
         assert run["result"]["outcome"] is not None and run["scenario"] is not None
+
+    # The run's files: each listed artifact downloads, PNGs are PNGs, result.json is the result.
+    run_id = int(df["run_id"].iloc[0])
+    listed = client.artifacts(run_id)
+    names = [a["name"] for a in listed]
+    assert "result.json" in names and any(n.endswith(".png") for n in names), names
+    for a in listed:
+        data = client.artifact(run_id, a["name"])
+        assert len(data) > 0, a
+        if a["name"].endswith(".png"):
+            assert data[:8] == b"\x89PNG\r\n\x1a\n", a
+    result = json.loads(client.artifact(run_id, "result.json", path=str(tmp_path / "result.json")))
+    assert result["q"] == pytest.approx(client.run(run_id)["result"]["q"], rel=1e-12)
+    assert json.loads((tmp_path / "result.json").read_text()) == result
+    with pytest.raises(AccreteError) as e:
+        client.artifact(run_id, "no-such-file.png")
+    assert e.value.status == 404
 
     # Same key, same request: the same sweep, nothing new stored.
     again = client.submit(

@@ -248,9 +248,11 @@ class Client:
         """Put one failed or cancelled run back in the queue."""
         return self._json("POST", f"/api/v1/runs/{int(run_id)}/retry")
 
-    def artifacts(self, run_id: int) -> Any:
-        """The files a run's result keeps (figures, time series), as the server lists them."""
-        return self._json("GET", f"/api/v1/runs/{int(run_id)}/artifacts")
+    def artifacts(self, run_id: int) -> List[Dict[str, Any]]:
+        """The files a run's result keeps (``result.json``, density images, energy plot, time
+        series, final snapshot): ``[{"name", "content_type", "size", "content_encoding",
+        "url"}, ...]``; empty until the run has a result."""
+        return self._json("GET", f"/api/v1/runs/{int(run_id)}/artifacts")["artifacts"]
 
     def artifact(self, run_id: int, name: str, path: Optional[str] = None) -> bytes:
         """The bytes of one artifact of a run; also written to ``path`` when given."""
