@@ -3,43 +3,55 @@
 //! write `result.json`, `timeseries.csv`, VTK snapshots (`snapshot_*.vtu`, `snapshot.pvd`),
 //! PNG images of the final density and the energy/Q(t) plot, and print a summary table.
 
+mod files;
 mod observer;
 mod summary;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::Arc;
 
 use accrete_output::{ImageOptions, PlotOptions, View};
 use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::Scenario;
 
+use files::{prepare_out, result_document, StoppedEarly};
 use observer::CliObserver;
 
 /// Arguments of `accrete run`.
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
-    /// Scenario file (TOML, or JSON by extension).
-    #[arg(required_unless_present = "preset", conflicts_with = "preset")]
+    /// Scenario file (TOML, or JSON by extension); or give --preset NAME instead.
+    #[arg(conflicts_with = "preset")]
     pub scenario: Option<PathBuf>,
     /// Run a named preset instead of a file (`accrete presets` lists them).
     #[arg(long)]
     pub preset: Option<String>,
-    /// Output directory [default: run-NAME in the current directory].
+    /// Output directory [default: run-NAME in the current directory]. It must be empty or
+    /// not exist yet, unless --overwrite is given.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Delete an earlier run's files (result.json, failure.json, figures, snapshots) from
+    /// the output directory before running.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Worker threads [default: all cores]. Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Particles in the larger body (replaces the scenario's resolution).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub particles: Option<u64>,
     /// Simulated time after first contact at which the run ends [s].
-    #[arg(long = "t-end")]
+    #[arg(long = "t-end", allow_negative_numbers = true)]
     pub t_end: Option<f64>,
     /// Simulated seconds between VTK snapshots; 0 writes none [default: t_end / 20].
-    #[arg(long = "snapshot-every")]
+    #[arg(long = "snapshot-every", allow_negative_numbers = true)]
     pub snapshot_every: Option<f64>,
+    /// Fixed colour range of the density images, in g/cm³ (`0.1,0.3`), so that runs can be
+    /// compared [default: from the run's own densities].
+    #[arg(long = "density-range", value_parser = parse_density_range, allow_hyphen_values = true)]
+    pub density_range: Option<(f64, f64)>,
     /// Direction the final images are seen from: x, y, z or a vector a,b,c.
     #[arg(long, default_value = "z")]
     pub view: View,
@@ -108,7 +120,11 @@ fn load(args: &RunArgs) -> Result<Scenario, CliError> {
             })
         }
         (None, Some(path)) => load_file(path, args.particles, args.t_end),
-        (None, None) => Err(CliError("give a scenario file or --preset NAME".into())),
+        (None, None) => Err(CliError(
+            "nothing to run: give a scenario file (e.g. scenarios/study-v20-b0.toml) or --preset NAME \
+             (`accrete presets` lists them)"
+                .into(),
+        )),
     }
 }
 
@@ -124,7 +140,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     let scenario = load(args)?;
     let name = if scenario.name.is_empty() { "scenario".to_string() } else { scenario.name.clone() };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("run-{name}")));
-    std::fs::create_dir_all(&out).map_err(|e| CliError(format!("cannot create {}: {e}", out.display())))?;
+    prepare_out(&out, args.overwrite)?;
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // accrete_runner::RunOptions takes None for "one per core"; `threads` is for the log line.
     let snapshot_every = match args.snapshot_every {
@@ -146,21 +162,45 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
         );
     }
     let cancel = AtomicBool::new(false);
-    let mut obs = CliObserver::new(out.clone(), scenario.t_end, snapshot_every, solid_density, &cancel);
+    let stop_signal = stop_on_signals()?;
+    let mut obs = CliObserver::new(out.clone(), scenario.t_end, snapshot_every, solid_density, &cancel)
+        .stop_on(stop_signal);
     if args.quiet {
         obs = obs.quiet();
+    }
+    if snapshot_every.is_some() {
+        // The state at t = 0 as the kernel builds it (rest density, initial velocities).
+        let built = accrete_sph::setup::build(&scenario);
+        let h = scenario.numerics.smoothing_length_factor * built.spacing;
+        obs.write_initial(&observer::particles_snapshot(&built.particles, 0.0, h, solid_density));
     }
     let options = accrete_runner::RunOptions { threads: args.threads };
     let outcome = accrete_runner::run(&scenario, &options, &mut obs, &cancel);
     obs.finish();
+    if let (Ok(result), Some(state)) = (&outcome, &obs.final_state) {
+        obs.label_final_fragments(fragment_ids(state, result.analysis.linking_length()));
+    }
 
-    let figures = write_figures(&out, &name, &obs, args.view, &scenario);
+    let figures = write_figures(&out, &name, &obs, args, &scenario);
     let mut written = vec![];
     let (code, table) = match outcome {
         Ok(result) => {
-            write_json(&out.join("result.json"), &result)?;
+            let stopped = obs.stopped.map(|(signal, time, planned_time)| StoppedEarly {
+                signal: signal_name(signal),
+                time,
+                planned_time,
+            });
+            write_json(&out.join("result.json"), &result_document(&result, stopped.as_ref())?)?;
             written.push("result.json".to_string());
-            (ExitCode::SUCCESS, Ok(result))
+            if let Some(s) = &stopped {
+                eprintln!(
+                    "stopped early by {} at t = {:.5} s: result.json describes the state reached",
+                    s.signal, s.time
+                );
+            }
+            // Stopped by a signal: the exit status says the run did not reach its end.
+            let code = if stopped.is_some() { ExitCode::from(STOPPED_EXIT) } else { ExitCode::SUCCESS };
+            (code, Ok(result))
         }
         Err(failure) => {
             write_json(&out.join("failure.json"), &failure)?;
@@ -194,6 +234,67 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     Ok(if figures_ok { code } else { ExitCode::FAILURE })
 }
 
+/// The fragment of every particle of the final state, numbered as `result.json` lists
+/// them (most massive first; ties in the analysis's canonical group order).
+fn fragment_ids(state: &accrete_output::OwnedSnapshot, linking_length: f64) -> Vec<u32> {
+    if !(linking_length > 0.0 && linking_length.is_finite()) {
+        return Vec::new();
+    }
+    let positions: Vec<nalgebra::Vector3<f64>> = state.position.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
+    let groups = accrete_analysis::friends_of_friends(&positions, linking_length);
+    let mass = |members: &[u32]| members.iter().map(|&i| state.mass.get(i as usize).copied().unwrap_or(1.0)).sum::<f64>();
+    let mut order: Vec<usize> = (0..groups.members.len()).collect();
+    order.sort_by(|&a, &b| mass(&groups.members[b]).total_cmp(&mass(&groups.members[a])));
+    let mut rank = vec![0u32; groups.members.len()];
+    for (r, &g) in order.iter().enumerate() {
+        rank[g] = r as u32;
+    }
+    groups.label.iter().map(|&g| rank[g as usize]).collect()
+}
+
+/// Exit status of a run stopped by SIGTERM or SIGINT (the shell's 128 + SIGTERM).
+const STOPPED_EXIT: u8 = 143;
+
+/// The first SIGTERM or SIGINT (a Slurm time limit, Ctrl-C) sets the returned number and
+/// the run stops cleanly after its current step; a second one ends the process at once.
+fn stop_on_signals() -> Result<Arc<AtomicUsize>, CliError> {
+    let signal = Arc::new(AtomicUsize::new(0));
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let again = Arc::new(AtomicBool::new(false));
+        for sig in [SIGTERM, SIGINT] {
+            signal_hook::flag::register_conditional_shutdown(sig, 1, again.clone())?;
+            signal_hook::flag::register(sig, again.clone())?;
+            signal_hook::flag::register_usize(sig, signal.clone(), sig as usize)?;
+        }
+    }
+    Ok(signal)
+}
+
+fn signal_name(signal: usize) -> String {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        match signal as i32 {
+            SIGTERM => return "SIGTERM".into(),
+            SIGINT => return "SIGINT".into(),
+            _ => {}
+        }
+    }
+    format!("signal {signal}")
+}
+
+fn parse_density_range(text: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = text.split_once(',').ok_or("give two densities in g/cm³ as LOW,HIGH, e.g. 0.1,0.3")?;
+    let number = |s: &str| s.trim().parse::<f64>().map_err(|_| format!("{s:?} is not a number"));
+    let (lo, hi) = (number(lo)?, number(hi)?);
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
+        return Err(format!("need 0 <= LOW < HIGH, got {lo},{hi}"));
+    }
+    Ok((lo, hi))
+}
+
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value)?;
     std::fs::write(path, text + "\n").map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))
@@ -204,9 +305,10 @@ fn write_figures(
     out: &Path,
     name: &str,
     obs: &CliObserver,
-    view: View,
+    args: &RunArgs,
     scenario: &Scenario,
 ) -> Result<Vec<String>, CliError> {
+    let view = args.view;
     let mut files = vec![];
     if let Some(ts) = &obs.series {
         ts.write_csv(&out.join("timeseries.csv"))?;
@@ -214,7 +316,9 @@ fn write_figures(
         if ts.samples.len() >= 2 {
             let opts = PlotOptions { title: format!("{name}: kinetic energy and Q(t)"), ..Default::default() };
             accrete_output::render_energy_png(&out.join("energy.png"), ts, &opts)?;
+            accrete_output::render_energy_svg(&out.join("energy.svg"), ts, &opts)?;
             files.push("energy.png".to_string());
+            files.push("energy.svg".to_string());
         }
     }
     let Some(state) = &obs.final_state else { return Ok(files) };
@@ -224,7 +328,11 @@ fn write_figures(
     let mut sorted = state.density.clone();
     sorted.sort_by(f64::total_cmp);
     let quantile = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
-    let (lo, hi) = (quantile(0.005).min(rho0), quantile(0.995).max(rho0 * 1.1));
+    // A fixed range (--density-range, in g/cm³) makes figures of several runs comparable.
+    let (lo, hi) = match args.density_range {
+        Some((lo, hi)) => (lo * 1000.0, hi * 1000.0),
+        None => (quantile(0.005).min(rho0), quantile(0.995).max(rho0 * 1.1)),
+    };
     let contact = obs.series.as_ref().and_then(|s| s.contact_time);
     let subtitle = match contact {
         Some(tc) => format!("t − t_contact = {:.3} s", state.time - tc),
@@ -247,6 +355,11 @@ fn write_figures(
             ..Default::default()
         };
         accrete_output::render_density_png(&out.join(&file), &state.view(), &opts)?;
+        // The vector version of the chosen view, for papers.
+        if file == "final_density.png" {
+            accrete_output::render_density_svg(&out.join("final_density.svg"), &state.view(), &opts)?;
+            files.push("final_density.svg".to_string());
+        }
         files.push(file);
     }
     Ok(files)

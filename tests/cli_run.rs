@@ -77,7 +77,7 @@ fn run_preset_writes_result_snapshots_figures_and_series() {
 
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).expect("timeseries.csv written");
     let mut lines = csv.lines();
-    assert!(lines.next().unwrap().starts_with("step,time,time_after_contact,dt,kinetic_energy,q"));
+    assert!(lines.next().unwrap().starts_with("step,time_s,time_after_contact_s,dt_s,kinetic_energy_J,q,"));
     let rows: Vec<&str> = lines.collect();
     assert!(rows.len() >= 2, "rows: {}", rows.len());
     let last_q: f64 = rows.last().unwrap().split(',').nth(5).unwrap().parse().unwrap();

@@ -89,10 +89,14 @@ async fn invalid_bodies_name_the_field_and_store_nothing() {
         (tiny_sweep("x", 0.01, json!([{ "name": "v", "values": [10, 10] }])).to_string(), "axes[0].values[1]", "twice"),
         (
             tiny_sweep("x", 0.01, json!([{ "name": "no.such.field", "values": [1] }])).to_string(),
-            "axes[0]",
+            "axes[0].values[0]",
             "no such field",
         ),
-        (tiny_sweep("x", 0.01, json!([{ "name": "v", "values": [-5] }])).to_string(), "axes[0]", "relative_speed"),
+        (
+            tiny_sweep("x", 0.01, json!([{ "name": "v", "values": [10, -5] }])).to_string(),
+            "axes[0].values[1]",
+            "relative_speed",
+        ),
         (tiny_sweep("x", -1.0, v_axis.clone()).to_string(), "base.t_end", "> 0"),
         (tiny_sweep(" ", 0.01, v_axis.clone()).to_string(), "name", "characters"),
         (

@@ -3,11 +3,12 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use accrete_output::{OutputError, OwnedSnapshot, PlasticState, SnapshotSeries, TimeSample, TimeSeries};
-use accrete_sph::{Branch, Observer, Progress, Simulation};
+use accrete_sph::{Branch, Observer, Particles, Progress, Simulation};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// Steps of the progress bar (it shows the fraction of `t_end` done after contact).
@@ -36,9 +37,14 @@ pub struct CliObserver<'a> {
     /// The state after the last step (kept when the kernel says the run is finished).
     pub final_state: Option<OwnedSnapshot>,
     pub spacing: f64,
+    t_end: f64,
     /// First output failure; the run is cancelled through `cancel` when one happens.
     pub error: Option<OutputError>,
     cancel: &'a AtomicBool,
+    /// Number of a signal (SIGTERM, SIGINT) asking to stop; 0 while none came.
+    stop_signal: Arc<AtomicUsize>,
+    /// (signal, simulated time, planned end time) once the run was stopped by a signal.
+    pub stopped: Option<(usize, f64, Option<f64>)>,
 }
 
 impl<'a> CliObserver<'a> {
@@ -76,15 +82,52 @@ impl<'a> CliObserver<'a> {
             series_interval: t_end / 2000.0,
             final_state: None,
             spacing: 0.0,
+            t_end,
             error: None,
             cancel,
+            stop_signal: Arc::new(AtomicUsize::new(0)),
+            stopped: None,
         }
+    }
+
+    /// Stop the run cleanly (with a result of the state reached) once `signal` is non-zero.
+    pub fn stop_on(mut self, signal: Arc<AtomicUsize>) -> Self {
+        self.stop_signal = signal;
+        self
     }
 
     /// Turn progress output off (tests, `--quiet`).
     pub fn quiet(mut self) -> Self {
         self.reporter = Reporter::Quiet;
         self
+    }
+
+    /// Write the state before the first step as the first snapshot (the kernel calls
+    /// observers only after steps).
+    pub fn write_initial(&mut self, snap: &OwnedSnapshot) {
+        if let Some(series) = self.snapshots.as_mut() {
+            match series.write(&snap.view()) {
+                Ok(_) => self.next_snapshot = snap.time + self.snapshot_every,
+                Err(e) => self.fail(e),
+            }
+        }
+    }
+
+    /// Give the final snapshot its particles' fragment ids (found by the analysis after
+    /// the run) and write it again.
+    pub fn label_final_fragments(&mut self, fragment: Vec<u32>) {
+        let Some(state) = self.final_state.as_mut() else { return };
+        if fragment.len() != state.position.len() {
+            return;
+        }
+        state.fragment = fragment;
+        if let Some(series) = self.snapshots.as_mut() {
+            if let Err(e) = series.rewrite_last(&state.view()) {
+                if self.error.is_none() {
+                    self.error = Some(e);
+                }
+            }
+        }
     }
 
     /// Snapshots written so far.
@@ -121,9 +164,13 @@ impl<'a> CliObserver<'a> {
 /// The kernel's particle arrays as an output snapshot (copies: the kernel re-sorts its
 /// arrays, and the final state must outlive the simulation).
 fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
-    let p = sim.particles();
+    particles_snapshot(sim.particles(), sim.time(), sim.smoothing_length(), solid_density)
+}
+
+/// `p` at `time` with smoothing length `h` as an output snapshot.
+pub fn particles_snapshot(p: &Particles, time: f64, h: f64, solid_density: Option<f64>) -> OwnedSnapshot {
     OwnedSnapshot {
-        time: sim.time(),
+        time,
         position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
         velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
         density: p.density.clone(),
@@ -144,6 +191,9 @@ fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
             .collect(),
         body: p.body.clone(),
         id: p.id.clone(),
+        mass: p.mass.clone(),
+        smoothing_length: vec![h; p.len()],
+        fragment: Vec::new(),
     }
 }
 
@@ -180,7 +230,15 @@ impl Observer for CliObserver<'_> {
             self.spacing = sim.spacing();
             self.particles = sim.particles().len();
         }
-        let finished = sim.is_finished();
+        let signal = self.stop_signal.load(Ordering::Relaxed);
+        if signal != 0 && self.stopped.is_none() {
+            // The kernel ends after this step and returns its summary: the result then
+            // describes the state reached (marked as stopped early in result.json).
+            sim.request_stop();
+            let planned = sim.contact_time().map(|tc| tc + self.t_end);
+            self.stopped = Some((signal, sim.time(), planned));
+        }
+        let finished = sim.is_finished() || self.stopped.is_some();
         if let Some(ts) = self.series.as_mut() {
             ts.contact_time = sim.contact_time();
             if finished {
@@ -189,8 +247,8 @@ impl Observer for CliObserver<'_> {
                 ts.record(sample(sim));
             }
         }
-        // The first snapshot is taken after the first step: the kernel calls observers
-        // only after steps, and at t = dt the state is still the initial one to the eye.
+        // The t = 0 state is written by `write_initial` before the run; the cadence goes on
+        // from there.
         let due = (sim.time() >= self.next_snapshot || finished) && self.error.is_none();
         if let (true, Some(series)) = (due, self.snapshots.as_mut()) {
             let snap = snapshot_of(sim, self.solid_density);

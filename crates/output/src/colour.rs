@@ -1,28 +1,12 @@
 //! Colour map and "nice number" helpers shared by the figures.
 
-/// Viridis (perceptually uniform, readable in grey scale and by colour-blind readers),
-/// sampled at nine equidistant stops of matplotlib's table.
-const VIRIDIS: [[u8; 3]; 9] = [
-    [68, 1, 84],
-    [72, 40, 120],
-    [62, 73, 137],
-    [49, 104, 142],
-    [38, 130, 142],
-    [31, 158, 137],
-    [53, 183, 121],
-    [110, 206, 88],
-    [253, 231, 37],
-];
-
-/// Viridis colour of `t` in [0, 1] (clamped; NaN maps to the low end).
+/// Viridis colour of `t` in [0, 1] (clamped; NaN maps to the low end): matplotlib's
+/// 256-colour viridis table, as the `colorous` crate carries it (perceptually uniform,
+/// readable in grey scale and by colour-blind readers).
 pub fn viridis(t: f64) -> [u8; 3] {
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-    let x = t * (VIRIDIS.len() - 1) as f64;
-    let k = (x.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = x - k as f64;
-    let (a, b) = (VIRIDIS[k], VIRIDIS[k + 1]);
-    let mix = |i: usize| (a[i] as f64 + f * (b[i] as f64 - a[i] as f64)).round() as u8;
-    [mix(0), mix(1), mix(2)]
+    let c = colorous::VIRIDIS.eval_continuous(t);
+    [c.r, c.g, c.b]
 }
 
 /// The largest 1, 2 or 5 × 10ᵏ not above `x` (x > 0), e.g. for a scale bar length.
@@ -108,5 +92,26 @@ mod tests {
         assert_eq!(decimals_for(0.05), 2);
         assert_eq!(decimals_for(0.02), 2);
         assert_eq!(decimals_for(0.25), 2);
+    }
+
+    /// Reference values from matplotlib's `_viridis_data` (entries 0, 128, 224 and 255 of
+    /// 256, times 255, rounded); the old nine-stop table was 59/255 off in red at 224/255.
+    #[test]
+    fn viridis_matches_matplotlib() {
+        let cases: [(f64, [u8; 3]); 5] = [
+            (0.0, [68, 1, 84]),
+            (128.0 / 255.0, [33, 145, 140]),
+            (224.0 / 255.0, [173, 220, 48]),
+            (0.25, [59, 82, 139]),
+            (1.0, [253, 231, 37]),
+        ];
+        for (t, want) in cases {
+            let got = viridis(t);
+            for i in 0..3 {
+                let error = (got[i] as i32 - want[i] as i32).abs();
+                // One step of the 256-entry table is at most 2/255 in any channel.
+                assert!(error <= 2, "viridis({t}) = {got:?}, matplotlib {want:?}");
+            }
+        }
     }
 }

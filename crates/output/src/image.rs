@@ -148,6 +148,19 @@ const Y_LABEL_AREA: u32 = 82;
 
 /// Render `snap` to a PNG at `path`.
 pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> Result<()> {
+    check(snap, opts)?;
+    ensure_registered();
+    draw_density(BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area(), path, snap, opts)
+}
+
+/// Render `snap` as an SVG (vector figure, same layout as the PNG) at `path`.
+pub fn render_density_svg(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> Result<()> {
+    check(snap, opts)?;
+    ensure_registered();
+    draw_density(SVGBackend::new(path, (opts.width, opts.height)).into_drawing_area(), path, snap, opts)
+}
+
+fn check(snap: &Snapshot, opts: &ImageOptions) -> Result<()> {
     snap.validate()?;
     if snap.is_empty() {
         return Err(OutputError::Invalid("cannot draw a snapshot without particles".into()));
@@ -158,7 +171,15 @@ pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> 
     if !(opts.particle_radius > 0.0 && opts.particle_radius.is_finite()) {
         return Err(OutputError::Invalid("particle_radius must be > 0".into()));
     }
-    ensure_registered();
+    Ok(())
+}
+
+fn draw_density<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    path: &Path,
+    snap: &Snapshot,
+    opts: &ImageOptions,
+) -> Result<()> {
     let (lo, hi) = colour_limits(snap.density, opts.density_range);
 
     let (right, up, out) = opts.view.basis();
@@ -167,7 +188,6 @@ pub fn render_density_png(path: &Path, snap: &Snapshot, opts: &ImageOptions) -> 
     // Farthest first, so nearer particles cover them.
     projected.sort_by(|a, b| a.2.total_cmp(&b.2));
 
-    let root = BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area();
     let draw_err = |e: &dyn std::fmt::Display| OutputError::draw(path, e);
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
     let (top, body) = root.split_vertically(TITLE_BAND);

@@ -24,8 +24,8 @@ pub mod snapshot;
 pub mod timeseries;
 pub mod vtu;
 
-pub use image::{render_density_png, ImageOptions, View};
-pub use plot::{render_energy_png, PlotOptions};
+pub use image::{render_density_png, render_density_svg, ImageOptions, View};
+pub use plot::{render_energy_png, render_energy_svg, PlotOptions};
 pub use snapshot::{OwnedSnapshot, PlasticState, Snapshot};
 pub use timeseries::{TimeSample, TimeSeries};
 pub use vtu::{write_pvd, write_vtu, Encoding, SnapshotSeries};

@@ -33,6 +33,20 @@ const CONTACT_COLOUR: RGBColor = RGBColor(120, 120, 120);
 
 /// Render the energy and Q(t) panels of `series` to a PNG at `path`.
 pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -> Result<()> {
+    draw_energy(|| BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area(), path, series, opts)
+}
+
+/// The same figure as an SVG (vector) at `path`.
+pub fn render_energy_svg(path: &Path, series: &TimeSeries, opts: &PlotOptions) -> Result<()> {
+    draw_energy(|| SVGBackend::new(path, (opts.width, opts.height)).into_drawing_area(), path, series, opts)
+}
+
+fn draw_energy<DB: DrawingBackend>(
+    make_root: impl FnOnce() -> DrawingArea<DB, plotters::coord::Shift>,
+    path: &Path,
+    series: &TimeSeries,
+    opts: &PlotOptions,
+) -> Result<()> {
     let pts: Vec<(f64, f64, f64)> = series
         .samples
         .iter()
@@ -55,7 +69,7 @@ pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
     let q_lo = 0.98 * 10f64.powf((q_min.log10() - 0.05).floor().min(-1.0));
     let q_hi = qs.iter().copied().fold(1.0, f64::max) * 1.5;
 
-    let root = BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area();
+    let root = make_root();
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
     let root =
         if opts.title.is_empty() { root } else { root.titled(&opts.title, (FAMILY, 26)).map_err(|e| draw_err(&e))? };
@@ -161,10 +175,16 @@ pub fn render_energy_png(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
     Ok(())
 }
 
-/// Decades inside [lo, hi]; with 2 and 5 between them when the range is short.
+/// Labelled ticks inside [lo, hi]: 1, 2 and 5 of each decade up to four decades (the
+/// usual Q range 0.1–1 spans three powers of ten once padded, and decades alone left it
+/// with two labels), then decades, and 1, 2, 3, 5, 7 within a single decade.
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-    let mantissas: &[f64] = if b - a <= 2 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+    let mantissas: &[f64] = match b - a {
+        ..=1 => &[1.0, 2.0, 3.0, 5.0, 7.0],
+        2..=4 => &[1.0, 2.0, 5.0],
+        _ => &[1.0],
+    };
     (a..=b)
         .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
         .filter(|v| (lo * (1.0 - 1e-9)..=hi * (1.0 + 1e-9)).contains(v))
@@ -209,5 +229,21 @@ fn format_q_value(q: f64) -> String {
         format!("{q:.3}")
     } else {
         format!("{q:.2e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::log_ticks;
+
+    /// The Q axis of the study's runs (Q from ~1 down to 0.5, 0.1, 0.003 or 1e-5, padded as
+    /// `render_energy_png` pads it) gets at least four labelled ticks, all inside the range.
+    #[test]
+    fn q_axis_has_enough_ticks() {
+        for (lo, hi) in [(0.098, 1.5), (0.0098, 1.5), (0.00098, 1.5), (0.98e-5, 1.5)] {
+            let t = log_ticks(lo, hi);
+            assert!(t.len() >= 4, "{lo}..{hi}: {t:?}");
+            assert!(t.iter().all(|v| (lo..=hi).contains(v)), "{lo}..{hi}: {t:?}");
+        }
     }
 }

@@ -36,6 +36,14 @@ pub struct Snapshot<'a> {
     pub body: &'a [u32],
     /// Stable particle identifier (index at creation).
     pub id: &'a [u32],
+    /// Particle mass [kg]; may be empty (then not written).
+    pub mass: &'a [f64],
+    /// Smoothing length h [m] (kernel support 2h), what ParaView's SPH filters ask for;
+    /// may be empty.
+    pub smoothing_length: &'a [f64],
+    /// Fragment of each particle (0 the most massive, as in `result.json`'s list), where
+    /// known (the final state); may be empty.
+    pub fragment: &'a [u32],
 }
 
 impl Snapshot<'_> {
@@ -62,6 +70,16 @@ impl Snapshot<'_> {
             ("body", self.body.len()),
             ("id", self.id.len()),
         ];
+        let optional = [
+            ("mass", self.mass.len()),
+            ("smoothing_length", self.smoothing_length.len()),
+            ("fragment", self.fragment.len()),
+        ];
+        for (name, len) in optional {
+            if len != 0 && len != n {
+                return Err(OutputError::Invalid(format!("snapshot.{name} has {len} entries, position has {n}")));
+            }
+        }
         for (name, len) in lengths {
             if len != n {
                 return Err(OutputError::Invalid(format!("snapshot.{name} has {len} entries, position has {n}")));
@@ -90,6 +108,9 @@ pub struct OwnedSnapshot {
     pub plastic_state: Vec<PlasticState>,
     pub body: Vec<u32>,
     pub id: Vec<u32>,
+    pub mass: Vec<f64>,
+    pub smoothing_length: Vec<f64>,
+    pub fragment: Vec<u32>,
 }
 
 impl OwnedSnapshot {
@@ -106,6 +127,9 @@ impl OwnedSnapshot {
             plastic_state: &self.plastic_state,
             body: &self.body,
             id: &self.id,
+            mass: &self.mass,
+            smoothing_length: &self.smoothing_length,
+            fragment: &self.fragment,
         }
     }
 }

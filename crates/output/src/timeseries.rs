@@ -73,11 +73,14 @@ impl TimeSeries {
         }
     }
 
-    /// The series as CSV with a header line; `time_after_contact` is empty before contact.
+    /// The series as CSV with a header line whose names carry the SI unit (`time_s`,
+    /// `kinetic_energy_J`, `density_min_kg_m3`; `q` is a ratio); `time_after_contact_s` is
+    /// empty before contact.
     pub fn to_csv(&self) -> String {
         let mut out = String::from(
-            "step,time,time_after_contact,dt,kinetic_energy,q,density_min,density_max,\
-             momentum_x,momentum_y,momentum_z,angular_momentum_x,angular_momentum_y,angular_momentum_z\n",
+            "step,time_s,time_after_contact_s,dt_s,kinetic_energy_J,q,density_min_kg_m3,density_max_kg_m3,\
+             momentum_x_kg_m_s,momentum_y_kg_m_s,momentum_z_kg_m_s,\
+             angular_momentum_x_kg_m2_s,angular_momentum_y_kg_m2_s,angular_momentum_z_kg_m2_s\n",
         );
         for s in &self.samples {
             let after = match self.contact_time {
@@ -154,6 +157,10 @@ mod tests {
         assert_eq!(lines.len(), 3);
         let header: Vec<&str> = lines[0].split(',').collect();
         assert_eq!(header.len(), 14);
+        // Every column but the step count and the ratio Q names its unit.
+        for name in header.iter().filter(|h| !["step", "q"].contains(h)) {
+            assert!(["_s", "_J", "_kg_m3", "_kg_m_s", "_kg_m2_s"].iter().any(|u| name.ends_with(u)), "{name}");
+        }
         let row0: Vec<&str> = lines[1].split(',').collect();
         let row1: Vec<&str> = lines[2].split(',').collect();
         assert_eq!(row0.len(), 14);

@@ -143,6 +143,17 @@ pub fn vtu_string(snap: &Snapshot, encoding: Encoding) -> Result<String> {
     w.array("plastic_state", 1, snap.plastic_state.iter().map(|s| *s as u8));
     w.array("body", 1, snap.body.iter().copied());
     w.array("id", 1, snap.id.iter().copied());
+    // Optional arrays, written when given (ParaView's SPH Volume Interpolator and SPH
+    // Plane Interpolator ask for mass and smoothing length; `fragment` colours remnants).
+    if !snap.mass.is_empty() {
+        w.array("mass", 1, snap.mass.iter().copied());
+    }
+    if !snap.smoothing_length.is_empty() {
+        w.array("smoothing_length", 1, snap.smoothing_length.iter().copied());
+    }
+    if !snap.fragment.is_empty() {
+        w.array("fragment", 1, snap.fragment.iter().copied());
+    }
     w.out.push_str("      </PointData>\n      <Points>\n");
     w.array("", 3, flat3(snap.position));
     w.out.push_str("      </Points>\n      <Cells>\n");
@@ -211,6 +222,17 @@ impl SnapshotSeries {
         write_vtu(&path, snap, self.encoding)?;
         self.entries.push((snap.time, name));
         write_pvd(&self.pvd_path(), &self.entries)?;
+        Ok(path)
+    }
+
+    /// Write `snap` over the last snapshot written (same time and file), e.g. the final
+    /// state again with its fragment ids once the analysis has found them.
+    pub fn rewrite_last(&mut self, snap: &Snapshot) -> Result<PathBuf> {
+        let Some((_, name)) = self.entries.last() else {
+            return Err(OutputError::Invalid("no snapshot has been written yet".into()));
+        };
+        let path = self.dir.join(name);
+        write_vtu(&path, snap, self.encoding)?;
         Ok(path)
     }
 

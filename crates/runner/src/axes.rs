@@ -40,6 +40,26 @@ pub fn apply(scenario: &mut Scenario, axis: &str, value: f64) -> Result<(), Scen
     Ok(())
 }
 
+/// The dotted path an axis sets, in one spelling (`v` → `setup.relative_speed`,
+/// `setup.radii.0` → `setup.radii[0]`), so that two names for one field can be told apart
+/// from two fields. A path that does not parse is returned as given (`apply` reports it).
+pub fn canonical_path(axis: &str) -> String {
+    let path = SHORT_NAMES.iter().find(|(short, _)| *short == axis).map_or(axis, |(_, path)| *path);
+    let Ok(segments) = path_segments(path) else { return path.to_string() };
+    let mut out = String::new();
+    for segment in segments {
+        match segment {
+            Segment::Key(key) if out.is_empty() => out.push_str(key),
+            Segment::Key(key) => {
+                out.push('.');
+                out.push_str(key);
+            }
+            Segment::Index(k) => out.push_str(&format!("[{k}]")),
+        }
+    }
+    out
+}
+
 /// Short names for material or setup fields only exist for the study's kinds.
 fn check_short_name_applies(scenario: &Scenario, axis: &str, path: &str) -> Result<(), ScenarioError> {
     let ok = match axis {

@@ -18,6 +18,10 @@ use crate::result::{EnergyBudget, Remnant, RunDiagnostics, RunFailure, RunResult
 
 /// The support of the kernel's cubic spline in units of h (physics-model.md §3).
 const KERNEL_SUPPORT: f64 = 2.0;
+/// A fragment whose spin period exceeds this many times the simulated time has not turned
+/// measurably: round-off leaves |ω| ~ 1e-16 rad/s (a "period" of ~1e16 s) on a body that
+/// does not spin, so its period is reported as none rather than as a number.
+const NO_SPIN_PERIODS: f64 = 1e6;
 /// Remnants listed with their densities.
 const MAX_REMNANTS: usize = 4;
 
@@ -228,6 +232,12 @@ fn simulate(
         .filter(|f| f.particles >= options.listed_fragment_min_particles)
         .take(options.max_listed_fragments)
         .cloned()
+        .map(|mut f| {
+            if f.spin_period.is_some_and(|p| p > NO_SPIN_PERIODS * summary.final_time.max(f64::MIN_POSITIVE)) {
+                f.spin_period = None;
+            }
+            f
+        })
         .collect();
     Ok(RunResult {
         scenario: scenario.clone(),

@@ -85,6 +85,41 @@ pub struct Config {
     #[arg(long, env = "ACCRETE_ARTIFACT_DIR")]
     pub artifact_dir: Option<std::path::PathBuf>,
 
+    /// Largest number of time steps in one run (a lower-bound estimate from t_end, the
+    /// Courant factor, the spacing and the starting speeds).
+    #[arg(long, env = "ACCRETE_MAX_STEPS", default_value_t = 10_000_000)]
+    pub max_steps_per_run: u64,
+
+    /// Open HTTP connections at most; further clients wait in the listen queue. Also kept
+    /// below the process's open-file limit (which the service raises to its hard limit).
+    #[arg(long, env = "ACCRETE_MAX_CONNECTIONS", default_value_t = 4096)]
+    pub max_connections: usize,
+
+    /// Time a client has to send a request's headers, and how long an idle keep-alive
+    /// connection stays open [s].
+    #[arg(long, env = "ACCRETE_HEADER_TIMEOUT_SECONDS", default_value_t = 10.0)]
+    pub header_timeout_seconds: f64,
+
+    /// Time for a whole request, body included, before it is answered 408 [s].
+    #[arg(long, env = "ACCRETE_REQUEST_TIMEOUT_SECONDS", default_value_t = 30.0)]
+    pub request_timeout_seconds: f64,
+
+    /// API requests served at once; more are answered 503 with `Retry-After` at once
+    /// instead of queueing for the database.
+    #[arg(long, env = "ACCRETE_MAX_CONCURRENT_REQUESTS", default_value_t = 64)]
+    pub max_concurrent_requests: usize,
+
+    /// Web origins (`https://host:port`, comma-separated) allowed to send mutating
+    /// requests from a browser. Requests with another `Origin` header are refused (403);
+    /// requests without one (curl, scripts) are not affected.
+    #[arg(long, env = "ACCRETE_ALLOWED_ORIGINS", value_delimiter = ',')]
+    pub allowed_origins: Vec<String>,
+
+    /// Export the database-wide gauges (runs by state, queue depth) on `/metrics`. They are
+    /// the same on every node sharing a database: keep them on one node only.
+    #[arg(long, env = "ACCRETE_DATABASE_METRICS", default_value_t = true, action = clap::ArgAction::Set)]
+    pub database_metrics: bool,
+
     /// Time given to running runs to give their claims back on shutdown [s].
     #[arg(long, env = "ACCRETE_SHUTDOWN_GRACE_SECONDS", default_value_t = 30.0)]
     pub shutdown_grace_seconds: f64,
@@ -148,6 +183,12 @@ impl Config {
     pub fn rescue_interval(&self) -> Duration {
         secs(self.rescue_seconds)
     }
+    pub fn header_timeout(&self) -> Duration {
+        secs(self.header_timeout_seconds)
+    }
+    pub fn request_timeout(&self) -> Duration {
+        secs(self.request_timeout_seconds)
+    }
     pub fn shutdown_grace(&self) -> Duration {
         secs(self.shutdown_grace_seconds)
     }
@@ -159,6 +200,8 @@ impl Config {
             ("--heartbeat-seconds", self.heartbeat_seconds),
             ("--poll-seconds", self.poll_seconds),
             ("--rescue-seconds", self.rescue_seconds),
+            ("--header-timeout-seconds", self.header_timeout_seconds),
+            ("--request-timeout-seconds", self.request_timeout_seconds),
         ];
         for (flag, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -170,6 +213,13 @@ impl Config {
         }
         if !(self.retry_base_seconds >= 0.0 && self.retry_max_seconds >= self.retry_base_seconds) {
             return Err("--retry-base-seconds must be >= 0 and at most --retry-max-seconds".into());
+        }
+        if self.max_connections == 0 || self.max_concurrent_requests == 0 {
+            return Err("--max-connections and --max-concurrent-requests must be at least 1".into());
+        }
+        if let Some(bad) = self.allowed_origins.iter().find(|o| !(o.starts_with("http://") || o.starts_with("https://")))
+        {
+            return Err(format!("--allowed-origins: {bad:?} is not an origin like https://host:port"));
         }
         if self.max_attempts == 0 {
             return Err("--max-attempts must be at least 1".into());

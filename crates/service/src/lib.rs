@@ -5,23 +5,25 @@
 //!
 //! Layout: [`config`] (every setting), [`artifacts`] (figures and snapshot kept per run), [`storage`] (all SQL, behind the [`storage::Store`]
 //! trait), [`queue`] (claim, heartbeat, rescue, retry), [`worker`], [`engine`] (the only
-//! caller of the runner), [`spec`] (sweep requests), `api` (one module per resource) and
-//! [`server`] (start-up and shutdown).
+//! caller of the runner), [`spec`] (sweep requests) and [`bounds`] (what a run may cost), `api` (one module per resource) [`http`] (connection
+//! limits and timeouts) and [`server`] (start-up and shutdown).
 
 mod api;
 pub mod artifacts;
+pub mod bounds;
 pub mod config;
 pub mod engine;
 pub mod error;
 pub mod metrics;
 pub mod queue;
+pub mod http;
 pub mod server;
 pub mod spec;
 pub mod storage;
 pub mod worker;
 
 pub use config::Config;
-pub use server::{serve, Service, StartError};
+pub use server::{router, serve, Service, StartError};
 
 /// The OpenAPI description served at `/api/openapi.json`.
 pub const OPENAPI_JSON: &str = api::OPENAPI_JSON;

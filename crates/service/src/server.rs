@@ -6,11 +6,12 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use tokio::net::TcpListener;
-use tokio::sync::{watch, Notify};
+use tokio::sync::{watch, Notify, Semaphore};
 use tokio::task::JoinSet;
 
-use crate::api::{self, AppState};
+use crate::api::{self, ApiLimits, AppState};
 use crate::artifacts::ArtifactSettings;
+use crate::http::{self, HttpLimits};
 use crate::config::Config;
 use crate::metrics::WorkerStats;
 use crate::queue::{self, Rescuer, RetryPolicy};
@@ -85,28 +86,14 @@ impl Service {
         let rescuer = Rescuer { store: store.clone(), policy, interval: config.rescue_interval() };
         tasks.spawn(rescuer.run(wake.clone(), shutdown_rx.clone()));
 
-        let state = AppState {
-            store: store.clone(),
-            limits: Limits {
-                max_points: config.max_points,
-                max_particles_per_run: config.max_particles_per_run,
-                default_max_attempts: config.max_attempts,
-            },
-            token: config.token.as_deref().map(Arc::from),
-            wake,
-            stats,
-            artifact_dir: config.artifact_dir.clone().map(Arc::from),
+        let app = router(&config, store.clone(), wake, stats);
+        let open_files = http::raise_open_file_limit();
+        let limits = HttpLimits {
+            max_connections: http::connection_cap(config.max_connections, open_files),
+            header_timeout: config.header_timeout(),
         };
-        let app = api::router(state);
-        let mut http_shutdown = shutdown_rx;
-        tasks.spawn(async move {
-            let stop = async move {
-                let _ = http_shutdown.wait_for(|s| *s).await;
-            };
-            if let Err(e) = axum::serve(listener, app).with_graceful_shutdown(stop).await {
-                tracing::error!("http server: {e}");
-            }
-        });
+        tracing::info!(max_connections = limits.max_connections, open_files, "connection limits");
+        tasks.spawn(http::serve(listener, app, limits, shutdown_rx));
         tracing::info!(%addr, workers = config.workers, threads_per_run = config.threads_per_run(), "accrete service started");
         Ok(Service { addr, store, shutdown, tasks, grace: config.shutdown_grace() })
     }
@@ -130,6 +117,30 @@ impl Service {
             self.tasks.abort_all();
         }
     }
+}
+
+/// The HTTP API on `store` with the configuration's limits, without workers or a listener:
+/// what [`Service::start`] serves, and what in-process tests call with `oneshot`.
+pub fn router(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<WorkerStats>) -> axum::Router {
+    let state = AppState {
+        store,
+        limits: Limits {
+            max_points: config.max_points,
+            max_particles_per_run: config.max_particles_per_run,
+            max_steps_per_run: config.max_steps_per_run,
+            default_max_attempts: config.max_attempts,
+        },
+        token: config.token.as_deref().map(Arc::from),
+        wake,
+        stats,
+        api: ApiLimits {
+            request_timeout: config.request_timeout(),
+            in_flight: Arc::new(Semaphore::new(config.max_concurrent_requests)),
+            allowed_origins: config.allowed_origins.iter().map(|o| o.trim().to_string()).collect(),
+        },
+        database_metrics: config.database_metrics,
+    };
+    api::router(state)
 }
 
 /// `accrete serve`: run until SIGINT or SIGTERM, then shut down gracefully.

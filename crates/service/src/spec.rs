@@ -4,6 +4,7 @@
 use accrete_runner::Scenario;
 use serde::{Deserialize, Serialize};
 
+use crate::bounds::{self, RunLimits};
 use crate::engine;
 use crate::error::ApiError;
 
@@ -15,7 +16,7 @@ pub struct SweepRequest {
     pub base: BaseSpec,
     pub axes: Vec<AxisSpec>,
     /// Attempts per run before a crash or panic is final (default: the server's setting).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "whole::option")]
     pub max_attempts: Option<u32>,
 }
 
@@ -29,7 +30,7 @@ pub struct BaseSpec {
     #[serde(default)]
     pub scenario: Option<Box<Scenario>>,
     /// Particles in the larger body (replaces the preset's resolution).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "whole::option")]
     pub particles: Option<u64>,
     /// Simulated time after first contact [s].
     #[serde(default)]
@@ -54,7 +55,30 @@ pub struct AxisSpec {
 pub struct RangeSpec {
     pub start: f64,
     pub stop: f64,
+    #[serde(deserialize_with = "whole::required")]
     pub count: u32,
+}
+
+/// Integer fields take any JSON number with no fractional part (`9` and `9.0`), as JSON
+/// Schema's `integer` (and so the OpenAPI document) defines them; `null` is "not given".
+mod whole {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    fn convert<T: TryFrom<u64>, E: Error>(x: f64) -> Result<T, E> {
+        if x.fract() != 0.0 || x < 0.0 || x > u64::MAX as f64 {
+            return Err(E::custom(format!("expected a whole non-negative number, got {x}")));
+        }
+        T::try_from(x as u64).map_err(|_| E::custom(format!("{x} is too large")))
+    }
+
+    pub fn required<'de, D: Deserializer<'de>, T: TryFrom<u64>>(d: D) -> Result<T, D::Error> {
+        convert(f64::deserialize(d)?)
+    }
+
+    pub fn option<'de, D: Deserializer<'de>, T: TryFrom<u64>>(d: D) -> Result<Option<T>, D::Error> {
+        Option::<f64>::deserialize(d)?.map(convert).transpose()
+    }
 }
 
 /// An axis after expansion: its name and its values in order.
@@ -87,6 +111,7 @@ pub struct Plan {
 pub struct Limits {
     pub max_points: u64,
     pub max_particles_per_run: u64,
+    pub max_steps_per_run: u64,
     pub default_max_attempts: u32,
 }
 
@@ -96,8 +121,8 @@ const MAX_NAME_LEN: usize = 200;
 /// Parse the body; errors name the JSON path of the problem.
 pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
     let de = &mut serde_json::Deserializer::from_slice(body);
-    let parsed: Result<SweepRequest, _> = serde_path_to_error::deserialize(de);
-    parsed.map_err(|e| {
+    let parsed: Result<SweepRequest, _> = serde_path_to_error::deserialize(&mut *de);
+    let request = parsed.map_err(|e| {
         let path = e.path().to_string();
         let inner = e.inner();
         let field = if path == "." || path.is_empty() { "body".to_string() } else { path };
@@ -106,15 +131,23 @@ pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
         } else {
             ApiError::invalid(field, inner.to_string())
         }
-    })
+    })?;
+    // One JSON document: `{...}{}` or `{...} x` is not a request.
+    de.end().map_err(|e| ApiError::bad_json("body", format!("malformed JSON: {e} after the request object")))?;
+    Ok(request)
 }
 
 impl SweepRequest {
     /// Check everything and expand the grid.
     pub fn plan(&self, limits: &Limits) -> Result<Plan, ApiError> {
         let name = self.name.trim();
-        if name.is_empty() || name.len() > MAX_NAME_LEN {
+        // Characters, not bytes (as the OpenAPI document's maxLength counts them); control
+        // characters (a NUL, a newline) make a name no one can read or type.
+        if name.is_empty() || name.chars().count() > MAX_NAME_LEN {
             return Err(ApiError::invalid("name", format!("must be 1 to {MAX_NAME_LEN} characters")));
+        }
+        if name.chars().any(char::is_control) {
+            return Err(ApiError::invalid("name", "must not contain control characters"));
         }
         let max_attempts = self.max_attempts.unwrap_or(limits.default_max_attempts);
         if !(1..=MAX_ATTEMPTS_LIMIT).contains(&max_attempts) {
@@ -128,30 +161,42 @@ impl SweepRequest {
             for (k, (axis, &value)) in axes.iter().zip(&values).enumerate() {
                 engine::apply_axis(&mut scenario, &axis.name, value).map_err(|e| {
                     ApiError::invalid(
-                        format!("axes[{k}]"),
+                        self.value_field(k, &axes[k], value),
                         format!("{} = {value}: {}: {}", axis.name, e.field, e.problem),
                     )
                 })?;
             }
-            let particles = engine::estimated_particles(&scenario);
-            if particles > limits.max_particles_per_run as f64 {
-                let field = axes
-                    .iter()
-                    .position(|a| a.name == "particles")
-                    .map_or("base.particles".to_string(), |k| format!("axes[{k}]"));
-                return Err(ApiError::invalid(
-                    field,
-                    format!(
-                        "grid point {} would run about {particles:.0} particles, more than the limit of {} per run",
-                        describe(&axes, &values),
-                        limits.max_particles_per_run
-                    ),
-                ));
+            let run_limits =
+                RunLimits { max_particles: limits.max_particles_per_run, max_steps: limits.max_steps_per_run };
+            if let Err(p) = bounds::check(&scenario, &run_limits) {
+                // Name the axis that set the field, or where the base sets it.
+                let field = axes.iter().position(|a| axis_field(&a.name) == p.field).map_or_else(
+                    || base_field(&self.base, &p.field),
+                    |k| self.value_field(k, &axes[k], values[k]),
+                );
+                let message = if axes.len() == 1 && field.starts_with("base") {
+                    format!("{}: {}", p.field, p.message)
+                } else {
+                    format!("grid point {}: {}: {}", describe(&axes, &values), p.field, p.message)
+                };
+                return Err(ApiError::invalid(field, message));
             }
             let hash = engine::scenario_hash(&scenario);
             points.push(Point { values, scenario, hash });
         }
         Ok(Plan { name: name.to_string(), base, axes, points, max_attempts })
+    }
+
+    /// The request field that gave axis `k` the value `value`: the element of `values`
+    /// when the axis lists them, else the range.
+    fn value_field(&self, k: usize, axis: &Axis, value: f64) -> String {
+        let spec = &self.axes[k];
+        match (&spec.values, axis.values.iter().position(|&v| v == value)) {
+            (Some(_), Some(i)) => format!("axes[{k}].values[{i}]"),
+            _ if spec.linear.is_some() => format!("axes[{k}].linear"),
+            _ if spec.log.is_some() => format!("axes[{k}].log"),
+            _ => format!("axes[{k}]"),
+        }
     }
 
     fn expand_axes(&self, limits: &Limits) -> Result<Vec<Axis>, ApiError> {
@@ -162,11 +207,16 @@ impl SweepRequest {
         let mut points: u64 = 1;
         for (k, spec) in self.axes.iter().enumerate() {
             let axis = spec.expand(&format!("axes[{k}]"), limits.max_points)?;
-            if axes.iter().any(|a| a.name == axis.name) {
-                return Err(ApiError::invalid(
-                    format!("axes[{k}].name"),
-                    format!("axis `{}` is listed twice", axis.name),
-                ));
+            // Two names for one field (`v` and `setup.relative_speed`, `setup.radii.0` and
+            // `setup.radii[0]`) would give runs with one scenario but different labels.
+            let field = axis_field(&axis.name);
+            if let Some(j) = axes.iter().position(|a| aliases(&axis_field(&a.name), &field)) {
+                let same = if axes[j].name == axis.name {
+                    format!("axis `{}` is listed twice", axis.name)
+                } else {
+                    format!("axis `{}` sets the same field as axes[{j}] (`{}`): `{field}`", axis.name, axes[j].name)
+                };
+                return Err(ApiError::invalid(format!("axes[{k}].name"), same));
             }
             points = points.saturating_mul(axis.values.len() as u64);
             if points > limits.max_points {
@@ -279,6 +329,32 @@ impl RangeSpec {
             return Err(ApiError::invalid(format!("{field}.stop"), "must differ from start when count > 1"));
         }
         Ok(())
+    }
+}
+
+/// The scenario field an axis sets, in one spelling.
+fn axis_field(name: &str) -> String {
+    accrete_runner::axes::canonical_path(name)
+}
+
+/// Whether two axis fields touch the same value: equal, one inside the other
+/// (`setup` and `setup.radii[0]`), or the two ways of giving the resolution (a
+/// `particles` axis clears `resolution.spacing`).
+fn aliases(a: &str, b: &str) -> bool {
+    let inside = |outer: &str, inner: &str| {
+        inner.strip_prefix(outer).is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
+    };
+    let resolution = |f: &str| f == "resolution.particles" || f == "resolution.spacing";
+    a == b || inside(a, b) || inside(b, a) || (resolution(a) && resolution(b))
+}
+
+/// Where the base request sets `field` (for error messages that must name a request field).
+fn base_field(base: &BaseSpec, field: &str) -> String {
+    match field {
+        "t_end" if base.t_end.is_some() => "base.t_end".into(),
+        "resolution.particles" if base.particles.is_some() => "base.particles".into(),
+        _ if base.scenario.is_some() => format!("base.scenario.{field}"),
+        _ => format!("base.{field}"),
     }
 }
 

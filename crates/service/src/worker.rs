@@ -116,7 +116,9 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
     match outcome {
         Ok(result) => {
             let seconds = result.wall_seconds;
+            let (class, rate) = (result.class.clone(), result.particle_steps_per_second);
             if ctx.store.complete(lease, now, Completion::Computed(result)).await? {
+                ctx.stats.run_finished(&class, seconds, rate);
                 tracing::info!(seconds, "succeeded");
                 // After the result, not with it: a result never waits on (or is lost with)
                 // its figures. Only the attempt that wrote the result attaches them.
@@ -143,6 +145,7 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
         Err(failure) => {
             let retry_at = ctx.policy.next_attempt(&failure.kind, claim.failures, claim.max_attempts, now);
             ctx.store.fail(lease, now, &failure, retry_at).await?;
+            ctx.stats.run_failed(&failure.kind);
             tracing::warn!(kind = %failure.kind, retry = retry_at.is_some(), "failed: {}", failure.message);
             if retry_at.is_some() {
                 ctx.wake.notify_waiters();

@@ -27,7 +27,7 @@ pub async fn readyz(State(state): State<AppState>) -> Response {
 }
 
 pub async fn metrics(State(state): State<AppState>) -> ApiResult<Response> {
-    let snapshot = state.store.metrics().await?;
-    let text = crate::metrics::render(&snapshot, &state.stats);
+    let snapshot = if state.database_metrics { Some(state.store.metrics().await?) } else { None };
+    let text = crate::metrics::render(snapshot.as_ref(), &state.stats);
     Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")], text).into_response())
 }

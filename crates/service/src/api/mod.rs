@@ -5,6 +5,8 @@ mod docs;
 pub use docs::OPENAPI_JSON;
 mod figures;
 mod health;
+mod limits;
+pub use limits::ApiLimits;
 mod outcomes;
 mod runs;
 mod sweeps;
@@ -37,6 +39,9 @@ pub struct AppState {
     pub stats: Arc<WorkerStats>,
     /// Where file artifacts are read from (`--artifact-dir`).
     pub artifact_dir: Option<Arc<std::path::Path>>,
+    pub api: ApiLimits,
+    /// Export the database-wide gauges on `/metrics` (one node of several should).
+    pub database_metrics: bool,
 }
 
 /// Every route of the service. `api/openapi.json` describes exactly these (a test checks).
@@ -64,7 +69,14 @@ pub fn router(state: AppState) -> Router {
         .route("/ui/{asset}", get(ui::asset))
         .fallback(no_route)
         .method_not_allowed_fallback(wrong_method)
+        // Innermost first: the token, the browser checks, the time limit, load shedding,
+        // and outermost JSON bodies for every error.
         .layer(middleware::from_fn_with_state(state.clone(), require_token))
+        .layer(middleware::from_fn_with_state(state.clone(), limits::browser_checks))
+        .layer(middleware::from_fn_with_state(state.clone(), limits::time_limit))
+        .layer(middleware::from_fn_with_state(state.clone(), limits::shed_load))
+        .layer(middleware::from_fn(limits::json_errors))
+        .layer(middleware::from_fn_with_state(state.clone(), limits::count_responses))
         .with_state(state)
 }
 
@@ -88,13 +100,19 @@ async fn require_token(State(state): State<AppState>, request: Request, next: Ne
             .headers()
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer "))
-            .map(str::trim);
+            .and_then(bearer_credentials);
         if !given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
             return ApiError::unauthorized().into_response();
         }
     }
     next.run(request).await
+}
+
+/// The credentials of `Authorization: Bearer TOKEN`; the scheme name is case-insensitive
+/// (RFC 9110 §11.1), so `bearer` and `BEARER` count.
+fn bearer_credentials(value: &str) -> Option<&str> {
+    let (scheme, credentials) = value.trim().split_once(' ')?;
+    scheme.eq_ignore_ascii_case("bearer").then(|| credentials.trim())
 }
 
 /// Comparison whose time does not depend on where the strings differ.
@@ -119,6 +137,15 @@ mod tests {
         assert!(constant_time_eq(b"secret", b"secret"));
         assert!(!constant_time_eq(b"secret", b"secreT"));
         assert!(!constant_time_eq(b"secret", b"secret2"));
+    }
+
+    #[test]
+    fn bearer_scheme_is_case_insensitive() {
+        assert_eq!(bearer_credentials("Bearer abc"), Some("abc"));
+        assert_eq!(bearer_credentials("bearer abc"), Some("abc"));
+        assert_eq!(bearer_credentials("BEARER  abc "), Some("abc"));
+        assert_eq!(bearer_credentials("Basic abc"), None);
+        assert_eq!(bearer_credentials("Bearer"), None);
     }
 
     #[test]

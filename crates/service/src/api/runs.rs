@@ -13,15 +13,15 @@ use crate::storage::{now_millis, RetryOutcome, RunState};
 const DEFAULT_LIMIT: u32 = 100;
 const MAX_LIMIT: u32 = 1000;
 
-/// `?limit=` for paginated lists.
-pub(super) fn limit_param(q: &HashMap<String, String>) -> ApiResult<u32> {
+/// `?limit=` for paginated lists, from 1 to `max`.
+pub(super) fn limit_param(q: &HashMap<String, String>, max: u32) -> ApiResult<u32> {
     match q.get("limit") {
-        None => Ok(DEFAULT_LIMIT),
+        None => Ok(DEFAULT_LIMIT.min(max)),
         Some(raw) => raw
             .parse::<u32>()
             .ok()
-            .filter(|n| (1..=MAX_LIMIT).contains(n))
-            .ok_or_else(|| ApiError::invalid("limit", format!("must be an integer from 1 to {MAX_LIMIT}"))),
+            .filter(|n| (1..=max).contains(n))
+            .ok_or_else(|| ApiError::invalid("limit", format!("must be an integer from 1 to {max}"))),
     }
 }
 
@@ -31,7 +31,7 @@ pub async fn list(
     Query(q): Query<HashMap<String, String>>,
 ) -> ApiResult<Json<Value>> {
     let sweep_id = parse_id(&id, "sweep")?;
-    let limit = limit_param(&q)?;
+    let limit = limit_param(&q, MAX_LIMIT)?;
     let run_state = match q.get("state") {
         None => None,
         Some(s) => Some(RunState::parse(s).ok_or_else(|| {

@@ -17,6 +17,8 @@ use crate::storage::{now_millis, Created, NewRun, NewSweep};
 
 const IDEMPOTENCY_HEADER: &str = "idempotency-key";
 const MAX_KEY_LEN: usize = 255;
+/// A page of sweeps carries each sweep's run counts: keep pages small enough to be cheap.
+const MAX_SWEEPS_PER_PAGE: u32 = 100;
 
 pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Bytes) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
@@ -70,8 +72,10 @@ fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
 fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiResult<NewSweep> {
     let internal = |e: serde_json::Error| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string());
     // Canonical form (sorted keys, no whitespace): the same request hashes the same however
-    // it was formatted.
-    let canonical: Value = serde_json::from_slice(body).map_err(internal)?;
+    // it was formatted. `spec::parse` accepted the body, so this only fails on a client's
+    // oddity (a number out of f64 range in an ignored spot): a 400, never a 500.
+    let canonical: Value =
+        serde_json::from_slice(body).map_err(|e| ApiError::bad_json("body", format!("malformed JSON: {e}")))?;
     let request_json = canonical.to_string();
     let request_hash = format!("{:x}", Sha256::digest(request_json.as_bytes()));
     let runs = plan
@@ -101,7 +105,7 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
 }
 
 pub async fn list(State(state): State<AppState>, Query(q): Query<HashMap<String, String>>) -> ApiResult<Json<Value>> {
-    let limit = super::runs::limit_param(&q)?;
+    let limit = super::runs::limit_param(&q, MAX_SWEEPS_PER_PAGE)?;
     let before = match q.get("before") {
         None => None,
         Some(raw) => Some(raw.parse::<i64>().map_err(|_| ApiError::invalid("before", "must be a sweep id"))?),

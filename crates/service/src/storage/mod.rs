@@ -23,6 +23,9 @@ pub enum StoreError {
     Corrupt(String),
     #[error("unsupported database URL {0} (use sqlite://PATH or postgres://USER@HOST/DB)")]
     UnsupportedUrl(String),
+    /// The database could not be opened or reached; the message names the file or host.
+    #[error("{0}")]
+    Open(String),
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;

@@ -265,10 +265,8 @@ pub struct MetricsSnapshot {
     pub counts: StateCounts,
     /// Pending runs available to claim now.
     pub queue_depth: u64,
-    /// Wall time of every computed result [s].
-    pub run_seconds: Vec<f64>,
-    /// Particle-steps per second of every computed result.
-    pub particle_steps_per_second: Vec<f64>,
+    /// Computed results stored (one per scenario hash).
+    pub results: u64,
 }
 
 /// A file rendered at the end of a computed run, stored with its result.

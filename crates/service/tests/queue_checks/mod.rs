@@ -92,7 +92,7 @@ pub async fn claims_are_exclusive_and_a_stale_attempt_cannot_write(s: &DynStore)
     let r = run.result.unwrap();
     assert_eq!((r.run_id, r.attempt), (again.run_id, 2));
     assert_eq!(run.failures, 1, "the lost lease counted once");
-    assert_eq!(s.metrics().await.unwrap().run_seconds.len(), 1);
+    assert_eq!(s.metrics().await.unwrap().results, 1);
     let swept = s.get_sweep(sweep_id).await.unwrap().unwrap();
     assert_eq!((swept.counts.succeeded, swept.counts.running), (1, 1));
 }

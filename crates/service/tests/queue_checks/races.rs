@@ -120,5 +120,5 @@ pub async fn stale_attempts_racing_newer_ones_never_overwrite_them(stale: &DynSt
         assert_eq!(run.failures, if attempt == 1 { 0 } else { 1 });
     }
     let m = stale.metrics().await.unwrap();
-    assert_eq!((m.counts.succeeded, m.run_seconds.len()), (RUNS as u64, RUNS as usize), "one result per run");
+    assert_eq!((m.counts.succeeded, m.results), (RUNS as u64, RUNS as u64), "one result per run");
 }

@@ -41,6 +41,9 @@ pub struct PgStore {
     pool: PgPool,
 }
 
+/// How long the first connection may take before start-up gives up.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
+
 impl PgStore {
     pub async fn connect(url: &str) -> StoreResult<Self> {
         let options = PgConnectOptions::from_str(url)?;
@@ -51,14 +54,23 @@ impl PgStore {
                 .idle_timeout(Some(Duration::from_secs(600)))
                 .max_lifetime(Some(Duration::from_secs(3600)))
         };
-        let pool = match pool_options().connect_with(options.clone()).await {
-            Ok(pool) => pool,
-            Err(e) if sqlstate(&e).as_deref() == Some(INVALID_CATALOG_NAME) => {
-                create_database(url).await?;
-                pool_options().connect_with(options).await?
-            }
-            Err(e) => return Err(e.into()),
+        // One plain connection first: a pool retries until its acquire timeout and then
+        // only says "pool timed out"; this gives the real reason (refused, unknown host,
+        // password) within a few seconds, with the host in the message.
+        let target = format!("{}:{}/{}", options.get_host(), options.get_port(), options.get_database().unwrap_or(""));
+        let probe = tokio::time::timeout(CONNECT_TIMEOUT, <sqlx::PgConnection as sqlx::Connection>::connect_with(&options)).await;
+        let unreachable = |why: String| {
+            StoreError::Open(format!("cannot connect to PostgreSQL at {target}: {why}"))
         };
+        match probe {
+            Err(_) => return Err(unreachable(format!("no answer within {} s", CONNECT_TIMEOUT.as_secs()))),
+            Ok(Err(e)) if sqlstate(&e).as_deref() == Some(INVALID_CATALOG_NAME) => create_database(url).await?,
+            Ok(Err(e)) => return Err(unreachable(e.to_string())),
+            Ok(Ok(conn)) => {
+                let _ = sqlx::Connection::close(conn).await;
+            }
+        }
+        let pool = pool_options().connect_with(options).await?;
         MIGRATOR.run(&pool).await?;
         Ok(PgStore { pool })
     }

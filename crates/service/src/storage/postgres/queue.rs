@@ -229,12 +229,8 @@ impl PgStore {
             .fetch_one(&self.pool)
             .await?;
         snapshot.queue_depth = depth.max(0) as u64;
-        let timings =
-            sqlx::query("SELECT wall_seconds, particle_steps_per_second FROM results").fetch_all(&self.pool).await?;
-        for row in &timings {
-            snapshot.run_seconds.push(row.try_get(0)?);
-            snapshot.particle_steps_per_second.push(row.try_get(1)?);
-        }
+        let results: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM results").fetch_one(&self.pool).await?;
+        snapshot.results = results.max(0) as u64;
         Ok(snapshot)
     }
 }

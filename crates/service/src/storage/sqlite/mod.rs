@@ -34,6 +34,9 @@ impl SqliteStore {
             .busy_timeout(Duration::from_secs(30))
             .foreign_keys(true);
         let in_memory = url.contains(":memory:") || url.contains("mode=memory");
+        if !in_memory {
+            check_directory(options.get_filename())?;
+        }
         let writer = SqlitePoolOptions::new()
             .max_connections(1)
             // An in-memory database lives only as long as its connection.
@@ -47,7 +50,13 @@ impl SqliteStore {
         let reader = if in_memory {
             writer.clone()
         } else {
-            SqlitePoolOptions::new().max_connections(4).connect_with(options.read_only(true)).await?
+            // A short acquire timeout: a read that cannot get a connection soon is better
+            // answered 503 than after half a minute (the API also sheds load before this).
+            SqlitePoolOptions::new()
+                .max_connections(4)
+                .acquire_timeout(Duration::from_secs(5))
+                .connect_with(options.read_only(true))
+                .await?
         };
         Ok(SqliteStore { writer, reader })
     }
@@ -55,6 +64,23 @@ impl SqliteStore {
     /// A write transaction that holds SQLite's write lock from its first statement.
     async fn begin_write(&self) -> StoreResult<sqlx::Transaction<'static, Sqlite>> {
         Ok(self.writer.begin_with("BEGIN IMMEDIATE").await?)
+    }
+}
+
+/// SQLite creates the file but not its directory; say which directory is missing.
+fn check_directory(file: &std::path::Path) -> StoreResult<()> {
+    let dir = match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => return Ok(()),
+    };
+    if dir.is_dir() {
+        Ok(())
+    } else {
+        Err(StoreError::Open(format!(
+            "cannot create the SQLite database {}: the directory {} does not exist (create it, or give another --database-url)",
+            file.display(),
+            dir.display()
+        )))
     }
 }
 

@@ -223,12 +223,8 @@ impl SqliteStore {
             .fetch_one(&self.reader)
             .await?;
         snapshot.queue_depth = depth.max(0) as u64;
-        let timings =
-            sqlx::query("SELECT wall_seconds, particle_steps_per_second FROM results").fetch_all(&self.reader).await?;
-        for row in &timings {
-            snapshot.run_seconds.push(row.try_get(0)?);
-            snapshot.particle_steps_per_second.push(row.try_get(1)?);
-        }
+        let results: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM results").fetch_one(&self.reader).await?;
+        snapshot.results = results.max(0) as u64;
         Ok(snapshot)
     }
 }
