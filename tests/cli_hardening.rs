@@ -60,11 +60,14 @@ fn result_json_has_a_schema_units_and_no_fake_spin_and_figures_are_vector_too() 
     }
     // The fixed range is the colour bar's: its end labels are 0.1 and 0.3 g/cm³.
     let bar = std::fs::read_to_string(out.join("final_density.svg")).unwrap();
-    assert!(bar.contains(">0.1<") && bar.contains(">0.3<"), "colour bar labels of --density-range");
+    let labels: Vec<&str> = bar.lines().map(str::trim).collect();
+    assert!(labels.contains(&"0.10") && labels.contains(&"0.30"), "colour bar labels of --density-range");
+    assert!(!labels.contains(&"0.32"), "the bar ends at the fixed range");
 
     // VTU for ParaView's SPH tools: mass, smoothing length, fragment ids at the end, and t = 0.
     let pvd = std::fs::read_to_string(out.join("snapshot.pvd")).unwrap();
-    assert!(pvd.contains("timestep=\"0\""), "a t = 0 snapshot: {pvd}");
+    let first_time: f64 = pvd.split("timestep=\"").nth(1).and_then(|s| s.split('"').next()).unwrap().parse().unwrap();
+    assert_eq!(first_time, 0.0, "a t = 0 snapshot: {pvd}");
     let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
     let first = std::fs::read_to_string(out.join(files[0])).unwrap();
     let last = std::fs::read_to_string(out.join(files.last().unwrap())).unwrap();
@@ -110,7 +113,7 @@ fn sigterm_stops_cleanly_with_the_state_reached() {
     // Wait (bounded) for the run to be stepping: its snapshots appear.
     let mut stepping = false;
     for _ in 0..600 {
-        if out.join("snapshot_0002.vtu").exists() {
+        if out.join("snapshot_00002.vtu").exists() {
             stepping = true;
             break;
         }
