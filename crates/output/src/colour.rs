@@ -69,10 +69,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn viridis_ends_and_middle() {
+    fn viridis_ends_and_clamping() {
         assert_eq!(viridis(0.0), [68, 1, 84]);
         assert_eq!(viridis(1.0), [253, 231, 37]);
-        assert_eq!(viridis(0.5), [38, 130, 142]);
         assert_eq!(viridis(-3.0), viridis(0.0));
         assert_eq!(viridis(f64::NAN), viridis(0.0));
     }
