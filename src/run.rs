@@ -163,8 +163,8 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     }
     let cancel = AtomicBool::new(false);
     let stop_signal = stop_on_signals()?;
-    let mut obs = CliObserver::new(out.clone(), scenario.t_end, snapshot_every, solid_density, &cancel)
-        .stop_on(stop_signal);
+    let mut obs =
+        CliObserver::new(out.clone(), scenario.t_end, snapshot_every, solid_density, &cancel).stop_on(stop_signal);
     if args.quiet {
         obs = obs.quiet();
     }
@@ -242,7 +242,8 @@ fn fragment_ids(state: &accrete_output::OwnedSnapshot, linking_length: f64) -> V
     }
     let positions: Vec<nalgebra::Vector3<f64>> = state.position.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
     let groups = accrete_analysis::friends_of_friends(&positions, linking_length);
-    let mass = |members: &[u32]| members.iter().map(|&i| state.mass.get(i as usize).copied().unwrap_or(1.0)).sum::<f64>();
+    let mass =
+        |members: &[u32]| members.iter().map(|&i| state.mass.get(i as usize).copied().unwrap_or(1.0)).sum::<f64>();
     let mut order: Vec<usize> = (0..groups.members.len()).collect();
     order.sort_by(|&a, &b| mass(&groups.members[b]).total_cmp(&mass(&groups.members[a])));
     let mut rank = vec![0u32; groups.members.len()];

@@ -35,8 +35,7 @@ fn tiny_run(out: &Path, extra: &[&str]) -> Output {
 }
 
 fn read_json(path: PathBuf) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
-        .unwrap()
+    serde_json::from_str(&std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
 }
 
 #[test]
@@ -137,7 +136,8 @@ fn sigterm_stops_cleanly_with_the_state_reached() {
 fn messages_of_common_mistakes_say_what_to_do() {
     let dir = tempfile::tempdir().unwrap();
     // A negative number is a value, not a flag: the message is about t_end, not `-- -1`.
-    let o = accrete(&["run", "--preset", "study-v20-b0", "--t-end", "-1", "--out", dir.path().join("a").to_str().unwrap()]);
+    let o =
+        accrete(&["run", "--preset", "study-v20-b0", "--t-end", "-1", "--out", dir.path().join("a").to_str().unwrap()]);
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("t_end") && !e.contains("-- -1"), "{e}");

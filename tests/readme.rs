@@ -28,7 +28,8 @@ fn flags(text: &str) -> BTreeSet<String> {
     while let Some(k) = text[i..].find("--") {
         let start = i + k;
         let mut end = start + 2;
-        while end < bytes.len() && (bytes[end].is_ascii_lowercase() || bytes[end].is_ascii_digit() || bytes[end] == b'-')
+        while end < bytes.len()
+            && (bytes[end].is_ascii_lowercase() || bytes[end].is_ascii_digit() || bytes[end] == b'-')
         {
             end += 1;
         }
@@ -65,7 +66,10 @@ fn accrete_lines(text: &str) -> Vec<&str> {
     text.lines()
         .filter(|l| {
             let t = l.trim_start();
-            t.contains("`--") || t.contains("accrete serve") || t.contains("accrete run") || t.contains("-- serve")
+            t.contains("`--")
+                || t.contains("accrete serve")
+                || t.contains("accrete run")
+                || t.contains("-- serve")
                 || t.contains("-- run")
                 || t.contains("accrete bench")
         })
@@ -119,7 +123,12 @@ fn the_readme_s_run_commands_work_and_write_the_files_it_names() {
             set("--out", dir.path().join(format!("out{ran}")).display().to_string());
         }
         let o = accrete().args(&args).output().unwrap();
-        assert!(o.status.success(), "README command `accrete {}` failed:\n{}", args.join(" "), String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "README command `accrete {}` failed:\n{}",
+            args.join(" "),
+            String::from_utf8_lossy(&o.stderr)
+        );
         ran += 1;
     }
     assert!(ran >= 3, "the README shows presets and two runs");
@@ -207,7 +216,8 @@ fn the_readmes_curl_examples_answer_as_shown() {
     // The README's 422 example names a field; a body with that mistake gets that field.
     let text = readme("crates/service/README.md");
     let example = text.split("\"field\":\"").nth(1).and_then(|s| s.split('"').next()).expect("a 422 example");
-    let body = r#"{"name":"x","base":{"preset":"study-v20-b0","particles":300},"axes":[{"name":"v","values":[10,-5]}]}"#;
+    let body =
+        r#"{"name":"x","base":{"preset":"study-v20-b0","particles":300},"axes":[{"name":"v","values":[10,-5]}]}"#;
     let o = Command::new("curl")
         .args(["-sS", "-X", "POST", &format!("http://{addr}/api/v1/sweeps"), "-H", "content-type: application/json"])
         .args(["-d", body])

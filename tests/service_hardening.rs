@@ -106,8 +106,14 @@ async fn browser_posts_trailing_bytes_and_aliasing_axes_are_refused() {
 
     for (axes, field) in [
         (json!([{ "name": "v", "values": [10] }, { "name": "setup.relative_speed", "values": [20] }]), "axes[1].name"),
-        (json!([{ "name": "setup.radii[0]", "values": [1] }, { "name": "setup.radii.0", "values": [0.5] }]), "axes[1].name"),
-        (json!([{ "name": "particles", "values": [300] }, { "name": "resolution.spacing", "values": [0.1] }]), "axes[1].name"),
+        (
+            json!([{ "name": "setup.radii[0]", "values": [1] }, { "name": "setup.radii.0", "values": [0.5] }]),
+            "axes[1].name",
+        ),
+        (
+            json!([{ "name": "particles", "values": [300] }, { "name": "resolution.spacing", "values": [0.1] }]),
+            "axes[1].name",
+        ),
     ] {
         let (status, err) = server.post("/api/v1/sweeps", &tiny_sweep("alias", 0.01, axes.clone())).await;
         assert_eq!((status, err["field"].as_str()), (422, Some(field)), "{axes}: {err}");

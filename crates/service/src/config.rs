@@ -217,7 +217,8 @@ impl Config {
         if self.max_connections == 0 || self.max_concurrent_requests == 0 {
             return Err("--max-connections and --max-concurrent-requests must be at least 1".into());
         }
-        if let Some(bad) = self.allowed_origins.iter().find(|o| !(o.starts_with("http://") || o.starts_with("https://")))
+        if let Some(bad) =
+            self.allowed_origins.iter().find(|o| !(o.starts_with("http://") || o.starts_with("https://")))
         {
             return Err(format!("--allowed-origins: {bad:?} is not an origin like https://host:port"));
         }

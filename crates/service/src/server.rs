@@ -13,6 +13,7 @@ use crate::api::{self, ApiLimits, AppState};
 use crate::artifacts::ArtifactSettings;
 use crate::http::{self, HttpLimits};
 use crate::config::Config;
+use crate::http::{self, HttpLimits};
 use crate::metrics::WorkerStats;
 use crate::queue::{self, Rescuer, RetryPolicy};
 use crate::spec::Limits;

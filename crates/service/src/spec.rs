@@ -170,10 +170,10 @@ impl SweepRequest {
                 RunLimits { max_particles: limits.max_particles_per_run, max_steps: limits.max_steps_per_run };
             if let Err(p) = bounds::check(&scenario, &run_limits) {
                 // Name the axis that set the field, or where the base sets it.
-                let field = axes.iter().position(|a| axis_field(&a.name) == p.field).map_or_else(
-                    || base_field(&self.base, &p.field),
-                    |k| self.value_field(k, &axes[k], values[k]),
-                );
+                let field = axes
+                    .iter()
+                    .position(|a| axis_field(&a.name) == p.field)
+                    .map_or_else(|| base_field(&self.base, &p.field), |k| self.value_field(k, &axes[k], values[k]));
                 let message = if axes.len() == 1 && field.starts_with("base") {
                     format!("{}: {}", p.field, p.message)
                 } else {

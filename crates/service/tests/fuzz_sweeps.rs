@@ -36,10 +36,8 @@ fn app() -> &'static App {
 
 fn post(body: Vec<u8>) -> (StatusCode, Value) {
     let app = app();
-    let request = Request::post("/api/v1/sweeps")
-        .header("content-type", "application/json")
-        .body(Body::from(body))
-        .unwrap();
+    let request =
+        Request::post("/api/v1/sweeps").header("content-type", "application/json").body(Body::from(body)).unwrap();
     app.runtime.block_on(async {
         let response = app.router.clone().oneshot(request).await.unwrap();
         let status = response.status();
@@ -124,8 +122,8 @@ fn axis() -> impl Strategy<Value = Value> {
 
 /// The study preset as a full scenario with one numeric field replaced.
 fn scenario() -> impl Strategy<Value = Value> {
-    let base = serde_json::to_value(accrete_runner::presets::resolve("study-v20-b0", Some(300), Some(0.01)).unwrap())
-        .unwrap();
+    let base =
+        serde_json::to_value(accrete_runner::presets::resolve("study-v20-b0", Some(300), Some(0.01)).unwrap()).unwrap();
     let fields: &[&[&str]] = &[
         &["t_end"],
         &["setup", "relative_speed"],

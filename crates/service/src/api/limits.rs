@@ -40,9 +40,12 @@ pub async fn shed_load(State(state): State<AppState>, request: Request, next: Ne
         return next.run(request).await;
     }
     let Ok(permit) = state.api.in_flight.clone().try_acquire_owned() else {
-        let mut response =
-            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "overloaded", "the service is at its request limit; retry shortly")
-                .into_response();
+        let mut response = ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "overloaded",
+            "the service is at its request limit; retry shortly",
+        )
+        .into_response();
         response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from_static(RETRY_AFTER_SECONDS));
         return response;
     };
@@ -99,7 +102,9 @@ pub async fn browser_checks(State(state): State<AppState>, request: Request, nex
 
 fn has_body(headers: &HeaderMap) -> bool {
     let length = headers.get(header::CONTENT_LENGTH).and_then(|v| v.to_str().ok()).and_then(|v| v.parse::<u64>().ok());
-    headers.contains_key(header::TRANSFER_ENCODING) || length.is_some_and(|n| n > 0) || headers.contains_key(header::CONTENT_TYPE)
+    headers.contains_key(header::TRANSFER_ENCODING)
+        || length.is_some_and(|n| n > 0)
+        || headers.contains_key(header::CONTENT_TYPE)
 }
 
 /// `application/json`, optionally with parameters (`; charset=utf-8`), in any case.

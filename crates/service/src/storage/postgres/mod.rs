@@ -58,10 +58,10 @@ impl PgStore {
         // only says "pool timed out"; this gives the real reason (refused, unknown host,
         // password) within a few seconds, with the host in the message.
         let target = format!("{}:{}/{}", options.get_host(), options.get_port(), options.get_database().unwrap_or(""));
-        let probe = tokio::time::timeout(CONNECT_TIMEOUT, <sqlx::PgConnection as sqlx::Connection>::connect_with(&options)).await;
-        let unreachable = |why: String| {
-            StoreError::Open(format!("cannot connect to PostgreSQL at {target}: {why}"))
-        };
+        let probe =
+            tokio::time::timeout(CONNECT_TIMEOUT, <sqlx::PgConnection as sqlx::Connection>::connect_with(&options))
+                .await;
+        let unreachable = |why: String| StoreError::Open(format!("cannot connect to PostgreSQL at {target}: {why}"));
         match probe {
             Err(_) => return Err(unreachable(format!("no answer within {} s", CONNECT_TIMEOUT.as_secs()))),
             Ok(Err(e)) if sqlstate(&e).as_deref() == Some(INVALID_CATALOG_NAME) => create_database(url).await?,
