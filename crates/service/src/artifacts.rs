@@ -123,6 +123,9 @@ fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
             .collect(),
         body: p.body.clone(),
         id: p.id.clone(),
+        mass: p.mass.clone(),
+        smoothing_length: vec![sim.smoothing_length(); p.len()],
+        fragment: Vec::new(),
     }
 }
 

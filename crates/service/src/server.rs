@@ -11,7 +11,6 @@ use tokio::task::JoinSet;
 
 use crate::api::{self, ApiLimits, AppState};
 use crate::artifacts::ArtifactSettings;
-use crate::http::{self, HttpLimits};
 use crate::config::Config;
 use crate::http::{self, HttpLimits};
 use crate::metrics::WorkerStats;
@@ -140,6 +139,7 @@ pub fn router(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<Wo
             allowed_origins: config.allowed_origins.iter().map(|o| o.trim().to_string()).collect(),
         },
         database_metrics: config.database_metrics,
+        artifact_dir: config.artifact_dir.clone().map(Arc::from),
     };
     api::router(state)
 }
