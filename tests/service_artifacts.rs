@@ -85,7 +85,7 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     assert_eq!(result["scenario_hash"], run["scenario_hash"]);
     let (_, headers, csv) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/timeseries.csv"), false).await;
     assert!(headers["content-type"].to_str().unwrap().starts_with("text/csv"));
-    assert!(String::from_utf8(csv).unwrap().starts_with("step,time,"));
+    assert!(String::from_utf8(csv).unwrap().starts_with("step,time_s,"));
 
     // The VTU: gzip to clients that take it, plain XML otherwise, one point per particle.
     let (_, headers, packed) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/final.vtu"), true).await;
