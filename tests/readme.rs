@@ -50,7 +50,7 @@ fn binary_flags() -> BTreeSet<String> {
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let mut all = flags(&help(&[]));
-    for sub in ["check", "run", "presets", "bench", "serve"] {
+    for sub in ["check", "run", "presets", "bench", "serve", "work"] {
         all.extend(flags(&help(&[sub])));
     }
     for sub in ["convergence", "stability"] {
@@ -79,14 +79,17 @@ fn accrete_lines(text: &str) -> Vec<&str> {
 #[test]
 fn every_flag_in_the_readmes_exists() {
     let known = binary_flags();
-    // cargo's own flags in the quick start.
-    let cargo: BTreeSet<&str> = ["--release", "--workspace", "--test"].into();
+    // cargo's own flags in the quick start, and sbatch's in the Slurm guide.
+    let others: BTreeSet<&str> = ["--release", "--workspace", "--test", "--signal", "--time", "--wait"].into();
     let mut missing = vec![];
     for file in READMES {
         let text = readme(file);
         for line in accrete_lines(&text) {
             for flag in flags(line) {
-                if !known.contains(&flag) && !cargo.contains(flag.as_str()) {
+                // `--retry-*` stands for the flags that start with `--retry-`.
+                let family =
+                    line.contains(&format!("{flag}-*")) && known.iter().any(|k| k.starts_with(&format!("{flag}-")));
+                if !known.contains(&flag) && !others.contains(flag.as_str()) && !family {
                     missing.push(format!("{file}: {flag} in {line:?}"));
                 }
             }

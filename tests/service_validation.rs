@@ -89,7 +89,7 @@ async fn invalid_bodies_name_the_field_and_store_nothing() {
         (tiny_sweep("x", 0.01, json!([{ "name": "v", "values": [10, 10] }])).to_string(), "axes[0].values[1]", "twice"),
         (
             tiny_sweep("x", 0.01, json!([{ "name": "no.such.field", "values": [1] }])).to_string(),
-            "axes[0].values[0]",
+            "axes[0].name",
             "no such field",
         ),
         (

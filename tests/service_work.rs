@@ -142,9 +142,10 @@ async fn two_worker_processes_and_an_api_node_complete_a_sweep_and_survive_sigte
     assert_eq!((run["attempt"].as_i64(), run["failures"].as_i64()), (Some(2), Some(0)), "{run}");
     assert_eq!(run["result"]["computed_by"], json!({ "run_id": run_id, "attempt": 2 }), "{run}");
     assert!(run["result"]["q"].as_f64().is_some_and(f64::is_finite), "{run}");
-    // Exactly one stored result per run: 4 + 1 (the interrupted attempt stored nothing).
+    // Every run succeeded once: 4 + 1, the interrupted one by its second attempt (above:
+    // `computed_by` names attempt 2, so the first attempt stored nothing). The API node
+    // exports the database-wide gauges; run counters are per process (the workers').
     let metrics = client.get(format!("{base}/metrics")).send().await.unwrap().text().await.unwrap();
-    assert!(metrics.contains("accrete_run_duration_seconds_count 5\n"), "{metrics}");
     assert!(metrics.contains("accrete_runs{state=\"succeeded\"} 5\n"), "{metrics}");
 
     assert!(workers[other].sigterm().success(), "an idle worker stops cleanly");

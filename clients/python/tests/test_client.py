@@ -82,9 +82,9 @@ def test_errors_carry_the_servers_field_and_message(client, server):
     with pytest.raises(AccreteError) as e:
         client.submit(preset="study-v20-b0", particles=300, axes={"not_an_axis": [1, 2]})
     assert e.value.status == 422 and e.value.code == "invalid_request"
-    assert e.value.field == "axes[0]"
+    assert e.value.field == "axes[0].name"
     assert "not_an_axis" in e.value.message
-    assert "[field axes[0]]" in str(e.value)
+    assert "[field axes[0].name]" in str(e.value)
 
     with pytest.raises(AccreteError) as e:
         client.submit(preset="no-such-preset", axes={"v": [10]})

@@ -40,6 +40,15 @@ pub fn apply(scenario: &mut Scenario, axis: &str, value: f64) -> Result<(), Scen
     Ok(())
 }
 
+/// Whether `axis` names a settable number of `scenario` at all, whatever the value: a
+/// known short name that applies to its kinds, or a dotted path that exists.
+pub fn check_name(scenario: &Scenario, axis: &str) -> Result<(), ScenarioError> {
+    let path = SHORT_NAMES.iter().find(|(short, _)| *short == axis).map_or(axis, |(_, path)| *path);
+    check_short_name_applies(scenario, axis, path)?;
+    let mut doc = serde_json::to_value(scenario).expect("a scenario always serialises");
+    lookup(&mut doc, path).map(|_| ())
+}
+
 /// The dotted path an axis sets, in one spelling (`v` → `setup.relative_speed`,
 /// `setup.radii.0` → `setup.radii[0]`), so that two names for one field can be told apart
 /// from two fields. A path that does not parse is returned as given (`apply` reports it).

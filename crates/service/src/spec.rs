@@ -155,6 +155,11 @@ impl SweepRequest {
         }
         let base = self.base.resolve()?;
         let axes = self.expand_axes(limits)?;
+        // A name that sets nothing is the name's fault, not a value's.
+        for (k, axis) in axes.iter().enumerate() {
+            accrete_runner::axes::check_name(&base, &axis.name)
+                .map_err(|e| ApiError::invalid(format!("axes[{k}].name"), format!("{}: {}", e.field, e.problem)))?;
+        }
         let mut points = Vec::new();
         for values in grid(&axes) {
             let mut scenario = base.clone();
