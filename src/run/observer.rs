@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use accrete_output::{OutputError, OwnedSnapshot, PlasticState, SnapshotSeries, TimeSample, TimeSeries};
-use accrete_sph::{Branch, Observer, Particles, Progress, Simulation};
+use accrete_output::{OutputError, OwnedSnapshot, SnapshotSeries, TimeSample, TimeSeries};
+use accrete_sph::{Observer, Progress, Simulation};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// Steps of the progress bar (it shows the fraction of `t_end` done after contact).
@@ -167,35 +167,7 @@ fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
     particles_snapshot(sim.particles(), sim.time(), sim.smoothing_length(), solid_density)
 }
 
-/// `p` at `time` with smoothing length `h` as an output snapshot.
-pub fn particles_snapshot(p: &Particles, time: f64, h: f64, solid_density: Option<f64>) -> OwnedSnapshot {
-    OwnedSnapshot {
-        time,
-        position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
-        velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
-        density: p.density.clone(),
-        porosity: match solid_density {
-            Some(rs) => p.density.iter().map(|d| 1.0 - d / rs).collect(),
-            None => vec![0.0; p.len()],
-        },
-        pressure: p.pressure.clone(),
-        stress_norm: p.deviatoric_stress.iter().map(|s| s.norm()).collect(),
-        plastic_state: p
-            .branch
-            .iter()
-            .map(|b| match b {
-                Branch::Elastic => PlasticState::Elastic,
-                Branch::Compaction => PlasticState::Compaction,
-                Branch::Tension => PlasticState::Tension,
-            })
-            .collect(),
-        body: p.body.clone(),
-        id: p.id.clone(),
-        mass: p.mass.clone(),
-        smoothing_length: vec![h; p.len()],
-        fragment: Vec::new(),
-    }
-}
+pub use accrete_service::artifacts::particles_snapshot;
 
 fn sample(sim: &Simulation) -> TimeSample {
     let d = sim.diagnostics();

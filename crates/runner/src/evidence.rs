@@ -20,7 +20,8 @@ pub const MOTION_SAMPLES: usize = 20;
 /// contact region rings at about one crossing of the body per period), short against t_end.
 pub const PROBE_WAVE_CROSSINGS: f64 = 8.0;
 
-fn state_of(p: &Particles) -> ParticleState<'_> {
+/// The kernel's arrays as the analysis reads them (unchecked: the kernel keeps them finite).
+pub(crate) fn state_of(p: &Particles) -> ParticleState<'_> {
     ParticleState { position: &p.position, velocity: &p.velocity, mass: &p.mass, density: &p.density, body: &p.body }
 }
 

@@ -112,14 +112,7 @@ struct InitialState {
 
 impl InitialState {
     fn of(particles: &Particles, bodies: usize) -> Self {
-        let state = ParticleState {
-            position: &particles.position,
-            velocity: &particles.velocity,
-            mass: &particles.mass,
-            density: &particles.density,
-            body: &particles.body,
-        };
-        let centres = state.body_centres(bodies);
+        let centres = evidence::state_of(particles).body_centres(bodies);
         let impact_speed = (bodies >= 2).then(|| (centres[0].2 - centres[1].2).norm());
         let total: f64 = particles.mass.iter().sum();
         let x_cm: Vector3<f64> =

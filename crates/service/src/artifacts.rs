@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use accrete_output::{ImageOptions, OwnedSnapshot, PlasticState, PlotOptions, TimeSample, TimeSeries, View};
 use accrete_runner::Scenario;
 use accrete_sph::scenario::MaterialSpec;
-use accrete_sph::{Branch, Simulation};
+use accrete_sph::{Branch, Particles, Simulation};
 
 use crate::storage::{ArtifactBody, NewArtifact};
 
@@ -98,11 +98,16 @@ fn sample(d: &accrete_sph::Diagnostics) -> TimeSample {
     }
 }
 
-/// The kernel's arrays as an output snapshot (as `accrete run` copies them).
+/// The kernel's arrays now as an output snapshot.
 fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
-    let p = sim.particles();
+    particles_snapshot(sim.particles(), sim.time(), sim.smoothing_length(), solid_density)
+}
+
+/// `p` at `time` with smoothing length `h` as an output snapshot: the one conversion of the
+/// kernel's arrays for files, shared by the worker's artifacts and `accrete run`.
+pub fn particles_snapshot(p: &Particles, time: f64, h: f64, solid_density: Option<f64>) -> OwnedSnapshot {
     OwnedSnapshot {
-        time: sim.time(),
+        time,
         position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
         velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
         density: p.density.clone(),
@@ -124,7 +129,7 @@ fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
         body: p.body.clone(),
         id: p.id.clone(),
         mass: p.mass.clone(),
-        smoothing_length: vec![sim.smoothing_length(); p.len()],
+        smoothing_length: vec![h; p.len()],
         fragment: Vec::new(),
     }
 }
