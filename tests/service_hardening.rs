@@ -131,7 +131,12 @@ async fn errors_are_json_and_the_server_agrees_with_the_document() {
     .await;
     let auth = ("authorization", "bearer s3cret");
     let big = format!("{{\"name\":\"{}\"}}", "x".repeat(3 << 20));
-    let (status, err) = post_with(&server, "/api/v1/sweeps", &[json_header(), auth], &big).await;
+    let r = server.client.post(server.url("/api/v1/sweeps")).header(json_header().0, json_header().1);
+    let r = r.header(auth.0, auth.1).body(big).send().await.unwrap();
+    // The rest of the body is never read, so the server closes the connection and must say
+    // so (else the client's pool reuses a connection that is going away).
+    assert_eq!(r.headers().get("connection").map(|v| v.to_str().unwrap()), Some("close"));
+    let (status, err) = (r.status().as_u16(), r.json::<Value>().await.unwrap_or(Value::Null));
     assert_eq!((status, err["error"].as_str()), (413, Some("payload_too_large")), "{err}");
     let r = server.client.get(server.url("/api/v1/sweeps/%FF")).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 400);
@@ -192,19 +197,27 @@ async fn load_is_shed_with_a_fast_503() {
     .await;
     let addr = server.service.addr();
     // Two requests that hold their permits: bodies announced but not sent.
-    let mut holders = Vec::new();
-    for _ in 0..2 {
+    let hold = || {
         let mut s = TcpStream::connect(addr).unwrap();
         write!(
             s,
             "POST /api/v1/sweeps HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n{{"
         )
         .unwrap();
-        holders.push(s);
-    }
+        s.set_nonblocking(true).unwrap();
+        s
+    };
+    let mut holders: Vec<TcpStream> = (0..2).map(|_| hold()).collect();
     let mut shed = None;
     // The holders are in flight once the server has read their headers; poll (bounded).
+    // A holder that arrived while a poll held a permit was itself shed (it has an answer
+    // waiting): replace it, so that both permits end up held by silent clients.
     for _ in 0..100 {
+        for h in holders.iter_mut() {
+            if h.peek(&mut [0u8; 1]).is_ok() {
+                *h = hold();
+            }
+        }
         let r = server.client.get(server.url("/api/v1/sweeps")).send().await.unwrap();
         if r.status().as_u16() == 503 {
             shed = Some(r);

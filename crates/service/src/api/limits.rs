@@ -139,8 +139,13 @@ pub async fn count_responses(State(state): State<AppState>, request: Request, ne
 /// Most axum rejections (body too large, a path that is not UTF-8, a bad query) answer in
 /// plain text; give them the service's JSON error body, keeping status and message.
 pub async fn json_errors(request: Request, next: Next) -> Response {
-    let response = next.run(request).await;
+    let mut response = next.run(request).await;
     let status = response.status();
+    if matches!(status, StatusCode::PAYLOAD_TOO_LARGE | StatusCode::REQUEST_TIMEOUT) {
+        // The body was not read to its end, so the server closes the connection after
+        // this answer; say so, or a client's pool reuses a connection that is going away.
+        response.headers_mut().insert(header::CONNECTION, HeaderValue::from_static("close"));
+    }
     let json = response
         .headers()
         .get(header::CONTENT_TYPE)
