@@ -21,6 +21,16 @@ pub trait SmoothingKernel: Sync + Send {
     fn derivative_over_r(&self, r: f64, scale: &KernelScale) -> f64 {
         self.derivative(r, scale.h) / r
     }
+    /// r = √r² and (dW/dr)/r for many pairs at once (all inside the support, r > 0), the
+    /// same values as [`Self::derivative_over_r`]; kernels override it with a loop the
+    /// compiler can vectorise.
+    #[inline]
+    fn derivative_over_r_batch(&self, r2: &[f64], r: &mut [f64], f: &mut [f64], scale: &KernelScale) {
+        for ((r2, r), f) in r2.iter().zip(r.iter_mut()).zip(f.iter_mut()) {
+            *r = r2.sqrt();
+            *f = self.derivative_over_r(*r, scale);
+        }
+    }
 }
 
 /// Smoothing-length dependent constants of a kernel.
@@ -87,6 +97,29 @@ impl SmoothingKernel for CubicSpline {
             -s.gradient_norm * 0.75 * t * t / r
         } else {
             0.0
+        }
+    }
+
+    /// Both shells are evaluated and one is selected, so the loop has no branches and
+    /// vectorises; each value is the same expression as in `derivative_over_r`.
+    #[inline]
+    fn derivative_over_r_batch(&self, r2: &[f64], r: &mut [f64], f: &mut [f64], s: &KernelScale) {
+        let n = r2.len().min(r.len()).min(f.len());
+        let (r2, r, f) = (&r2[..n], &mut r[..n], &mut f[..n]);
+        for k in 0..n {
+            let rk = r2[k].sqrt();
+            let q = rk * s.inv_h;
+            let inner = s.gradient_norm * s.inv_h * (-3.0 + 2.25 * q);
+            let t = 2.0 - q;
+            let outer = -s.gradient_norm * 0.75 * t * t / rk;
+            r[k] = rk;
+            f[k] = if q < 1.0 {
+                inner
+            } else if q < 2.0 {
+                outer
+            } else {
+                0.0
+            };
         }
     }
 }

@@ -147,19 +147,19 @@ impl SironoPorous {
     /// K(ϕ′) at the reference state ϕ′ = ρ′₀/ρ₀.
     #[inline]
     pub fn bulk_modulus_at(&self, reference_density: f64) -> f64 {
-        self.bulk_modulus * (reference_density / self.initial_density).powf(self.bulk_modulus_exponent)
+        self.bulk_modulus * power(reference_density / self.initial_density, self.bulk_modulus_exponent)
     }
 
     /// Σ(ϕ), the compressive strength at density ρ.
     #[inline]
     pub fn compressive_strength_at(&self, density: f64) -> f64 {
-        self.compressive_strength * (density / self.initial_density).powf(self.compressive_strength_exponent)
+        self.compressive_strength * power(density / self.initial_density, self.compressive_strength_exponent)
     }
 
     /// T(ϕ), the tensile strength at density ρ.
     #[inline]
     pub fn tensile_strength_at(&self, density: f64) -> f64 {
-        self.tensile_strength * (density / self.initial_density).powf(self.tensile_strength_exponent)
+        self.tensile_strength * power(density / self.initial_density, self.tensile_strength_exponent)
     }
 
     /// dΣ/dρ, whose square root is the sound speed on the compressive plastic branch.
@@ -168,7 +168,7 @@ impl SironoPorous {
         let phi = density / self.initial_density;
         self.compressive_strength
             * self.compressive_strength_exponent
-            * phi.powf(self.compressive_strength_exponent - 1.0)
+            * power(phi, self.compressive_strength_exponent - 1.0)
             / self.initial_density
     }
 
@@ -209,6 +209,19 @@ impl SironoPorous {
             r = next;
         }
         r
+    }
+}
+
+/// x^e. The power laws are evaluated several times per particle and step (and in every
+/// Newton iteration on the compaction cap); the study's exponents are small integers, for
+/// which repeated multiplication is several times faster than the general `powf` and
+/// agrees with it to a few ulp. Other exponents take `powf`.
+#[inline]
+fn power(x: f64, exponent: f64) -> f64 {
+    if exponent.abs() <= 16.0 && exponent == exponent.trunc() {
+        x.powi(exponent as i32)
+    } else {
+        x.powf(exponent)
     }
 }
 

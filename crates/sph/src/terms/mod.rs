@@ -7,6 +7,7 @@ pub mod plasticity;
 pub mod stress_rate;
 pub mod velocity_gradient;
 
+mod pairs;
 mod rates;
 
 pub use rates::{evaluate_rates, force_pass, gradient_pass, ParticleRates, StageInput, TermsConfig};

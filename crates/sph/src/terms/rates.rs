@@ -13,8 +13,9 @@
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
+use super::pairs::SupportPairs;
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
-use crate::kernel::{KernelScale, SmoothingKernel};
+use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
 use crate::scenario::ArtificialViscosity;
 
@@ -78,21 +79,6 @@ pub struct ParticleRates {
     pub interface_acceleration: Vector3<f64>,
 }
 
-/// r² and (dW/dr)/r for a pair inside the support, or `None`.
-#[inline]
-fn kernel_factor<K: SmoothingKernel>(
-    kernel: &K,
-    scale: &KernelScale,
-    support2: f64,
-    x_ij: &Vector3<f64>,
-) -> Option<(f64, f64)> {
-    let r2 = x_ij.norm_squared();
-    if r2 >= support2 || r2 == 0.0 {
-        return None;
-    }
-    Some((r2, kernel.derivative_over_r(r2.sqrt(), scale)))
-}
-
 /// Velocity gradient, density rate, stress rate, neighbour count and contact flag.
 pub fn gradient_pass<K: SmoothingKernel>(
     kernel: &K,
@@ -105,25 +91,25 @@ pub fn gradient_pass<K: SmoothingKernel>(
     let scale = kernel.scale(h);
     let support2 = (kernel.support() * h).powi(2);
     let volume: Vec<f64> = state.mass.par_iter().zip(state.density).map(|(m, rho)| m / rho).collect();
-    out.par_iter_mut().enumerate().for_each(|(i, rates)| {
+    out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
         let xi = state.position[i];
         let vi = state.velocity[i];
+        pairs.gather(kernel, &scale, support2, &xi, state.position, neighbours.of(i));
         // B is symmetric (∇W ∥ x_ij): accumulate its upper triangle only.
         let (mut bxx, mut bxy, mut bxz, mut byy, mut byz, mut bzz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut g = Matrix3::zeros();
         let mut count = 0u32;
         let mut touches = false;
-        for &j in neighbours.of(i) {
-            let j = j as usize;
-            let x_ij = xi - state.position[j];
-            let Some((_, f)) = kernel_factor(kernel, &scale, support2, &x_ij) else { continue };
+        for k in 0..pairs.len() {
+            let j = pairs.j[k] as usize;
             touches |= state.body[j] != state.body[i];
             if !config.pair_interacts(state, i, j) {
                 continue;
             }
             count += 1;
+            let x_ij = pairs.offset(k);
             // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W with ∇W = f x_ij.
-            let u = (volume[j] * f) * x_ij;
+            let u = (volume[j] * pairs.f[k]) * x_ij;
             g -= (vi - state.velocity[j]) * u.transpose();
             bxx -= x_ij.x * u.x;
             bxy -= x_ij.x * u.y;
@@ -168,27 +154,28 @@ pub fn force_pass<K: SmoothingKernel>(
             }
         })
         .collect();
-    out.par_iter_mut().enumerate().for_each(|(i, rates)| {
+    out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
         let xi = state.position[i];
         let vi = state.velocity[i];
         let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
+        pairs.gather(kernel, &scale, support2, &xi, state.position, neighbours.of(i));
         let mut acc = Vector3::zeros();
         let mut interface = Vector3::zeros();
         let mut max_mu: f64 = 0.0;
-        for &j in neighbours.of(i) {
-            let j = j as usize;
-            let x_ij = xi - state.position[j];
-            let Some((r2, f)) = kernel_factor(kernel, &scale, support2, &x_ij) else { continue };
+        for k in 0..pairs.len() {
+            let j = pairs.j[k] as usize;
             if !config.pair_interacts(state, i, j) {
                 continue;
             }
-            let grad_w = f * x_ij;
+            let x_ij = pairs.offset(k);
+            let grad_w = pairs.f[k] * x_ij;
             let (pi, mu) = artificial_viscosity::viscous_pressure(
                 &config.artificial_viscosity,
                 h,
                 &x_ij,
                 &(vi - state.velocity[j]),
-                r2,
+                pairs.r2[k],
+                pairs.r[k],
                 0.5 * (c_i + state.sound_speed[j]),
                 0.5 * (rho_i + state.density[j]),
             );
