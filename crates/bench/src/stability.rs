@@ -50,6 +50,7 @@ pub fn sphere(material: MaterialSpec, particles: u64, omega: f64, jitter: f64, t
         },
         resolution: Resolution { particles: Some(particles), jitter, ..Resolution::default() },
         numerics: Numerics::default(),
+        stop: Default::default(),
     }
 }
 
@@ -62,6 +63,7 @@ pub fn collision(material: MaterialSpec, particles: u64, radii: [f64; 2], v: f64
         setup: Setup::Collision(Collision { radii, relative_speed: v, impact_parameter: b, gap_spacings: 1.0 }),
         resolution: Resolution { particles: Some(particles), ..Resolution::default() },
         numerics: Numerics::default(),
+        stop: Default::default(),
     }
 }
 

@@ -17,6 +17,7 @@ pub mod particles;
 pub mod scenario;
 pub mod setup;
 pub mod simulation;
+pub mod skips;
 pub mod terms;
 
 mod integrator;
@@ -27,4 +28,5 @@ pub use integrator::StepLimit;
 pub use material::{Branch, Material, MaterialModel};
 pub use particles::Particles;
 pub use scenario::{Scenario, ScenarioError};
+pub use skips::{SettledStop, StopRule, Symmetry};
 pub use simulation::{FailureKind, Observer, Progress, RunSummary, Simulation, SimulationError};

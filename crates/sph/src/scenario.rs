@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::material::{ElasticSolid, SironoPorous};
+use crate::skips::{StopRule, Symmetry};
 
 /// Everything that defines one simulation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,6 +24,10 @@ pub struct Scenario {
     pub resolution: Resolution,
     #[serde(default)]
     pub numerics: Numerics,
+    /// When the run ends (default: at `t_end`). Not written when default, so existing
+    /// scenarios keep their content hash.
+    #[serde(default, skip_serializing_if = "StopRule::is_end_time")]
+    pub stop: StopRule,
 }
 
 /// The material of all bodies.
@@ -254,6 +259,9 @@ pub struct Numerics {
     /// Not written when off, so existing scenarios keep their content hash.
     #[serde(default, skip_serializing_if = "is_false")]
     pub mirror_symmetry: bool,
+    /// `auto`: mirror symmetry wherever it is exact ([`Scenario::uses_mirror_symmetry`]).
+    #[serde(default, skip_serializing_if = "Symmetry::is_off")]
+    pub symmetry: Symmetry,
     #[serde(default)]
     pub artificial_viscosity: ArtificialViscosity,
     #[serde(default)]
@@ -333,6 +341,7 @@ impl Default for Numerics {
             correction_tensor: true,
             corrected_momentum: false,
             mirror_symmetry: false,
+            symmetry: Symmetry::Off,
             artificial_viscosity: ArtificialViscosity::default(),
             j2_convention: J2Convention::default(),
             plastic_return: PlasticReturn::default(),
@@ -491,26 +500,13 @@ impl Scenario {
     }
 
     fn validate_symmetry(&self) -> Result<(), ScenarioError> {
-        if !self.numerics.mirror_symmetry {
-            return Ok(());
+        if let Some(s) = self.stop.settled() {
+            s.validate()?;
         }
-        let field = "numerics.mirror_symmetry";
-        match &self.setup {
-            Setup::Collision(c) if c.impact_parameter == 0.0 && c.radii[0] == c.radii[1] => {}
-            _ => {
-                return Err(ScenarioError::new(
-                    field,
-                    "needs a head-on collision (impact_parameter = 0) of equal radii",
-                ))
-            }
+        match (self.numerics.mirror_symmetry, self.mirror_problem()) {
+            (true, Some(problem)) => Err(ScenarioError::new("numerics.mirror_symmetry", problem)),
+            _ => Ok(()),
         }
-        if self.resolution.jitter > 0.0 {
-            return Err(ScenarioError::new(field, "cannot be combined with resolution.jitter (not mirror-symmetric)"));
-        }
-        if self.numerics.corrected_momentum {
-            return Err(ScenarioError::new(field, "is not supported together with numerics.corrected_momentum yet"));
-        }
-        Ok(())
     }
 
     fn validate_resolution(&self) -> Result<(), ScenarioError> {

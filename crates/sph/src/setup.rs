@@ -124,7 +124,7 @@ pub fn build(s: &Scenario) -> Built {
     let mut approach_time = 0.0;
     let body_count = match &s.setup {
         Setup::Collision(c) => {
-            approach_time = build_collision(&mut p, c, lattice, d, mass, rho0, s.numerics.mirror_symmetry);
+            approach_time = build_collision(&mut p, c, lattice, d, mass, rho0, s.uses_mirror_symmetry());
             2
         }
         Setup::Bodies { bodies } => {

@@ -139,7 +139,7 @@ impl Simulation {
         for (b, m) in built.particles.body.iter().zip(&built.particles.mass) {
             body_masses[*b as usize] += m;
         }
-        let mirror = scenario.numerics.mirror_symmetry;
+        let mirror = scenario.uses_mirror_symmetry();
         if mirror {
             body_masses[1] = body_masses[0];
         }

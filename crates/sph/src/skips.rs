@@ -1,0 +1,126 @@
+//! Work a scene does not need, as scenario options: mirror symmetry wherever it is exact
+//! (`numerics.symmetry = "auto"`) and ending the run once its outcome has settled
+//! (`stop = { when = "settled" }`). Both are part of the scenario, so of its content hash.
+//!
+//! The kernel only holds the stop rule; the runner applies it, with the same settledness
+//! test the outcome classifier uses, so a run that stopped as settled is classified as
+//! settled.
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{Scenario, ScenarioError, Setup};
+
+/// Whether to simulate a head-on collision of equal bodies as one body against its mirror
+/// image (`numerics.mirror_symmetry = true` demands it and fails where it is not exact).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Symmetry {
+    /// Simulate every body.
+    #[default]
+    Off,
+    /// Mirror symmetry where it is exact (head-on, equal radii, no jitter, the study's
+    /// momentum equation); every body elsewhere.
+    Auto,
+}
+
+impl Symmetry {
+    pub fn is_off(&self) -> bool {
+        *self == Symmetry::Off
+    }
+}
+
+/// When the run ends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "when", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StopRule {
+    /// At `t_end` after first contact.
+    #[default]
+    EndTime,
+    /// As soon as the outcome has settled (checked at the classifier's motion samples,
+    /// every `t_end`/20 after contact), at the latest at `t_end`.
+    Settled(SettledStop),
+}
+
+impl StopRule {
+    pub fn is_end_time(&self) -> bool {
+        *self == StopRule::EndTime
+    }
+
+    pub fn settled(&self) -> Option<&SettledStop> {
+        match self {
+            StopRule::Settled(s) => Some(s),
+            StopRule::EndTime => None,
+        }
+    }
+}
+
+/// The settledness test's tolerances (the outcome classifier uses the same ones for a run
+/// with this rule) and the earliest stop. Over the window — the last `window_fraction` of
+/// the time since contact — the parts' relative speed may change by at most
+/// `speed_change_fraction` of the impact speed, the two largest fragments' mass fractions
+/// by `mass_change_fraction`, the kinetic energy fall by `energy_change_fraction` of the
+/// initial one, and the parts may not join or part.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SettledStop {
+    pub window_fraction: f64,
+    pub speed_change_fraction: f64,
+    pub mass_change_fraction: f64,
+    pub energy_change_fraction: f64,
+    /// Never stop before this fraction of `t_end` after contact.
+    pub min_fraction: f64,
+}
+
+impl Default for SettledStop {
+    /// The classifier's default tolerances; the earliest stop at a quarter of `t_end`,
+    /// where the window holds two samples.
+    fn default() -> Self {
+        SettledStop {
+            window_fraction: 0.2,
+            speed_change_fraction: 0.02,
+            mass_change_fraction: 0.01,
+            energy_change_fraction: 0.005,
+            min_fraction: 0.25,
+        }
+    }
+}
+
+impl SettledStop {
+    pub(crate) fn validate(&self) -> Result<(), ScenarioError> {
+        let fraction = |field: &str, value: f64, upper: f64| {
+            if value.is_finite() && value > 0.0 && value <= upper {
+                Ok(())
+            } else {
+                Err(ScenarioError::new(format!("stop.{field}"), format!("must be in (0, {upper}], got {value}")))
+            }
+        };
+        fraction("window_fraction", self.window_fraction, 0.5)?;
+        fraction("speed_change_fraction", self.speed_change_fraction, 1.0)?;
+        fraction("mass_change_fraction", self.mass_change_fraction, 1.0)?;
+        fraction("energy_change_fraction", self.energy_change_fraction, 1.0)?;
+        fraction("min_fraction", self.min_fraction, 1.0)
+    }
+}
+
+impl Scenario {
+    /// Whether the run simulates body 0 against its mirror image: demanded by
+    /// `numerics.mirror_symmetry` or chosen by `numerics.symmetry = "auto"` where exact.
+    pub fn uses_mirror_symmetry(&self) -> bool {
+        self.numerics.mirror_symmetry || (self.numerics.symmetry == Symmetry::Auto && self.mirror_problem().is_none())
+    }
+
+    /// Why mirror symmetry would not reproduce this scenario, if it would not.
+    pub fn mirror_problem(&self) -> Option<&'static str> {
+        match &self.setup {
+            Setup::Collision(c) if c.impact_parameter == 0.0 && c.radii[0] == c.radii[1] => {}
+            _ => return Some("needs a head-on collision (impact_parameter = 0) of equal radii"),
+        }
+        if self.resolution.jitter > 0.0 {
+            return Some("cannot be combined with resolution.jitter (not mirror-symmetric)");
+        }
+        if self.numerics.corrected_momentum {
+            return Some("is not supported together with numerics.corrected_momentum yet");
+        }
+        None
+    }
+}
