@@ -1,15 +1,19 @@
 //! Storage: every SQL statement of the service lives under this module, behind the
 //! [`Store`] trait, so the API and the workers never see a database type. SQLite is the
-//! default backend (one machine); the PostgreSQL backend (workers on many machines
-//! sharing one database) implements the same trait. [`connect`] picks one by URL scheme.
+//! default backend (one machine); PostgreSQL serves workers on many machines sharing one
+//! database. Both run the same statements (`sql/`, one [`SqlStore`] generic over the
+//! backend); `sqlite.rs` and `postgres.rs` only open the pools. [`connect`] picks one by
+//! URL scheme.
 
 mod model;
 pub mod postgres;
+mod sql;
 pub mod sqlite;
 
 use std::sync::Arc;
 
 pub use model::*;
+pub use sql::{Dialect, SqlStore};
 
 /// Why a storage operation failed. Only database trouble: "not found" and state conflicts
 /// are ordinary return values.
@@ -30,11 +34,18 @@ pub enum StoreError {
 
 pub type StoreResult<T> = Result<T, StoreError>;
 
-/// The storage interface of the service. Queue operations that act on a claimed run take a
-/// [`Lease`]: they only change the run while its attempt counter still equals the lease's
-/// attempt, so a stale worker can never overwrite the outcome of a newer attempt.
+/// The storage interface of the service: [`SweepStore`] for what the API reads and changes,
+/// [`QueueStore`] for what workers and the rescuer do. Queue operations that act on a
+/// claimed run take a [`Lease`]: they only change the run while its attempt counter still
+/// equals the lease's attempt, so a stale worker can never overwrite the outcome of a newer
+/// attempt.
+pub trait Store: SweepStore + QueueStore {}
+
+impl<T: SweepStore + QueueStore> Store for T {}
+
+/// Sweeps, runs, results and artifacts as the API sees them.
 #[async_trait::async_trait]
-pub trait Store: Send + Sync + 'static {
+pub trait SweepStore: Send + Sync + 'static {
     /// Cheap round trip, for readiness checks.
     async fn ping(&self) -> StoreResult<()>;
 
@@ -63,6 +74,16 @@ pub trait Store: Send + Sync + 'static {
     /// Every failed run of the sweep goes back to the queue; `None` if no such sweep.
     async fn retry_failed(&self, sweep_id: i64, now: Millis) -> StoreResult<Option<u64>>;
 
+    async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
+
+    /// The artifacts of a result, by name.
+    async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>>;
+    async fn get_artifact(&self, result_id: i64, name: &str) -> StoreResult<Option<Artifact>>;
+}
+
+/// The job queue: claim, heartbeat, record the outcome, rescue.
+#[async_trait::async_trait]
+pub trait QueueStore: Send + Sync + 'static {
     /// Claim the oldest available pending run in one statement, leasing it until
     /// `lease_until`. Increments the attempt counter (the fencing token).
     async fn claim(&self, worker_id: &str, now: Millis, lease_until: Millis) -> StoreResult<Option<Claim>>;
@@ -96,15 +117,10 @@ pub trait Store: Send + Sync + 'static {
     /// previous process, at start-up).
     async fn leases_of(&self, worker_prefix: &str) -> StoreResult<Vec<LeaseInfo>>;
 
-    async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
-
     /// Keep the artifacts of the result this lease computed (a run that completed with a
     /// result another run wrote first stores none). Returns how many were stored; names
     /// already stored for the result are kept as they are.
     async fn put_artifacts(&self, lease: Lease, artifacts: &[NewArtifact], now: Millis) -> StoreResult<u64>;
-    /// The artifacts of a result, by name.
-    async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>>;
-    async fn get_artifact(&self, result_id: i64, name: &str) -> StoreResult<Option<Artifact>>;
 }
 
 pub type DynStore = Arc<dyn Store>;
@@ -112,9 +128,9 @@ pub type DynStore = Arc<dyn Store>;
 /// Open (creating if needed) and migrate the database named by `url`.
 pub async fn connect(url: &str) -> StoreResult<DynStore> {
     if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        Ok(Arc::new(postgres::PgStore::connect(url).await?))
+        Ok(Arc::new(postgres::connect(url).await?))
     } else if url.starts_with("sqlite:") {
-        Ok(Arc::new(sqlite::SqliteStore::connect(url).await?))
+        Ok(Arc::new(sqlite::connect(url).await?))
     } else {
         Err(StoreError::UnsupportedUrl(url.to_string()))
     }

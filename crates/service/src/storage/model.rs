@@ -44,6 +44,19 @@ impl RunState {
     }
 }
 
+/// A `state` column holding none of the [`RunState`] names (the schema's CHECK forbids it).
+#[derive(Debug, thiserror::Error)]
+#[error("stored data is corrupt: unknown run state {0:?}")]
+pub struct UnknownRunState(pub String);
+
+impl TryFrom<String> for RunState {
+    type Error = UnknownRunState;
+
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        RunState::parse(&s).ok_or(UnknownRunState(s))
+    }
+}
+
 /// A validated sweep with its expanded grid, ready to store.
 #[derive(Clone, Debug)]
 pub struct NewSweep {
@@ -76,12 +89,18 @@ pub enum Created {
     KeyConflict { sweep_id: i64 },
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+/// Runs per state. The database counts in signed integers; a negative count fails to decode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, sqlx::FromRow)]
 pub struct StateCounts {
+    #[sqlx(try_from = "i64")]
     pub pending: u64,
+    #[sqlx(try_from = "i64")]
     pub running: u64,
+    #[sqlx(try_from = "i64")]
     pub succeeded: u64,
+    #[sqlx(try_from = "i64")]
     pub failed: u64,
+    #[sqlx(try_from = "i64")]
     pub cancelled: u64,
 }
 
@@ -91,15 +110,17 @@ impl StateCounts {
     }
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, sqlx::FromRow)]
 pub struct SweepRow {
     pub id: i64,
     pub name: String,
     pub base_json: String,
     pub axes_json: String,
+    #[sqlx(try_from = "i64")]
     pub max_attempts: u32,
     pub created_at: Millis,
     pub cancelled_at: Option<Millis>,
+    #[sqlx(flatten)]
     pub counts: StateCounts,
     /// Σ progress of runs computed here (not reused), each in [0, 1].
     pub work_done: f64,
@@ -109,8 +130,10 @@ pub struct SweepRow {
     pub last_finished_at: Option<Millis>,
 }
 
-#[derive(Clone, Debug)]
+/// A stored result, as joined to a run (the columns that clash with the run's are renamed).
+#[derive(Clone, Debug, sqlx::FromRow)]
 pub struct ResultRow {
+    #[sqlx(rename = "result_id")]
     pub id: i64,
     pub scenario_hash: String,
     pub code_version: String,
@@ -122,12 +145,15 @@ pub struct ResultRow {
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     pub result_json: String,
+    #[sqlx(rename = "result_run_id")]
     pub run_id: i64,
+    #[sqlx(rename = "result_attempt")]
     pub attempt: i64,
+    #[sqlx(rename = "result_created_at")]
     pub created_at: Millis,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, sqlx::FromRow)]
 pub struct RunRow {
     pub id: i64,
     pub sweep_id: i64,
@@ -135,6 +161,7 @@ pub struct RunRow {
     pub params_json: String,
     pub scenario_json: String,
     pub scenario_hash: String,
+    #[sqlx(try_from = "String")]
     pub state: RunState,
     pub attempt: i64,
     pub failures: i64,
@@ -151,15 +178,18 @@ pub struct RunRow {
     pub error_kind: Option<String>,
     pub error_message: Option<String>,
     pub error_json: Option<String>,
+    /// Decoded from the same joined row when the run has a result.
+    #[sqlx(skip)]
     pub result: Option<ResultRow>,
 }
 
 /// One grid point of an outcome map.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, sqlx::FromRow)]
 pub struct OutcomeCell {
     pub run_id: i64,
     pub point_index: i64,
     pub params_json: String,
+    #[sqlx(try_from = "String")]
     pub state: RunState,
     pub class: Option<String>,
     pub q: Option<f64>,
@@ -188,7 +218,7 @@ pub enum RetryOutcome {
 }
 
 /// A run handed to a worker.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, sqlx::FromRow)]
 pub struct Claim {
     pub run_id: i64,
     pub sweep_id: i64,
@@ -206,15 +236,16 @@ impl Claim {
 }
 
 /// The fencing pair: a run and the attempt that holds it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, sqlx::FromRow)]
 pub struct Lease {
     pub run_id: i64,
     pub attempt: i64,
 }
 
 /// A running run found by the rescuer or start-up recovery.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, sqlx::FromRow)]
 pub struct LeaseInfo {
+    #[sqlx(flatten)]
     pub lease: Lease,
     pub failures: i64,
     pub max_attempts: i64,
@@ -260,12 +291,15 @@ pub struct FailureRecord {
     pub diagnostics_json: Option<String>,
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, sqlx::FromRow)]
 pub struct MetricsSnapshot {
+    #[sqlx(flatten)]
     pub counts: StateCounts,
     /// Pending runs available to claim now.
+    #[sqlx(try_from = "i64")]
     pub queue_depth: u64,
     /// Computed results stored (one per scenario hash).
+    #[sqlx(try_from = "i64")]
     pub results: u64,
 }
 
@@ -299,12 +333,13 @@ impl NewArtifact {
 }
 
 /// A stored artifact without its bytes.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, sqlx::FromRow)]
 pub struct ArtifactInfo {
     pub name: String,
     pub content_type: String,
     pub content_encoding: Option<String>,
     /// Stored bytes (the compressed size for gzip).
+    #[sqlx(try_from = "i64")]
     pub size: u64,
     pub created_at: Millis,
     /// Relative path under the artifact directory; `None` when the bytes are in the database.
@@ -312,8 +347,9 @@ pub struct ArtifactInfo {
 }
 
 /// A stored artifact with its bytes, when they are in the database.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, sqlx::FromRow)]
 pub struct Artifact {
+    #[sqlx(flatten)]
     pub info: ArtifactInfo,
     pub data: Option<Vec<u8>>,
 }

@@ -1,45 +1,53 @@
-//! The job queue's statements, one for one those of the SQLite backend. Every statement on
-//! a claimed run is fenced by `id = $n AND attempt = $m AND state = 'running'`.
+//! The job queue's statements: claim, heartbeat, outcome, rescue, and the artifacts of a
+//! computed result.
 
-use sqlx::Row;
+use sqlx::{ColumnIndex, Encode, Executor, IntoArguments, Type};
 
-use super::rows;
-use super::PgStore;
+use super::{Column, Dialect, RowsAffected, SqlStore};
 use crate::storage::*;
 
-impl PgStore {
-    pub(super) async fn claim_impl(
-        &self,
-        worker_id: &str,
-        now: Millis,
-        lease_until: Millis,
-    ) -> StoreResult<Option<Claim>> {
-        // One statement: the subquery locks the chosen row and skips rows other claimers
-        // hold locked, so concurrent claimers (any process, any machine) never wait on each
-        // other and never take the same run.
-        let found = sqlx::query(
+#[async_trait::async_trait]
+impl<DB: Dialect> QueueStore for SqlStore<DB>
+where
+    for<'c> &'c mut DB::Connection: Executor<'c, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    for<'r> &'r str: ColumnIndex<DB::Row>,
+    usize: ColumnIndex<DB::Row>,
+    i64: Column<DB>,
+    f64: Column<DB>,
+    bool: Column<DB>,
+    String: Column<DB>,
+    Option<i64>: Column<DB>,
+    Option<String>: Column<DB>,
+    Option<bool>: Column<DB>,
+    for<'a> Option<&'a [u8]>: Encode<'a, DB> + Type<DB>,
+{
+    async fn claim(&self, worker_id: &str, now: Millis, lease_until: Millis) -> StoreResult<Option<Claim>> {
+        // One statement: choosing and taking the run cannot be split by another claimer.
+        let sql = format!(
             "UPDATE runs SET state = 'running', attempt = attempt + 1, worker_id = $1, \
              lease_until = $2, heartbeat_at = $3, started_at = $3, progress = 0, cancel_requested = FALSE \
              WHERE id = (SELECT id FROM runs WHERE state = 'pending' AND available_at <= $3 \
-                         ORDER BY available_at, id FOR UPDATE SKIP LOCKED LIMIT 1) \
-             RETURNING id, sweep_id, attempt, failures, max_attempts, scenario_json, scenario_hash",
-        )
-        .bind(worker_id)
-        .bind(lease_until)
-        .bind(now)
-        .fetch_optional(&self.pool)
-        .await?;
-        found.as_ref().map(rows::claim).transpose()
+                         ORDER BY available_at, id {} LIMIT 1) \
+             RETURNING id AS run_id, sweep_id, attempt, failures, max_attempts, scenario_json, scenario_hash",
+            DB::CLAIM_LOCK
+        );
+        Ok(sqlx::query_as(&sql)
+            .bind(worker_id.to_owned())
+            .bind(lease_until)
+            .bind(now)
+            .fetch_optional(&self.writer)
+            .await?)
     }
 
-    pub(super) async fn heartbeat_impl(
+    async fn heartbeat(
         &self,
         lease: Lease,
         now: Millis,
         lease_until: Millis,
         progress: f64,
     ) -> StoreResult<HeartbeatReply> {
-        let found = sqlx::query(
+        let cancel_requested: Option<bool> = sqlx::query_scalar(
             "UPDATE runs SET lease_until = $1, heartbeat_at = $2, progress = $3 \
              WHERE id = $4 AND attempt = $5 AND state = 'running' RETURNING cancel_requested",
         )
@@ -48,25 +56,22 @@ impl PgStore {
         .bind(progress.clamp(0.0, 1.0))
         .bind(lease.run_id)
         .bind(lease.attempt)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.writer)
         .await?;
-        Ok(match found {
-            None => HeartbeatReply::Lost,
-            Some(row) => HeartbeatReply::Held { cancel_requested: row.try_get::<bool, _>(0)? },
-        })
+        Ok(cancel_requested.map_or(HeartbeatReply::Lost, |cancel_requested| HeartbeatReply::Held { cancel_requested }))
     }
 
-    pub(super) async fn find_result_impl(&self, scenario_hash: &str) -> StoreResult<Option<i64>> {
+    async fn find_result(&self, scenario_hash: &str) -> StoreResult<Option<i64>> {
         Ok(sqlx::query_scalar("SELECT id FROM results WHERE scenario_hash = $1")
-            .bind(scenario_hash)
-            .fetch_optional(&self.pool)
+            .bind(scenario_hash.to_owned())
+            .fetch_optional(&self.reader)
             .await?)
     }
 
-    pub(super) async fn complete_impl(&self, lease: Lease, now: Millis, outcome: Completion) -> StoreResult<bool> {
-        let mut tx = self.pool.begin().await?;
-        // The fenced update locks the run's row until commit: a rescuer or a newer attempt
-        // waits for us, or we see its change and write nothing.
+    async fn complete(&self, lease: Lease, now: Millis, outcome: Completion) -> StoreResult<bool> {
+        let mut tx = self.begin_write().await?;
+        // On PostgreSQL the fenced update locks the run's row until commit: a rescuer or a
+        // newer attempt waits for us, or we see its change and write nothing.
         let fenced = sqlx::query(
             "UPDATE runs SET state = 'succeeded', finished_at = $1, lease_until = NULL, progress = 1.0, \
              error_kind = NULL, error_message = NULL, error_json = NULL \
@@ -131,18 +136,19 @@ impl PgStore {
         Ok(true)
     }
 
-    pub(super) async fn fail_impl(
+    async fn fail(
         &self,
         lease: Lease,
         now: Millis,
         failure: &FailureRecord,
         retry_at: Option<Millis>,
     ) -> StoreResult<bool> {
+        // The cast types a NULL `retry_at` for PostgreSQL.
         let done = sqlx::query(
-            "UPDATE runs SET state = CASE WHEN $1::BIGINT IS NULL THEN 'failed' ELSE 'pending' END, \
+            "UPDATE runs SET state = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN 'failed' ELSE 'pending' END, \
              failures = failures + 1, available_at = COALESCE($1, available_at), \
-             finished_at = CASE WHEN $1::BIGINT IS NULL THEN $2 ELSE NULL END, \
-             lease_until = NULL, worker_id = CASE WHEN $1::BIGINT IS NULL THEN worker_id ELSE NULL END, \
+             finished_at = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN $2 ELSE NULL END, lease_until = NULL, \
+             worker_id = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN worker_id ELSE NULL END, \
              error_kind = $3, error_message = $4, error_json = $5 \
              WHERE id = $6 AND attempt = $7 AND state = 'running'",
         )
@@ -153,12 +159,12 @@ impl PgStore {
         .bind(&failure.diagnostics_json)
         .bind(lease.run_id)
         .bind(lease.attempt)
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
 
-    pub(super) async fn mark_cancelled_impl(&self, lease: Lease, now: Millis) -> StoreResult<bool> {
+    async fn mark_cancelled(&self, lease: Lease, now: Millis) -> StoreResult<bool> {
         let done = sqlx::query(
             "UPDATE runs SET state = 'cancelled', finished_at = $1, lease_until = NULL \
              WHERE id = $2 AND attempt = $3 AND state = 'running'",
@@ -166,12 +172,12 @@ impl PgStore {
         .bind(now)
         .bind(lease.run_id)
         .bind(lease.attempt)
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
 
-    pub(super) async fn release_impl(&self, lease: Lease, now: Millis) -> StoreResult<bool> {
+    async fn release(&self, lease: Lease, now: Millis) -> StoreResult<bool> {
         // A cancellation that arrived while shutting down still wins.
         let done = sqlx::query(
             "UPDATE runs SET state = CASE WHEN cancel_requested THEN 'cancelled' ELSE 'pending' END, \
@@ -182,55 +188,63 @@ impl PgStore {
         .bind(now)
         .bind(lease.run_id)
         .bind(lease.attempt)
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
 
-    pub(super) async fn expired_leases_impl(&self, now: Millis) -> StoreResult<Vec<LeaseInfo>> {
-        let found = sqlx::query(
-            "SELECT id, attempt, failures, max_attempts, worker_id FROM runs \
+    async fn expired_leases(&self, now: Millis) -> StoreResult<Vec<LeaseInfo>> {
+        Ok(sqlx::query_as(
+            "SELECT id AS run_id, attempt, failures, max_attempts, worker_id FROM runs \
              WHERE state = 'running' AND lease_until < $1 ORDER BY id",
         )
         .bind(now)
-        .fetch_all(&self.pool)
-        .await?;
-        found.iter().map(rows::lease_info).collect()
+        .fetch_all(&self.reader)
+        .await?)
     }
 
-    pub(super) async fn leases_of_impl(&self, worker_prefix: &str) -> StoreResult<Vec<LeaseInfo>> {
-        let found = sqlx::query(
-            "SELECT id, attempt, failures, max_attempts, worker_id FROM runs \
+    async fn leases_of(&self, worker_prefix: &str) -> StoreResult<Vec<LeaseInfo>> {
+        Ok(sqlx::query_as(
+            "SELECT id AS run_id, attempt, failures, max_attempts, worker_id FROM runs \
              WHERE state = 'running' AND substr(worker_id, 1, length($1)) = $1 ORDER BY id",
         )
-        .bind(worker_prefix)
-        .fetch_all(&self.pool)
-        .await?;
-        found.iter().map(rows::lease_info).collect()
+        .bind(worker_prefix.to_owned())
+        .fetch_all(&self.reader)
+        .await?)
     }
 
-    pub(super) async fn metrics_impl(&self) -> StoreResult<MetricsSnapshot> {
-        let mut snapshot = MetricsSnapshot::default();
-        let by_state =
-            sqlx::query("SELECT state, COUNT(*) AS n FROM runs GROUP BY state").fetch_all(&self.pool).await?;
-        for row in &by_state {
-            let n = row.try_get::<i64, _>("n")?.max(0) as u64;
-            match RunState::parse(&row.try_get::<String, _>("state")?) {
-                Some(RunState::Pending) => snapshot.counts.pending = n,
-                Some(RunState::Running) => snapshot.counts.running = n,
-                Some(RunState::Succeeded) => snapshot.counts.succeeded = n,
-                Some(RunState::Failed) => snapshot.counts.failed = n,
-                Some(RunState::Cancelled) => snapshot.counts.cancelled = n,
-                None => return Err(StoreError::Corrupt("unknown run state".into())),
-            }
-        }
-        let depth: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM runs WHERE state = 'pending' AND available_at <= $1")
-            .bind(now_millis())
-            .fetch_one(&self.pool)
+    async fn put_artifacts(&self, lease: Lease, artifacts: &[NewArtifact], now: Millis) -> StoreResult<u64> {
+        let mut tx = self.begin_write().await?;
+        // Only the attempt that wrote the result attaches files to it.
+        let result_id: Option<i64> = sqlx::query_scalar("SELECT id FROM results WHERE run_id = $1 AND attempt = $2")
+            .bind(lease.run_id)
+            .bind(lease.attempt)
+            .fetch_optional(&mut *tx)
             .await?;
-        snapshot.queue_depth = depth.max(0) as u64;
-        let results: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM results").fetch_one(&self.pool).await?;
-        snapshot.results = results.max(0) as u64;
-        Ok(snapshot)
+        let Some(result_id) = result_id else { return Ok(0) };
+        let mut stored = 0;
+        for a in artifacts {
+            let (data, path) = match &a.body {
+                ArtifactBody::Bytes(b) => (Some(b.as_slice()), None),
+                ArtifactBody::File { path, .. } => (None, Some(path.clone())),
+            };
+            stored += sqlx::query(
+                "INSERT INTO artifacts (result_id, name, content_type, content_encoding, size, data, path, created_at) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8) ON CONFLICT (result_id, name) DO NOTHING",
+            )
+            .bind(result_id)
+            .bind(&a.name)
+            .bind(&a.content_type)
+            .bind(&a.content_encoding)
+            .bind(a.size() as i64)
+            .bind(data)
+            .bind(path)
+            .bind(now)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected();
+        }
+        tx.commit().await?;
+        Ok(stored)
     }
 }
