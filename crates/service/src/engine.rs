@@ -7,7 +7,7 @@ use std::sync::Arc;
 use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scenario};
 
 use crate::artifacts::{self, ArtifactSettings, Collector};
-use crate::storage::{FailureRecord, NewArtifact, NewResult};
+use crate::storage::{FailureRecord, NewArtifact, ResultRecord};
 
 /// Latest progress fraction of a run, written by the simulation thread every step and read
 /// by the heartbeat at its own (bounded) rate.
@@ -44,7 +44,7 @@ impl Observer for RunObserver {
 
 /// A finished run: its outcome, and the artifacts rendered from it (none on failure).
 pub struct Executed {
-    pub outcome: Result<NewResult, FailureRecord>,
+    pub outcome: Result<ResultRecord, FailureRecord>,
     pub artifacts: Vec<NewArtifact>,
 }
 
@@ -73,7 +73,7 @@ pub fn execute(
     }
 }
 
-fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
+fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
     let json = serde_json::to_string(result).map_err(|e| FailureRecord {
         kind: "panic".into(),
         message: format!("result does not serialise: {e}"),
@@ -85,7 +85,7 @@ fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
     };
     let class = label(serde_json::to_value(result.outcome.class));
     let sub_label = Some(label(serde_json::to_value(result.outcome.sub_label)));
-    Ok(NewResult {
+    Ok(ResultRecord {
         scenario_hash: result.scenario_hash.clone(),
         code_version: result.code_version.clone(),
         class,

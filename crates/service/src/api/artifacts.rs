@@ -37,7 +37,7 @@ pub async fn list(State(state): State<AppState>, Path(id): Path<String>) -> ApiR
     let Some(result) = result else {
         return Ok(Json(json!({ "run_id": run.id, "computed_by": Value::Null, "artifacts": [] })));
     };
-    let mut listed = vec![entry(run.id, RESULT_JSON, JSON, result.result_json.len() as u64, None)];
+    let mut listed = vec![entry(run.id, RESULT_JSON, JSON, result.record.result_json.len() as u64, None)];
     let stored: Vec<ArtifactInfo> = state.store.list_artifacts(result.id).await?;
     listed
         .extend(stored.iter().map(|a| entry(run.id, &a.name, &a.content_type, a.size, a.content_encoding.as_deref())));
@@ -67,7 +67,7 @@ pub async fn get(
     if name == RESULT_JSON {
         let headers =
             [(header::CONTENT_TYPE, HeaderValue::from_static(JSON)), (header::CONTENT_DISPOSITION, disposition(false))];
-        return Ok((headers, result.result_json).into_response());
+        return Ok((headers, result.record.result_json).into_response());
     }
     let artifact = state.store.get_artifact(result.id, &name).await?.ok_or_else(missing)?;
     let info = artifact.info;

@@ -110,7 +110,8 @@ pub fn run(row: &RunRow, detail: bool) -> Value {
         "result": Value::Null,
         "error": Value::Null,
     });
-    if let Some(r) = &row.result {
+    if let Some(stored) = &row.result {
+        let r = &stored.record;
         let mut result = json!({
             "class": r.class,
             "q": r.q,
@@ -120,7 +121,7 @@ pub fn run(row: &RunRow, detail: bool) -> Value {
             "wall_seconds": r.wall_seconds,
             "particle_steps_per_second": r.particle_steps_per_second,
             "code_version": r.code_version,
-            "computed_by": { "run_id": r.run_id, "attempt": r.attempt },
+            "computed_by": { "run_id": stored.run_id, "attempt": stored.attempt },
         });
         if detail {
             let full = parse_json(&r.result_json);

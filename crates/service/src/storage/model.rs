@@ -130,21 +130,14 @@ pub struct SweepRow {
     pub last_finished_at: Option<Millis>,
 }
 
-/// A stored result, as joined to a run (the columns that clash with the run's are renamed).
+/// A stored result, as joined to a run (the columns that clash with the run's are renamed):
+/// the record and which attempt of which run wrote it, when.
 #[derive(Clone, Debug, sqlx::FromRow)]
 pub struct ResultRow {
     #[sqlx(rename = "result_id")]
     pub id: i64,
-    pub scenario_hash: String,
-    pub code_version: String,
-    pub class: String,
-    pub q: f64,
-    pub fragment_count: i64,
-    pub largest_remnant_mass_fraction: f64,
-    pub largest_remnant_density: f64,
-    pub wall_seconds: f64,
-    pub particle_steps_per_second: f64,
-    pub result_json: String,
+    #[sqlx(flatten)]
+    pub record: ResultRecord,
     #[sqlx(rename = "result_run_id")]
     pub run_id: i64,
     #[sqlx(rename = "result_attempt")]
@@ -258,9 +251,10 @@ pub enum HeartbeatReply {
     Lost,
 }
 
-/// A result to store, typed columns plus the full JSON.
-#[derive(Clone, Debug)]
-pub struct NewResult {
+/// A computed result: the typed columns that outcome maps read, plus the full JSON. What a
+/// worker stores, and what a [`ResultRow`] carries.
+#[derive(Clone, Debug, sqlx::FromRow)]
+pub struct ResultRecord {
     pub scenario_hash: String,
     pub code_version: String,
     pub class: String,
@@ -277,7 +271,7 @@ pub struct NewResult {
 
 #[derive(Clone, Debug)]
 pub enum Completion {
-    Computed(NewResult),
+    Computed(ResultRecord),
     /// Another run already computed this scenario hash.
     Reused {
         result_id: i64,

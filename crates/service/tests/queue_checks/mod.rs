@@ -39,8 +39,8 @@ pub fn sweep(points: u32, hash_prefix: &str) -> NewSweep {
     }
 }
 
-pub fn result(hash: &str) -> NewResult {
-    NewResult {
+pub fn result(hash: &str) -> ResultRecord {
+    ResultRecord {
         scenario_hash: hash.into(),
         code_version: "test".into(),
         class: "sticking".into(),

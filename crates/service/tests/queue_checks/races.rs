@@ -115,7 +115,7 @@ pub async fn stale_attempts_racing_newer_ones_never_overwrite_them(stale: &DynSt
         let r = run.result.expect("a result");
         let attempt = winner[&c.run_id];
         assert_eq!((r.run_id, r.attempt), (c.run_id, attempt), "the result is the winner's");
-        assert_eq!(r.class, if attempt == 1 { "stale" } else { "fresh" });
+        assert_eq!(r.record.class, if attempt == 1 { "stale" } else { "fresh" });
         // A run whose old attempt lost was rescued: that lost lease counted once.
         assert_eq!(run.failures, if attempt == 1 { 0 } else { 1 });
     }
