@@ -135,7 +135,7 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
 pub fn failure_table(name: &str, f: &RunFailure, out: &Path, files: &[String]) -> String {
     let mut t = Table::default();
     t.row("run", name);
-    t.row("FAILED", f.kind.clone());
+    t.row("FAILED", f.kind.as_str());
     t.row("message", f.message.clone());
     footer(&mut t, out, files);
     t.render()
@@ -148,6 +148,7 @@ fn short_hash(h: &str) -> &str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use accrete_runner::FailureKind;
 
     #[test]
     fn numbers_print_with_four_significant_digits() {
@@ -161,7 +162,7 @@ mod tests {
 
     #[test]
     fn failure_table_names_the_kind_and_the_files() {
-        let f = RunFailure::new(RunFailure::NON_FINITE, "velocity[3] is NaN");
+        let f = RunFailure::new(FailureKind::NonFinite, "velocity[3] is NaN");
         let s = failure_table("demo", &f, Path::new("/tmp/x"), &["failure.json".into()]);
         for needle in ["demo", "FAILED", "non_finite", "velocity[3] is NaN", "/tmp/x", "failure.json"] {
             assert!(s.contains(needle), "{needle:?} missing in\n{s}");

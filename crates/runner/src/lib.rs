@@ -15,5 +15,5 @@ mod run;
 pub use accrete_sph::{Observer, Progress, Scenario, ScenarioError};
 pub use identity::{canonical_json, code_version, scenario_hash};
 pub use presets::PresetInfo;
-pub use result::{EnergyBudget, Remnant, RunDiagnostics, RunFailure, RunResult};
+pub use result::{EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunFailure, RunResult};
 pub use run::{run, run_with_analysis, AnalysisOptions, RunOptions};

@@ -107,26 +107,79 @@ pub struct EnergyBudget {
     pub dissipated: f64,
 }
 
-/// Why a run produced no result. `kind` is one of `invalid_scenario`, `non_finite`,
-/// `time_step_collapse`, `runaway_density`, `cancelled`, `panic`.
+/// Why a run produced no result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunFailure {
-    pub kind: String,
+    pub kind: FailureKind,
     pub message: String,
     /// For kernel failures: step, time and the diagnostics of the last state.
     pub diagnostics: Option<serde_json::Value>,
 }
 
 impl RunFailure {
-    pub const INVALID_SCENARIO: &'static str = "invalid_scenario";
-    pub const NON_FINITE: &'static str = "non_finite";
-    pub const TIME_STEP_COLLAPSE: &'static str = "time_step_collapse";
-    pub const RUNAWAY_DENSITY: &'static str = "runaway_density";
-    pub const CANCELLED: &'static str = "cancelled";
-    pub const PANIC: &'static str = "panic";
+    pub fn new(kind: FailureKind, message: impl Into<String>) -> Self {
+        RunFailure { kind, message: message.into(), diagnostics: None }
+    }
+}
 
-    pub fn new(kind: &str, message: impl Into<String>) -> Self {
-        RunFailure { kind: kind.to_string(), message: message.into(), diagnostics: None }
+/// The kinds of failure, of a run and of an attempt at it in the service's queue. Written
+/// as their snake_case names (`result.json`, the service's `error_kind` column, the API).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    InvalidScenario,
+    NonFinite,
+    TimeStepCollapse,
+    RunawayDensity,
+    Cancelled,
+    Panic,
+    /// The service's rescuer: the worker stopped heartbeating before its lease ran out.
+    LeaseExpired,
+    /// The service at start-up: the previous process of this node left the attempt running.
+    WorkerLost,
+}
+
+impl FailureKind {
+    pub const ALL: [FailureKind; 8] = [
+        FailureKind::InvalidScenario,
+        FailureKind::NonFinite,
+        FailureKind::TimeStepCollapse,
+        FailureKind::RunawayDensity,
+        FailureKind::Cancelled,
+        FailureKind::Panic,
+        FailureKind::LeaseExpired,
+        FailureKind::WorkerLost,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FailureKind::InvalidScenario => "invalid_scenario",
+            FailureKind::NonFinite => "non_finite",
+            FailureKind::TimeStepCollapse => "time_step_collapse",
+            FailureKind::RunawayDensity => "runaway_density",
+            FailureKind::Cancelled => "cancelled",
+            FailureKind::Panic => "panic",
+            FailureKind::LeaseExpired => "lease_expired",
+            FailureKind::WorkerLost => "worker_lost",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<FailureKind> {
+        FailureKind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
+    /// Worth another attempt: the run did not fail on its own physics. Kernel failures
+    /// (non-finite values, step collapse, runaway density) and invalid scenarios are
+    /// deterministic, so they fail at once (a person can still retry them); a cancelled run
+    /// was meant to stop.
+    pub fn is_retryable(self) -> bool {
+        matches!(self, FailureKind::Panic | FailureKind::LeaseExpired | FailureKind::WorkerLost)
+    }
+}
+
+impl std::fmt::Display for FailureKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 

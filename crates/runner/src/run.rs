@@ -10,11 +10,11 @@ use accrete_analysis::{
     ClassificationThresholds, CollisionContext, ContactProbe, ParticleState,
 };
 use accrete_sph::scenario::MaterialSpec;
-use accrete_sph::{FailureKind, Observer, Particles, Scenario, Simulation, SimulationError};
+use accrete_sph::{FailureKind as KernelFailure, Observer, Particles, Scenario, Simulation, SimulationError};
 use nalgebra::Vector3;
 
 use crate::evidence::{self, Sampler};
-use crate::result::{EnergyBudget, Remnant, RunDiagnostics, RunFailure, RunResult};
+use crate::result::{EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunFailure, RunResult};
 
 /// The support of the kernel's cubic spline in units of h (physics-model.md §3).
 const KERNEL_SUPPORT: f64 = 2.0;
@@ -84,11 +84,11 @@ pub fn run_with_analysis(
     cancel: &AtomicBool,
 ) -> Result<RunResult, RunFailure> {
     let started = Instant::now();
-    scenario.validate().map_err(|e| RunFailure::new(RunFailure::INVALID_SCENARIO, e.to_string()))?;
+    scenario.validate().map_err(|e| RunFailure::new(FailureKind::InvalidScenario, e.to_string()))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads.unwrap_or(0))
         .build()
-        .map_err(|e| RunFailure::new(RunFailure::PANIC, format!("cannot build a thread pool: {e}")))?;
+        .map_err(|e| RunFailure::new(FailureKind::Panic, format!("cannot build a thread pool: {e}")))?;
     let threads = pool.current_num_threads();
     let caught = pool.install(|| {
         catch_unwind(AssertUnwindSafe(|| simulate(scenario, analysis, observer, cancel, threads, started)))
@@ -99,7 +99,7 @@ pub fn run_with_analysis(
             .map(|s| s.to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "a panic without a message".to_string());
-        Err(RunFailure::new(RunFailure::PANIC, message))
+        Err(RunFailure::new(FailureKind::Panic, message))
     })
 }
 
@@ -139,7 +139,7 @@ fn simulate(
     started: Instant,
 ) -> Result<RunResult, RunFailure> {
     let mut sim =
-        Simulation::new(scenario).map_err(|e| RunFailure::new(RunFailure::INVALID_SCENARIO, e.to_string()))?;
+        Simulation::new(scenario).map_err(|e| RunFailure::new(FailureKind::InvalidScenario, e.to_string()))?;
     let initial = InitialState::of(sim.particles(), sim.body_masses().len());
     let params = analysis_params(scenario, &sim, options);
     let stepping = Instant::now();
@@ -296,13 +296,13 @@ fn analysis_params(scenario: &Scenario, sim: &Simulation, options: &AnalysisOpti
 
 fn kernel_failure(e: SimulationError) -> RunFailure {
     let kind = match e.kind {
-        FailureKind::NonFinite => RunFailure::NON_FINITE,
-        FailureKind::TimeStepCollapse => RunFailure::TIME_STEP_COLLAPSE,
-        FailureKind::RunawayDensity => RunFailure::RUNAWAY_DENSITY,
-        FailureKind::Cancelled => RunFailure::CANCELLED,
+        KernelFailure::NonFinite => FailureKind::NonFinite,
+        KernelFailure::TimeStepCollapse => FailureKind::TimeStepCollapse,
+        KernelFailure::RunawayDensity => FailureKind::RunawayDensity,
+        KernelFailure::Cancelled => FailureKind::Cancelled,
     };
     RunFailure {
-        kind: kind.to_string(),
+        kind,
         message: e.message.clone(),
         diagnostics: Some(serde_json::json!({ "step": e.step, "time": e.time, "last": e.diagnostics })),
     }
@@ -310,8 +310,8 @@ fn kernel_failure(e: SimulationError) -> RunFailure {
 
 fn analysis_failure(e: AnalysisError) -> RunFailure {
     let kind = match e {
-        AnalysisError::BadValue { .. } => RunFailure::NON_FINITE,
-        _ => RunFailure::PANIC,
+        AnalysisError::BadValue { .. } => FailureKind::NonFinite,
+        _ => FailureKind::Panic,
     };
     RunFailure::new(kind, format!("analysis of the final state: {e}"))
 }

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use accrete_runner::{presets, run, RunFailure, RunOptions, RunResult};
+use accrete_runner::{presets, run, FailureKind, RunFailure, RunOptions, RunResult};
 use accrete_sph::{Observer, Progress, Simulation};
 
 /// The study's head-on 20 m/s run at 500 particles per body, 0.1 s after contact.
@@ -119,13 +119,13 @@ fn cancellation_invalid_scenarios_and_panics_are_failures_with_a_kind() {
     let flag = AtomicBool::new(false);
     let mut obs = CancelAfter { after: 3, flag: &flag };
     let err = run(&scenario, &RunOptions::default(), &mut obs, &flag).unwrap_err();
-    assert_eq!(err.kind, RunFailure::CANCELLED);
+    assert_eq!(err.kind, FailureKind::Cancelled);
     assert_eq!(err.diagnostics.as_ref().unwrap()["step"], 3);
 
     let mut bad = scenario.clone();
     bad.t_end = -1.0;
     let err = run(&bad, &RunOptions::default(), &mut (), &AtomicBool::new(false)).unwrap_err();
-    assert_eq!(err.kind, RunFailure::INVALID_SCENARIO);
+    assert_eq!(err.kind, FailureKind::InvalidScenario);
     assert!(err.message.starts_with("t_end"), "{err}");
 
     struct Boom;
@@ -135,7 +135,7 @@ fn cancellation_invalid_scenarios_and_panics_are_failures_with_a_kind() {
         }
     }
     let err = run(&scenario, &RunOptions { threads: Some(1) }, &mut Boom, &AtomicBool::new(false)).unwrap_err();
-    assert_eq!(err.kind, RunFailure::PANIC);
+    assert_eq!(err.kind, FailureKind::Panic);
     assert_eq!(err.message, "observer exploded");
     let json = serde_json::to_string(&err).unwrap();
     let back: RunFailure = serde_json::from_str(&json).unwrap();

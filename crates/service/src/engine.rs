@@ -7,7 +7,7 @@ use std::sync::Arc;
 use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scenario};
 
 use crate::artifacts::{self, ArtifactSettings, Collector};
-use crate::storage::{FailureRecord, NewArtifact, ResultRecord};
+use crate::storage::{FailureKind, FailureRecord, NewArtifact, ResultRecord};
 
 /// Latest progress fraction of a run, written by the simulation thread every step and read
 /// by the heartbeat at its own (bounded) rate.
@@ -75,7 +75,7 @@ pub fn execute(
 
 fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
     let json = serde_json::to_string(result).map_err(|e| FailureRecord {
-        kind: "panic".into(),
+        kind: FailureKind::Panic,
         message: format!("result does not serialise: {e}"),
         diagnostics_json: None,
     })?;
@@ -104,20 +104,11 @@ fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
 
 pub fn failure_record(failure: &RunFailure) -> FailureRecord {
     FailureRecord {
-        kind: failure.kind.clone(),
+        kind: failure.kind,
         message: failure.message.clone(),
         diagnostics_json: failure.diagnostics.as_ref().map(|d| d.to_string()),
     }
 }
-
-/// Kinds of failure worth another attempt: the run did not fail on its own physics.
-/// Kernel failures (non-finite values, step collapse, runaway density) and invalid
-/// scenarios are deterministic, so they fail at once (a person can still retry them).
-pub fn is_retryable(kind: &str) -> bool {
-    matches!(kind, "panic" | "lease_expired" | "worker_lost")
-}
-
-pub const CANCELLED: &str = RunFailure::CANCELLED;
 
 pub fn scenario_hash(scenario: &Scenario) -> String {
     accrete_runner::scenario_hash(scenario)

@@ -14,7 +14,7 @@ use std::fmt::Write;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use crate::storage::{MetricsSnapshot, RunState};
+use crate::storage::{FailureKind, MetricsSnapshot, RunState};
 
 /// Upper bounds of the run-duration histogram [s].
 const DURATION_BUCKETS: &[f64] = &[1.0, 5.0, 15.0, 60.0, 300.0, 900.0, 3600.0, 4.0 * 3600.0, 24.0 * 3600.0];
@@ -32,7 +32,7 @@ struct Counters {
     /// Runs this process computed, by outcome class.
     finished: BTreeMap<String, u64>,
     /// Failed attempts of this process, by failure kind.
-    failures: BTreeMap<String, u64>,
+    failures: BTreeMap<&'static str, u64>,
     /// HTTP responses, by status code.
     http: BTreeMap<u16, u64>,
     /// Counts of computed runs per duration bucket (not cumulative; the last is +Inf).
@@ -84,8 +84,8 @@ impl WorkerStats {
         });
     }
 
-    pub fn run_failed(&self, kind: &str) {
-        self.with(|c| *c.failures.entry(kind.to_string()).or_default() += 1);
+    pub fn run_failed(&self, kind: FailureKind) {
+        self.with(|c| *c.failures.entry(kind.as_str()).or_default() += 1);
     }
 
     pub fn http_response(&self, status: u16) {
@@ -177,7 +177,7 @@ mod tests {
         for s in [0.5, 3.0, 20.0] {
             stats.run_finished("sticking", s, 1000.0);
         }
-        stats.run_failed("non_finite");
+        stats.run_failed(FailureKind::NonFinite);
         stats.http_response(201);
         stats.http_response(201);
         let text = render(Some(&MetricsSnapshot::default()), &stats);

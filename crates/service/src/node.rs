@@ -35,7 +35,7 @@ pub(crate) async fn spawn_workers(
         cap: Duration::from_secs_f64(config.retry_max_seconds),
     };
     let node_id = config.node_id();
-    let recovered = queue::recover_node(store, &policy, &node_id).await?;
+    let recovered = queue::recover_node(store, &policy, &node_id, storage::now_millis()).await?;
     if recovered > 0 {
         tracing::warn!(recovered, node = %node_id, "re-queued runs a previous process left running");
     }

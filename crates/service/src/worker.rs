@@ -11,7 +11,7 @@ use tracing::Instrument;
 use crate::artifacts::ArtifactSettings;
 use crate::engine::{self, Executed, ProgressCell};
 use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
-use crate::storage::{now_millis, Claim, Completion, DynStore, FailureRecord, StoreResult};
+use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, StoreResult};
 
 /// What every worker of this process shares.
 #[derive(Clone)]
@@ -42,7 +42,7 @@ pub async fn run_worker(ctx: WorkerContext, index: usize) {
         let woken = ctx.wake.notified();
         tokio::pin!(woken);
         woken.as_mut().enable();
-        match queue::claim(&ctx.store, &worker_id, ctx.lease).await {
+        match queue::claim(&ctx.store, &worker_id, ctx.lease, now_millis()).await {
             Ok(Some(claim)) => {
                 let span = tracing::info_span!("run", run = claim.run_id, attempt = claim.attempt);
                 if let Err(e) = process(&ctx, claim).instrument(span).await {
@@ -73,7 +73,7 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
         Ok(s) => s,
         Err(e) => {
             let failure = FailureRecord {
-                kind: "invalid_scenario".into(),
+                kind: FailureKind::InvalidScenario,
                 message: format!("stored scenario does not parse: {e}"),
                 diagnostics_json: None,
             };
@@ -107,7 +107,7 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
     let now = now_millis();
     let Executed { outcome, artifacts } = executed.unwrap_or_else(|join| Executed {
         outcome: Err(FailureRecord {
-            kind: "panic".into(),
+            kind: FailureKind::Panic,
             message: format!("the run's thread died: {join}"),
             diagnostics_json: None,
         }),
@@ -131,7 +131,7 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
                 tracing::warn!("finished, but the lease was lost meanwhile: result discarded");
             }
         }
-        Err(failure) if failure.kind == engine::CANCELLED => match control.reason() {
+        Err(failure) if failure.kind == FailureKind::Cancelled => match control.reason() {
             StopReason::Cancelled => {
                 ctx.store.mark_cancelled(lease, now).await?;
                 tracing::info!("cancelled");
@@ -143,9 +143,9 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
             }
         },
         Err(failure) => {
-            let retry_at = ctx.policy.next_attempt(&failure.kind, claim.failures, claim.max_attempts, now);
+            let retry_at = ctx.policy.next_attempt(failure.kind, claim.failures, claim.max_attempts, now);
             ctx.store.fail(lease, now, &failure, retry_at).await?;
-            ctx.stats.run_failed(&failure.kind);
+            ctx.stats.run_failed(failure.kind);
             tracing::warn!(kind = %failure.kind, retry = retry_at.is_some(), "failed: {}", failure.message);
             if retry_at.is_some() {
                 ctx.wake.notify_waiters();

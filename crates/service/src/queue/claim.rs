@@ -2,12 +2,11 @@
 
 use std::time::Duration;
 
-use crate::storage::{now_millis, Claim, DynStore, StoreResult};
+use crate::storage::{Claim, DynStore, Millis, StoreResult};
 
-/// Claim one run for `worker_id`, leased for `lease`. The store does it in a single
+/// Claim one run for `worker_id` at `now`, leased for `lease`. The store does it in a single
 /// `UPDATE … RETURNING`, which also increments the attempt counter: the claim's attempt is
 /// the fencing token every later write of this worker must present.
-pub async fn claim(store: &DynStore, worker_id: &str, lease: Duration) -> StoreResult<Option<Claim>> {
-    let now = now_millis();
+pub async fn claim(store: &DynStore, worker_id: &str, lease: Duration, now: Millis) -> StoreResult<Option<Claim>> {
     store.claim(worker_id, now, now + lease.as_millis() as i64).await
 }

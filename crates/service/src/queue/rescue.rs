@@ -8,10 +8,7 @@ use std::time::Duration;
 use tokio::sync::watch;
 
 use super::RetryPolicy;
-use crate::storage::{now_millis, DynStore, FailureRecord, LeaseInfo, Millis, StoreResult};
-
-pub const LEASE_EXPIRED: &str = "lease_expired";
-pub const WORKER_LOST: &str = "worker_lost";
+use crate::storage::{now_millis, DynStore, FailureKind, FailureRecord, LeaseInfo, Millis, StoreResult};
 
 async fn requeue(
     store: &DynStore,
@@ -23,7 +20,7 @@ async fn requeue(
 ) -> StoreResult<usize> {
     let mut n = 0;
     for info in leases {
-        let retry_at = policy.next_attempt(&failure.kind, info.failures, info.max_attempts, now).map(|at| {
+        let retry_at = policy.next_attempt(failure.kind, info.failures, info.max_attempts, now).map(|at| {
             if immediately {
                 now
             } else {
@@ -39,12 +36,11 @@ async fn requeue(
     Ok(n)
 }
 
-/// Re-queue every run whose lease expired before now. Returns how many were rescued.
-pub async fn rescue_expired(store: &DynStore, policy: &RetryPolicy) -> StoreResult<usize> {
-    let now = now_millis();
+/// Re-queue every run whose lease expired before `now`. Returns how many were rescued.
+pub async fn rescue_expired(store: &DynStore, policy: &RetryPolicy, now: Millis) -> StoreResult<usize> {
     let expired = store.expired_leases(now).await?;
     let failure = FailureRecord {
-        kind: LEASE_EXPIRED.into(),
+        kind: FailureKind::LeaseExpired,
         message: "the worker stopped heartbeating before its lease ran out".into(),
         diagnostics_json: None,
     };
@@ -52,12 +48,11 @@ pub async fn rescue_expired(store: &DynStore, policy: &RetryPolicy) -> StoreResu
 }
 
 /// Re-queue the runs that workers of `node_id` (a previous process of this node) left
-/// running, available at once.
-pub async fn recover_node(store: &DynStore, policy: &RetryPolicy, node_id: &str) -> StoreResult<usize> {
-    let now = now_millis();
+/// running, available at once (at `now`).
+pub async fn recover_node(store: &DynStore, policy: &RetryPolicy, node_id: &str, now: Millis) -> StoreResult<usize> {
     let left = store.leases_of(&format!("{node_id}:")).await?;
     let failure = FailureRecord {
-        kind: WORKER_LOST.into(),
+        kind: FailureKind::WorkerLost,
         message: format!("the process on node {node_id} running this attempt stopped without finishing it"),
         diagnostics_json: None,
     };
@@ -78,7 +73,7 @@ impl Rescuer {
                 _ = tokio::time::sleep(self.interval) => {}
                 _ = shutdown.wait_for(|s| *s) => return,
             }
-            match rescue_expired(&self.store, &self.policy).await {
+            match rescue_expired(&self.store, &self.policy, now_millis()).await {
                 Ok(0) => {}
                 Ok(_) => wake.notify_waiters(),
                 Err(e) => tracing::warn!("rescuer: {e}"),

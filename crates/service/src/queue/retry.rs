@@ -2,8 +2,7 @@
 
 use std::time::Duration;
 
-use crate::engine;
-use crate::storage::Millis;
+use crate::storage::{FailureKind, Millis};
 
 /// Exponential backoff: `base · 2^(failures − 1)`, at most `cap`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,10 +20,15 @@ impl RetryPolicy {
 
     /// When to try again after a failure of `kind`, given the failures before this one;
     /// `None` when the failure is final (not retryable, or the attempts are used up).
-    pub fn next_attempt(&self, kind: &str, failures_before: i64, max_attempts: i64, now: Millis) -> Option<Millis> {
+    pub fn next_attempt(
+        &self,
+        kind: FailureKind,
+        failures_before: i64,
+        max_attempts: i64,
+        now: Millis,
+    ) -> Option<Millis> {
         let failures = failures_before + 1;
-        (engine::is_retryable(kind) && failures < max_attempts)
-            .then(|| now + self.delay(failures).as_millis() as Millis)
+        (kind.is_retryable() && failures < max_attempts).then(|| now + self.delay(failures).as_millis() as Millis)
     }
 }
 
@@ -43,10 +47,10 @@ mod tests {
     #[test]
     fn only_retryable_kinds_within_the_budget_are_retried() {
         let p = RetryPolicy { base: Duration::from_secs(1), cap: Duration::from_secs(60) };
-        assert_eq!(p.next_attempt("panic", 0, 3, 1000), Some(2000));
-        assert_eq!(p.next_attempt("lease_expired", 1, 3, 1000), Some(3000));
-        assert_eq!(p.next_attempt("panic", 2, 3, 1000), None, "third failure of three is final");
-        assert_eq!(p.next_attempt("non_finite", 0, 3, 1000), None, "kernel failures are deterministic");
-        assert_eq!(p.next_attempt("invalid_scenario", 0, 3, 1000), None);
+        assert_eq!(p.next_attempt(FailureKind::Panic, 0, 3, 1000), Some(2000));
+        assert_eq!(p.next_attempt(FailureKind::LeaseExpired, 1, 3, 1000), Some(3000));
+        assert_eq!(p.next_attempt(FailureKind::Panic, 2, 3, 1000), None, "third failure of three is final");
+        assert_eq!(p.next_attempt(FailureKind::NonFinite, 0, 3, 1000), None, "kernel failures are deterministic");
+        assert_eq!(p.next_attempt(FailureKind::InvalidScenario, 0, 3, 1000), None);
     }
 }

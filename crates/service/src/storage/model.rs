@@ -1,5 +1,6 @@
 //! Plain data passed across the [`Store`](super::Store) interface.
 
+pub use accrete_runner::FailureKind;
 use serde::{Deserialize, Serialize};
 
 /// Milliseconds since the Unix epoch.
@@ -278,9 +279,11 @@ pub enum Completion {
     },
 }
 
+/// A failed attempt, as the queue records it (the kind goes into the text column
+/// `error_kind`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FailureRecord {
-    pub kind: String,
+    pub kind: FailureKind,
     pub message: String,
     pub diagnostics_json: Option<String>,
 }

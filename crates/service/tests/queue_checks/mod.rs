@@ -70,16 +70,15 @@ pub async fn claims_are_exclusive_and_a_stale_attempt_cannot_write(s: &DynStore)
     assert_eq!(a.attempt, 1);
 
     // a's lease expires; the rescuer re-queues it and another worker claims attempt 2.
-    tokio::time::sleep(Duration::from_millis(20)).await;
-    assert_eq!(queue::rescue_expired(s, &POLICY).await.unwrap(), 1);
-    let now = now_millis();
+    let now = now + 20;
+    assert_eq!(queue::rescue_expired(s, &POLICY, now).await.unwrap(), 1);
     let again = s.claim("n:2:0", now, now + 60_000).await.unwrap().unwrap();
     assert_eq!((again.run_id, again.attempt), (a.run_id, 2));
 
     // The old attempt wakes up: its heartbeat says Lost and none of its writes land.
     assert_eq!(s.heartbeat(a.lease(), now, now + 10, 0.5).await.unwrap(), HeartbeatReply::Lost);
     assert!(!s.complete(a.lease(), now, Completion::Computed(result(&a.scenario_hash))).await.unwrap());
-    let f = FailureRecord { kind: "panic".into(), message: "m".into(), diagnostics_json: None };
+    let f = FailureRecord { kind: FailureKind::Panic, message: "m".into(), diagnostics_json: None };
     assert!(!s.fail(a.lease(), now, &f, None).await.unwrap());
     assert!(!s.release(a.lease(), now).await.unwrap());
     assert!(s.find_result(&a.scenario_hash).await.unwrap().is_none(), "no result from the stale attempt");
@@ -100,16 +99,16 @@ pub async fn claims_are_exclusive_and_a_stale_attempt_cannot_write(s: &DynStore)
 /// Retry budget, manual retry, release on shutdown and start-up recovery of a node.
 pub async fn retry_budget_release_and_startup_recovery(s: &DynStore) {
     s.create_sweep(sweep(1, "b")).await.unwrap();
-    let f = FailureRecord { kind: "panic".into(), message: "boom".into(), diagnostics_json: None };
+    let f = FailureRecord { kind: FailureKind::Panic, message: "boom".into(), diagnostics_json: None };
     // max_attempts = 2: the first panic is retried, the second is final.
     let now = now_millis();
     let c1 = s.claim("n:1:0", now, now + 60_000).await.unwrap().unwrap();
-    let at = POLICY.next_attempt(&f.kind, c1.failures, c1.max_attempts, now);
+    let at = POLICY.next_attempt(f.kind, c1.failures, c1.max_attempts, now);
     assert!(at.is_some());
     assert!(s.fail(c1.lease(), now, &f, at).await.unwrap());
     let c2 = s.claim("n:1:0", now, now + 60_000).await.unwrap().unwrap();
     assert_eq!((c2.attempt, c2.failures), (2, 1));
-    assert_eq!(POLICY.next_attempt(&f.kind, c2.failures, c2.max_attempts, now), None);
+    assert_eq!(POLICY.next_attempt(f.kind, c2.failures, c2.max_attempts, now), None);
     assert!(s.fail(c2.lease(), now, &f, None).await.unwrap());
     let run = s.get_run(c2.run_id).await.unwrap().unwrap();
     assert_eq!((run.state, run.error_kind.as_deref()), (RunState::Failed, Some("panic")));
@@ -125,8 +124,8 @@ pub async fn retry_budget_release_and_startup_recovery(s: &DynStore) {
     // A process of node "n" dies holding the run; at start-up "n" recovers it at once,
     // while runs of other nodes are left to their own leases.
     let c4 = s.claim("n:77:0", now, now + 60_000).await.unwrap().unwrap();
-    assert_eq!(queue::recover_node(s, &POLICY, "other").await.unwrap(), 0);
-    assert_eq!(queue::recover_node(s, &POLICY, "n").await.unwrap(), 1);
+    assert_eq!(queue::recover_node(s, &POLICY, "other", now).await.unwrap(), 0);
+    assert_eq!(queue::recover_node(s, &POLICY, "n", now).await.unwrap(), 1);
     let run = s.get_run(c4.run_id).await.unwrap().unwrap();
     assert_eq!((run.state, run.error_kind.as_deref()), (RunState::Pending, Some("worker_lost")));
 }

@@ -84,7 +84,7 @@ pub async fn stale_attempts_racing_newer_ones_never_overwrite_them(stale: &DynSt
         tokio::spawn(async move {
             let mut wins = Vec::new();
             loop {
-                queue::rescue_expired(&s, &POLICY).await.unwrap();
+                queue::rescue_expired(&s, &POLICY, now_millis()).await.unwrap();
                 let now = now_millis();
                 while let Some(c) = s.claim("new:1:0", now, now + 60_000).await.unwrap() {
                     let mut r = result(&c.scenario_hash);

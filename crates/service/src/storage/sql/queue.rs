@@ -154,7 +154,7 @@ where
         )
         .bind(retry_at)
         .bind(now)
-        .bind(&failure.kind)
+        .bind(failure.kind.as_str().to_owned())
         .bind(&failure.message)
         .bind(&failure.diagnostics_json)
         .bind(lease.run_id)
