@@ -6,8 +6,9 @@ use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde_json::{json, Value};
+use serde::Serialize;
 
+use super::views::ComputedBy;
 use super::{parse_id, AppState};
 use crate::artifacts::{self, JSON};
 use crate::error::{ApiError, ApiResult};
@@ -22,30 +23,52 @@ async fn run_with_result(state: &AppState, raw: &str) -> ApiResult<(RunRow, Opti
     Ok((run, result))
 }
 
-fn entry(run_id: i64, name: &str, content_type: &str, size: u64, encoding: Option<&str>) -> Value {
-    json!({
-        "name": name,
-        "content_type": content_type,
-        "size": size,
-        "content_encoding": encoding,
-        "url": format!("/api/v1/runs/{run_id}/artifacts/{name}"),
-    })
+/// The files of a run's result (`ArtifactList` in `api/openapi.json`).
+#[derive(Debug, Serialize)]
+pub struct ArtifactList {
+    pub run_id: i64,
+    /// `None` while the run has no result.
+    pub computed_by: Option<ComputedBy>,
+    pub artifacts: Vec<ArtifactEntry>,
 }
 
-pub async fn list(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<Value>> {
+/// One file, with where to download it.
+#[derive(Debug, Serialize)]
+pub struct ArtifactEntry {
+    pub name: String,
+    pub content_type: String,
+    pub size: u64,
+    pub content_encoding: Option<String>,
+    pub url: String,
+}
+
+impl ArtifactEntry {
+    fn new(run_id: i64, name: &str, content_type: &str, size: u64, encoding: Option<&str>) -> ArtifactEntry {
+        ArtifactEntry {
+            name: name.to_string(),
+            content_type: content_type.to_string(),
+            size,
+            content_encoding: encoding.map(str::to_string),
+            url: format!("/api/v1/runs/{run_id}/artifacts/{name}"),
+        }
+    }
+}
+
+pub async fn list(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<ArtifactList>> {
     let (run, result) = run_with_result(&state, &id).await?;
     let Some(result) = result else {
-        return Ok(Json(json!({ "run_id": run.id, "computed_by": Value::Null, "artifacts": [] })));
+        return Ok(Json(ArtifactList { run_id: run.id, computed_by: None, artifacts: Vec::new() }));
     };
-    let mut listed = vec![entry(run.id, RESULT_JSON, JSON, result.record.result_json.len() as u64, None)];
+    let size = result.record.result_json.len() as u64;
+    let mut artifacts = vec![ArtifactEntry::new(run.id, RESULT_JSON, JSON, size, None)];
     let stored: Vec<ArtifactInfo> = state.store.list_artifacts(result.id).await?;
-    listed
-        .extend(stored.iter().map(|a| entry(run.id, &a.name, &a.content_type, a.size, a.content_encoding.as_deref())));
-    Ok(Json(json!({
-        "run_id": run.id,
-        "computed_by": { "run_id": result.run_id, "attempt": result.attempt },
-        "artifacts": listed,
-    })))
+    artifacts.extend(
+        stored
+            .iter()
+            .map(|a| ArtifactEntry::new(run.id, &a.name, &a.content_type, a.size, a.content_encoding.as_deref())),
+    );
+    let computed_by = Some(ComputedBy { run_id: result.run_id, attempt: result.attempt });
+    Ok(Json(ArtifactList { run_id: run.id, computed_by, artifacts }))
 }
 
 pub async fn get(

@@ -1,19 +1,21 @@
 //! `/api/v1/sweeps/{id}/outcomes.svg` and `.png`: the outcome map as a paper-ready figure
 //! (axis labels with units, legend, title) in the dashboard's colours. The figure draws
-//! exactly what `/api/v1/sweeps/{id}/outcomes` returns for the same query — the handler is
-//! called and its JSON read — so the two can never disagree about which points are shown
-//! or how they are classed.
-
-use std::collections::HashMap;
+//! exactly what `/api/v1/sweeps/{id}/outcomes` returns for the same query (both are drawn
+//! from [`outcomes::outcome_map`]), so the two can never disagree about which points are
+//! shown or how they are classed.
 
 use accrete_output::outcome_map::{self, MapAxis, MapCell, OutcomeMapFigure, PointState};
-use axum::extract::{Path, Query, State};
-use axum::http::{header, HeaderMap, StatusCode};
+use axum::extract::{Path, State};
+use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
-use serde_json::Value;
+use serde::Deserialize;
 
-use super::{outcomes, parse_id, views, AppState};
+use super::outcomes::{self, OutcomeMap, OutcomeQuery};
+use super::query::{self, ApiQuery};
+use super::{parse_id, views, AppState};
 use crate::error::{ApiError, ApiResult};
+use crate::spec::Axis;
+use crate::storage::RunState;
 
 /// Short axis names and the scenario paths they stand for, with labels and units.
 const AXIS_LABELS: &[(&str, &str, &str)] = &[
@@ -44,54 +46,58 @@ enum Format {
     Png,
 }
 
-pub async fn svg(state: State<AppState>, id: Path<String>, q: Query<HashMap<String, String>>) -> ApiResult<Response> {
+pub async fn svg(state: State<AppState>, id: Path<String>, q: ApiQuery<FigureQuery>) -> ApiResult<Response> {
     figure(state, id, q, Format::Svg).await
 }
 
-pub async fn png(state: State<AppState>, id: Path<String>, q: Query<HashMap<String, String>>) -> ApiResult<Response> {
+pub async fn png(state: State<AppState>, id: Path<String>, q: ApiQuery<FigureQuery>) -> ApiResult<Response> {
     figure(state, id, q, Format::Png).await
 }
 
-fn size_param(q: &mut HashMap<String, String>, name: &str, default: u32, max: u32, min: u32) -> ApiResult<u32> {
-    match q.remove(name) {
+/// The query of a figure: its size in pixels, and the map it draws (which is always a map:
+/// `x` and `y` default to the sweep's first two axes; the format is given by the path).
+#[derive(Debug, Deserialize)]
+pub struct FigureQuery {
+    #[serde(default, deserialize_with = "query::from_text")]
+    pub width: Option<u32>,
+    #[serde(default, deserialize_with = "query::from_text")]
+    pub height: Option<u32>,
+    #[serde(flatten)]
+    pub map: OutcomeQuery,
+}
+
+fn size_param(value: Option<u32>, name: &str, default: u32, max: u32, min: u32) -> ApiResult<u32> {
+    match value {
         None => Ok(default),
-        Some(raw) => raw
-            .parse::<u32>()
-            .ok()
-            .filter(|n| (min..=max).contains(n))
-            .ok_or_else(|| ApiError::invalid(name, format!("must be an integer from {min} to {max} (pixels)"))),
+        Some(n) if (min..=max).contains(&n) => Ok(n),
+        Some(_) => Err(ApiError::invalid(name, format!("must be an integer from {min} to {max} (pixels)"))),
     }
 }
 
 async fn figure(
     State(state): State<AppState>,
     Path(raw_id): Path<String>,
-    Query(mut q): Query<HashMap<String, String>>,
+    ApiQuery(q): ApiQuery<FigureQuery>,
     format: Format,
 ) -> ApiResult<Response> {
     let id = parse_id(&raw_id, "sweep")?;
-    let width = size_param(&mut q, "width", 1100, 4000, 400)?;
-    let height = size_param(&mut q, "height", 760, 4000, 300)?;
-    if q.contains_key("format") {
+    let width = size_param(q.width, "width", 1100, 4000, 400)?;
+    let height = size_param(q.height, "height", 760, 4000, 300)?;
+    let mut map_query = q.map;
+    if map_query.format.is_some() {
         return Err(ApiError::invalid("format", "is given by the path (.svg or .png)"));
     }
     let sweep =
         state.store.get_sweep(id).await?.ok_or_else(|| ApiError::not_found(format!("no sweep with id {id}")))?;
     let axes = views::axes(&sweep);
-    // A figure is always a map: x and y default to the sweep's first two axes.
-    if !q.contains_key("x") {
-        if q.contains_key("y") {
+    if map_query.x.is_none() {
+        if map_query.y.is_some() {
             return Err(ApiError::invalid("y", "needs `x` as well"));
         }
-        if let Some(first) = axes.first() {
-            q.insert("x".into(), first.name.clone());
-        }
-        if let Some(second) = axes.get(1).filter(|a| !q.contains_key(&a.name)) {
-            q.insert("y".into(), second.name.clone());
-        }
+        map_query.x = axes.first().map(|a| a.name.clone());
+        map_query.y = axes.get(1).filter(|a| !map_query.fixed.contains_key(&a.name)).map(|a| a.name.clone());
     }
-    q.insert("format".into(), "json".into());
-    let map = outcome_map_json(state.clone(), raw_id, q).await?;
+    let map = outcomes::outcome_map(&state, id, &map_query).await?;
     let fig = build(&map, &sweep.name, id, width, height)?;
     let rendered = tokio::task::spawn_blocking(move || match format {
         Format::Svg => outcome_map::render_outcome_map_svg(&fig).map(String::into_bytes),
@@ -107,52 +113,33 @@ async fn figure(
     Ok(([(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, "no-cache")], rendered).into_response())
 }
 
-/// The outcome map as `GET /api/v1/sweeps/{id}/outcomes` serves it (errors included).
-async fn outcome_map_json(state: AppState, raw_id: String, q: HashMap<String, String>) -> ApiResult<Value> {
-    let response = outcomes::get(State(state), Path(raw_id), Query(q), HeaderMap::new()).await?;
-    let bytes = axum::body::to_bytes(response.into_body(), usize::MAX)
-        .await
-        .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
-    serde_json::from_slice(&bytes)
-        .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))
+fn map_axis(axis: &Axis) -> MapAxis {
+    MapAxis { label: axis_label(&axis.name), values: axis.values.clone() }
 }
 
-fn map_axis(axis: &Value) -> Option<MapAxis> {
-    let name = axis.get("name")?.as_str()?;
-    let values = axis.get("values")?.as_array()?.iter().filter_map(Value::as_f64).collect();
-    Some(MapAxis { label: axis_label(name), values })
-}
-
-fn build(map: &Value, sweep_name: &str, id: i64, width: u32, height: u32) -> ApiResult<OutcomeMapFigure> {
+fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -> ApiResult<OutcomeMapFigure> {
     let corrupt =
         |what: &str| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("outcome map: {what}"));
-    let x = map_axis(&map["x"]).ok_or_else(|| corrupt("no x axis"))?;
-    let y = map_axis(&map["y"]);
+    let x = map.x.as_ref().map(map_axis).ok_or_else(|| corrupt("no x axis"))?;
+    let y = map.y.as_ref().map(map_axis);
     let mut cells = Vec::new();
-    let list = map["cells"].as_array().ok_or_else(|| corrupt("no cells"))?;
-    for c in list {
-        let ix = c["ix"].as_u64().ok_or_else(|| corrupt("cell without ix"))? as usize;
-        let iy = if y.is_some() { c["iy"].as_u64().ok_or_else(|| corrupt("cell without iy"))? as usize } else { 0 };
-        let state = match (c["state"].as_str(), c["class"].as_str()) {
-            (Some("succeeded"), Some(class)) => PointState::Done {
-                class: class.to_string(),
+    for c in &map.cells {
+        let ix = c.ix.ok_or_else(|| corrupt("cell without ix"))?;
+        let iy = if y.is_some() { c.iy.ok_or_else(|| corrupt("cell without iy"))? } else { 0 };
+        let state = match (c.state, &c.class) {
+            (RunState::Succeeded, Some(class)) => PointState::Done {
+                class: class.clone(),
                 // Absent on results from before the classifier reported it: take as settled.
-                settled: c["settled"].as_bool().unwrap_or(true),
+                settled: c.settled.unwrap_or(true),
             },
-            (Some("failed"), _) => PointState::Failed,
+            (RunState::Failed, _) => PointState::Failed,
             _ => PointState::Pending,
         };
         cells.push(MapCell { ix, iy, state });
     }
     let done = cells.iter().filter(|c| matches!(c.state, PointState::Done { .. })).count();
-    let mut parts: Vec<String> = map["fixed"]
-        .as_object()
-        .map(|f| {
-            f.iter()
-                .map(|(k, v)| format!("{k} = {}", v.as_f64().map(outcome_map::format_value).unwrap_or_default()))
-                .collect()
-        })
-        .unwrap_or_default();
+    let mut parts: Vec<String> =
+        map.fixed.iter().map(|(k, v)| format!("{k} = {}", outcome_map::format_value(*v))).collect();
     parts.push(format!("{done} of {} points computed", cells.len()));
     Ok(OutcomeMapFigure {
         title: format!("Collision outcomes: {sweep_name} (sweep {id})"),

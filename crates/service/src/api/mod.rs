@@ -8,6 +8,7 @@ mod health;
 mod limits;
 pub use limits::ApiLimits;
 mod outcomes;
+mod query;
 mod runs;
 mod sweeps;
 mod ui;

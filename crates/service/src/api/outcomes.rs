@@ -2,20 +2,68 @@
 //! other axis is fixed, by `?AXIS=VALUE` or to its first value. Without `x` the whole grid
 //! is returned. JSON by default, CSV with `Accept: text/csv` or `?format=csv`.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde_json::{json, Map, Value};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
 
+use super::query::ApiQuery;
 use super::{parse_id, views, AppState};
 use crate::error::{ApiError, ApiResult};
 use crate::spec::Axis;
-use crate::storage::OutcomeCell;
+use crate::storage::{OutcomeCell, RunState};
 
-const RESERVED: &[&str] = &["x", "y", "format"];
+/// The query of an outcome map. Every parameter other than `x`, `y` and `format` fixes an
+/// axis: `?AXIS=VALUE`.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct OutcomeQuery {
+    pub x: Option<String>,
+    pub y: Option<String>,
+    pub format: Option<MapFormat>,
+    #[serde(flatten)]
+    pub fixed: BTreeMap<String, String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapFormat {
+    Json,
+    Csv,
+}
+
+/// The outcome map (`OutcomeMap` in `api/openapi.json`).
+#[derive(Debug, Serialize)]
+pub struct OutcomeMap {
+    pub sweep_id: i64,
+    pub axes: Vec<Axis>,
+    pub x: Option<Axis>,
+    pub y: Option<Axis>,
+    /// The value of every axis that is not a map axis.
+    pub fixed: BTreeMap<String, f64>,
+    pub cells: Vec<MapCellView>,
+}
+
+/// One grid point of the map; `ix`/`iy` index the x and y axes' values.
+#[derive(Debug, Serialize)]
+pub struct MapCellView {
+    pub run_id: i64,
+    pub point_index: i64,
+    pub params: BTreeMap<String, f64>,
+    pub ix: Option<usize>,
+    pub iy: Option<usize>,
+    pub state: RunState,
+    pub class: Option<String>,
+    pub sub_label: Option<String>,
+    pub settled: Option<bool>,
+    pub q: Option<f64>,
+    pub fragment_count: Option<i64>,
+    pub largest_remnant_mass_fraction: Option<f64>,
+    pub largest_remnant_density: Option<f64>,
+}
 
 /// The slice requested: map axes and fixed values (index into each axis's values).
 struct Slice {
@@ -27,102 +75,99 @@ struct Slice {
 pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    Query(q): Query<HashMap<String, String>>,
+    ApiQuery(q): ApiQuery<OutcomeQuery>,
     headers: HeaderMap,
 ) -> ApiResult<Response> {
     let id = parse_id(&id, "sweep")?;
-    let csv = wants_csv(&q, &headers)?;
+    let csv = wants_csv(q.format, &headers);
+    let map = outcome_map(&state, id, &q).await?;
+    if csv {
+        return Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], to_csv(&map)).into_response());
+    }
+    Ok(Json(map).into_response())
+}
+
+/// The map of sweep `id` for the query (its format aside).
+pub(super) async fn outcome_map(state: &AppState, id: i64, q: &OutcomeQuery) -> ApiResult<OutcomeMap> {
     let sweep =
         state.store.get_sweep(id).await?.ok_or_else(|| ApiError::not_found(format!("no sweep with id {id}")))?;
     let axes = views::axes(&sweep);
-    let slice = slice(&axes, &q)?;
-    let cells = state.store.outcome_cells(id).await?;
-    let mut selected = Vec::new();
-    for cell in &cells {
-        let values = cell_values(cell, &axes)?;
+    let slice = slice(&axes, q)?;
+    let mut cells = Vec::new();
+    for cell in state.store.outcome_cells(id).await? {
+        let values = cell_values(&cell, &axes)?;
         let index: Vec<Option<usize>> = axes.iter().zip(&values).map(|(a, v)| value_index(a, *v)).collect();
-        let keep = slice.fixed.iter().zip(&index).all(|(f, i)| f.is_none() || f == i);
-        if keep {
-            selected.push((cell, values, index));
+        if !slice.fixed.iter().zip(&index).all(|(f, i)| f.is_none() || f == i) {
+            continue;
         }
+        cells.push(MapCellView {
+            run_id: cell.run_id,
+            point_index: cell.point_index,
+            params: axes.iter().zip(values).map(|(a, v)| (a.name.clone(), v)).collect(),
+            ix: slice.x.and_then(|k| index[k]),
+            iy: slice.y.and_then(|k| index[k]),
+            state: cell.state,
+            class: cell.class,
+            sub_label: cell.sub_label,
+            settled: cell.settled,
+            q: cell.q,
+            fragment_count: cell.fragment_count,
+            largest_remnant_mass_fraction: cell.largest_remnant_mass_fraction,
+            largest_remnant_density: cell.largest_remnant_density,
+        });
     }
-    if csv {
-        let mut out = String::new();
-        let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
-        out.push_str(&names.join(","));
-        out.push_str(
-            ",run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density\n",
-        );
-        for (cell, values, _) in &selected {
-            let mut fields: Vec<String> = values.iter().map(|v| v.to_string()).collect();
-            fields.push(cell.run_id.to_string());
-            fields.push(cell.state.as_str().to_string());
-            fields.push(cell.class.clone().unwrap_or_default());
-            fields.push(cell.sub_label.clone().unwrap_or_default());
-            fields.push(cell.settled.map(|b| b.to_string()).unwrap_or_default());
-            fields.push(opt(cell.q));
-            fields.push(cell.fragment_count.map(|n| n.to_string()).unwrap_or_default());
-            fields.push(opt(cell.largest_remnant_mass_fraction));
-            fields.push(opt(cell.largest_remnant_density));
-            out.push_str(&fields.join(","));
-            out.push('\n');
-        }
-        return Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], out).into_response());
+    let fixed = axes.iter().zip(&slice.fixed).filter_map(|(a, f)| f.map(|i| (a.name.clone(), a.values[i]))).collect();
+    Ok(OutcomeMap {
+        sweep_id: id,
+        x: slice.x.map(|k| axes[k].clone()),
+        y: slice.y.map(|k| axes[k].clone()),
+        axes,
+        fixed,
+        cells,
+    })
+}
+
+/// One line per cell: the axis values, then the run's state and result columns.
+fn to_csv(map: &OutcomeMap) -> String {
+    let mut out = String::new();
+    let names: Vec<&str> = map.axes.iter().map(|a| a.name.as_str()).collect();
+    out.push_str(&names.join(","));
+    out.push_str(",run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density\n");
+    for cell in &map.cells {
+        let mut fields: Vec<String> = map.axes.iter().map(|a| cell.params[&a.name].to_string()).collect();
+        fields.push(cell.run_id.to_string());
+        fields.push(cell.state.as_str().to_string());
+        fields.push(cell.class.clone().unwrap_or_default());
+        fields.push(cell.sub_label.clone().unwrap_or_default());
+        fields.push(cell.settled.map(|b| b.to_string()).unwrap_or_default());
+        fields.push(opt(cell.q));
+        fields.push(cell.fragment_count.map(|n| n.to_string()).unwrap_or_default());
+        fields.push(opt(cell.largest_remnant_mass_fraction));
+        fields.push(opt(cell.largest_remnant_density));
+        out.push_str(&fields.join(","));
+        out.push('\n');
     }
-    let json_cells: Vec<Value> = selected
-        .iter()
-        .map(|(cell, values, index)| {
-            let params: Map<String, Value> = axes.iter().zip(values).map(|(a, v)| (a.name.clone(), json!(v))).collect();
-            json!({
-                "run_id": cell.run_id,
-                "point_index": cell.point_index,
-                "params": params,
-                "ix": slice.x.and_then(|k| index[k]),
-                "iy": slice.y.and_then(|k| index[k]),
-                "state": cell.state,
-                "class": cell.class,
-                "sub_label": cell.sub_label,
-                "settled": cell.settled,
-                "q": cell.q,
-                "fragment_count": cell.fragment_count,
-                "largest_remnant_mass_fraction": cell.largest_remnant_mass_fraction,
-                "largest_remnant_density": cell.largest_remnant_density,
-            })
-        })
-        .collect();
-    let axis_json = |k: Option<usize>| k.map_or(Value::Null, |k| json!(axes[k]));
-    let fixed: Map<String, Value> =
-        axes.iter().zip(&slice.fixed).filter_map(|(a, f)| f.map(|i| (a.name.clone(), json!(a.values[i])))).collect();
-    Ok(Json(json!({
-        "sweep_id": id,
-        "axes": axes,
-        "x": axis_json(slice.x),
-        "y": axis_json(slice.y),
-        "fixed": fixed,
-        "cells": json_cells,
-    }))
-    .into_response())
+    out
 }
 
 fn opt(x: Option<f64>) -> String {
     x.filter(|v| v.is_finite()).map(|v| v.to_string()).unwrap_or_default()
 }
 
-fn wants_csv(q: &HashMap<String, String>, headers: &HeaderMap) -> ApiResult<bool> {
-    match q.get("format").map(String::as_str) {
-        Some("csv") => Ok(true),
-        Some("json") => Ok(false),
-        Some(_) => Err(ApiError::invalid("format", "must be json or csv")),
-        None => Ok(headers
+/// CSV when asked for by `?format=csv`, or by `Accept: text/csv` without a format.
+fn wants_csv(format: Option<MapFormat>, headers: &HeaderMap) -> bool {
+    match format {
+        Some(f) => f == MapFormat::Csv,
+        None => headers
             .get(header::ACCEPT)
             .and_then(|v| v.to_str().ok())
-            .is_some_and(|a| a.split(',').any(|t| t.trim().starts_with("text/csv")))),
+            .is_some_and(|a| a.split(',').any(|t| t.trim().starts_with("text/csv"))),
     }
 }
 
-fn slice(axes: &[Axis], q: &HashMap<String, String>) -> ApiResult<Slice> {
-    let pick = |param: &str| -> ApiResult<Option<usize>> {
-        match q.get(param) {
+fn slice(axes: &[Axis], q: &OutcomeQuery) -> ApiResult<Slice> {
+    let pick = |param: &str, value: &Option<String>| -> ApiResult<Option<usize>> {
+        match value {
             None => Ok(None),
             Some(name) => axes.iter().position(|a| &a.name == name).map(Some).ok_or_else(|| {
                 let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
@@ -130,29 +175,29 @@ fn slice(axes: &[Axis], q: &HashMap<String, String>) -> ApiResult<Slice> {
             }),
         }
     };
-    let x = pick("x")?;
-    let y = pick("y")?;
+    let x = pick("x", &q.x)?;
+    let y = pick("y", &q.y)?;
     if y.is_some() && x.is_none() {
         return Err(ApiError::invalid("y", "needs `x` as well"));
     }
     if x.is_some() && x == y {
         return Err(ApiError::invalid("y", "must differ from `x`"));
     }
-    for key in q.keys() {
-        if !RESERVED.contains(&key.as_str()) && !axes.iter().any(|a| &a.name == key) {
+    for key in q.fixed.keys() {
+        if !axes.iter().any(|a| &a.name == key) {
             return Err(ApiError::invalid(key.clone(), "is neither x, y, format nor an axis of this sweep"));
         }
     }
     let mut fixed = Vec::with_capacity(axes.len());
     for (k, axis) in axes.iter().enumerate() {
         if Some(k) == x || Some(k) == y {
-            if q.contains_key(&axis.name) {
+            if q.fixed.contains_key(&axis.name) {
                 return Err(ApiError::invalid(axis.name.clone(), "is a map axis and cannot also be fixed"));
             }
             fixed.push(None);
             continue;
         }
-        fixed.push(match q.get(&axis.name) {
+        fixed.push(match q.fixed.get(&axis.name) {
             Some(raw) => {
                 let v: f64 = raw.parse().map_err(|_| ApiError::invalid(axis.name.clone(), "must be a number"))?;
                 Some(value_index(axis, v).ok_or_else(|| {
@@ -188,4 +233,29 @@ fn cell_values(cell: &OutcomeCell, axes: &[Axis]) -> ApiResult<Vec<f64>> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::api::query::parse;
+
+    #[test]
+    fn fixed_axes_are_the_other_parameters() {
+        let q: OutcomeQuery = parse("x=v&y=b&format=csv&sigma0=1000").unwrap();
+        assert_eq!((q.x.as_deref(), q.y.as_deref(), q.format), (Some("v"), Some("b"), Some(MapFormat::Csv)));
+        assert_eq!(q.fixed.into_iter().collect::<Vec<_>>(), [("sigma0".to_string(), "1000".to_string())]);
+        let e = parse::<OutcomeQuery>("x=v&format=xml").unwrap_err();
+        assert_eq!((e.status.as_u16(), e.field.as_deref()), (422, Some("format")), "{}", e.message);
+    }
+
+    #[test]
+    fn a_figure_takes_its_size_and_passes_the_rest_to_the_map() {
+        use crate::api::figures::FigureQuery;
+        let q: FigureQuery = parse("width=800&x=v&b=0.5").unwrap();
+        assert_eq!((q.width, q.height, q.map.x.as_deref()), (Some(800), None, Some("v")));
+        assert_eq!(q.map.fixed.len(), 1);
+        let e = parse::<FigureQuery>("width=wide").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("width"), "{}", e.message);
+    }
 }

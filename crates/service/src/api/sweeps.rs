@@ -1,16 +1,17 @@
 //! `/api/v1/sweeps`: submit, list, read, cancel, retry failed runs; and the presets.
 
-use std::collections::HashMap;
-
 use axum::body::Bytes;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
+use serde::Serialize;
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 
-use super::{parse_id, views, AppState};
+use super::query::{self, ApiQuery, SweepPageQuery};
+use super::views::{SweepPage, SweepView};
+use super::{parse_id, AppState};
 use crate::error::{ApiError, ApiResult};
 use crate::spec::{self, Plan};
 use crate::storage::{now_millis, Created, NewRun, NewSweep};
@@ -19,6 +20,33 @@ const IDEMPOTENCY_HEADER: &str = "idempotency-key";
 const MAX_KEY_LEN: usize = 255;
 /// A page of sweeps carries each sweep's run counts: keep pages small enough to be cheap.
 const MAX_SWEEPS_PER_PAGE: u32 = 100;
+
+/// The answer to a submission (`SweepCreated`); `reused` only for a new sweep.
+#[derive(Debug, Serialize)]
+pub struct SweepCreated {
+    pub id: i64,
+    pub runs: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reused: Option<u64>,
+    pub replayed: bool,
+}
+
+/// The answer to `POST /api/v1/sweeps/{id}/cancel`.
+#[derive(Debug, Serialize)]
+pub struct SweepCancelled {
+    pub id: i64,
+    /// Pending runs now cancelled.
+    pub cancelled: u64,
+    /// Running runs asked to stop.
+    pub stopping: u64,
+}
+
+/// The answer to `POST /api/v1/sweeps/{id}/retry-failed`.
+#[derive(Debug, Serialize)]
+pub struct FailedRequeued {
+    pub id: i64,
+    pub requeued: u64,
+}
 
 pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Bytes) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
@@ -30,18 +58,14 @@ pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Byt
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("planning failed: {e}")))??;
     let sweep = new_sweep(&body, key, plan)?;
     let created = state.store.create_sweep(sweep).await?;
-    let (status, id, body) = match created {
+    let (status, body) = match created {
         Created::New { sweep_id, runs, reused } => {
             state.wake.notify_waiters();
-            (
-                StatusCode::CREATED,
-                sweep_id,
-                json!({ "id": sweep_id, "runs": runs, "reused": reused, "replayed": false }),
-            )
+            (StatusCode::CREATED, SweepCreated { id: sweep_id, runs, reused: Some(reused), replayed: false })
         }
         Created::Existing { sweep_id } => {
             let runs = state.store.get_sweep(sweep_id).await?.map_or(0, |s| s.counts.total());
-            (StatusCode::OK, sweep_id, json!({ "id": sweep_id, "runs": runs, "replayed": true }))
+            (StatusCode::OK, SweepCreated { id: sweep_id, runs, reused: None, replayed: true })
         }
         Created::KeyConflict { sweep_id } => {
             let mut e = ApiError::conflict(format!(
@@ -51,7 +75,7 @@ pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Byt
             return Err(e);
         }
     };
-    let location = format!("/api/v1/sweeps/{id}");
+    let location = format!("/api/v1/sweeps/{}", body.id);
     Ok((status, [(header::LOCATION, location)], Json(body)).into_response())
 }
 
@@ -104,35 +128,31 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
     })
 }
 
-pub async fn list(State(state): State<AppState>, Query(q): Query<HashMap<String, String>>) -> ApiResult<Json<Value>> {
-    let limit = super::runs::limit_param(&q, MAX_SWEEPS_PER_PAGE)?;
-    let before = match q.get("before") {
-        None => None,
-        Some(raw) => Some(raw.parse::<i64>().map_err(|_| ApiError::invalid("before", "must be a sweep id"))?),
-    };
-    let rows = state.store.list_sweeps(limit, before).await?;
-    let next = (rows.len() == limit as usize).then(|| rows.last().map(|r| r.id)).flatten();
-    let sweeps: Vec<Value> = rows.iter().map(|r| views::sweep(r, false)).collect();
-    Ok(Json(json!({ "sweeps": sweeps, "next_before": next })))
+pub async fn list(State(state): State<AppState>, ApiQuery(q): ApiQuery<SweepPageQuery>) -> ApiResult<Json<SweepPage>> {
+    let limit = query::limit(q.limit, MAX_SWEEPS_PER_PAGE)?;
+    let rows = state.store.list_sweeps(limit, q.before).await?;
+    let next_before = (rows.len() == limit as usize).then(|| rows.last().map(|r| r.id)).flatten();
+    let sweeps = rows.iter().map(|r| SweepView::new(r, false)).collect();
+    Ok(Json(SweepPage { sweeps, next_before }))
 }
 
-pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<Value>> {
+pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<SweepView>> {
     let id = parse_id(&id, "sweep")?;
     let row = state.store.get_sweep(id).await?.ok_or_else(|| ApiError::not_found(format!("no sweep with id {id}")))?;
-    Ok(Json(views::sweep(&row, true)))
+    Ok(Json(SweepView::new(&row, true)))
 }
 
-pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<Value>> {
+pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<SweepCancelled>> {
     let id = parse_id(&id, "sweep")?;
     let counts = state
         .store
         .cancel_sweep(id, now_millis())
         .await?
         .ok_or_else(|| ApiError::not_found(format!("no sweep with id {id}")))?;
-    Ok(Json(json!({ "id": id, "cancelled": counts.cancelled, "stopping": counts.stopping })))
+    Ok(Json(SweepCancelled { id, cancelled: counts.cancelled, stopping: counts.stopping }))
 }
 
-pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<Value>> {
+pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<FailedRequeued>> {
     let id = parse_id(&id, "sweep")?;
     let n = state
         .store
@@ -142,7 +162,7 @@ pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>)
     if n > 0 {
         state.wake.notify_waiters();
     }
-    Ok(Json(json!({ "id": id, "requeued": n })))
+    Ok(Json(FailedRequeued { id, requeued: n }))
 }
 
 pub async fn presets() -> Json<Value> {
