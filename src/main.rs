@@ -50,19 +50,7 @@ fn main() -> ExitCode {
 }
 
 fn check(path: &std::path::Path) -> ExitCode {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: cannot read {}: {e}", path.display());
-            return ExitCode::FAILURE;
-        }
-    };
-    let parsed = if path.extension().is_some_and(|e| e == "json") {
-        accrete_sph::Scenario::from_json_str(&text)
-    } else {
-        accrete_sph::Scenario::from_toml_str(&text)
-    };
-    match parsed {
+    match accrete_sph::Scenario::from_path(path) {
         Ok(s) => {
             print!("{}", s.to_toml_string());
             ExitCode::SUCCESS

@@ -82,13 +82,7 @@ pub fn run(args: RunArgs) -> ExitCode {
 /// Read and validate a scenario file, then apply the overrides; errors name the file,
 /// the field and the problem.
 fn load_file(path: &Path, particles: Option<u64>, t_end: Option<f64>) -> Result<Scenario, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError(format!("cannot read {}: {e}", path.display())))?;
-    let parsed = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        Scenario::from_json_str(&text)
-    } else {
-        Scenario::from_toml_str(&text)
-    };
-    let mut scenario = parsed.map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    let mut scenario = Scenario::from_path(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
     if scenario.name.is_empty() {
         scenario.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     }

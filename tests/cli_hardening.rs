@@ -162,3 +162,27 @@ fn messages_of_common_mistakes_say_what_to_do() {
     // The log written to a file has no colour escapes.
     assert!(!e.contains('\u{1b}'), "escape codes in a redirected log: {e:?}");
 }
+
+/// `accrete check` and `accrete run` read scenario files alike (`Scenario::from_path`): JSON
+/// by a `.json` extension in any case, TOML otherwise; an unreadable file is named.
+#[test]
+fn check_reads_a_scenario_file_as_run_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml_text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/study-v20-b0.toml"))
+        .expect("the study scenario");
+    let value: toml::Value = toml::from_str(&toml_text).unwrap();
+    let json_path = dir.path().join("study.JSON");
+    std::fs::write(&json_path, serde_json::to_string(&value).unwrap()).unwrap();
+    let from_json = accrete(&["check", json_path.to_str().unwrap()]);
+    assert!(from_json.status.success(), "{}", stderr(&from_json));
+    let toml_path = dir.path().join("study.toml");
+    std::fs::write(&toml_path, &toml_text).unwrap();
+    let from_toml = accrete(&["check", toml_path.to_str().unwrap()]);
+    assert!(from_toml.status.success(), "{}", stderr(&from_toml));
+    assert_eq!(from_json.stdout, from_toml.stdout, "the same scenario either way");
+
+    let missing = dir.path().join("missing.toml");
+    let o = accrete(&["check", missing.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains(&missing.display().to_string()), "{}", stderr(&o));
+}

@@ -368,6 +368,8 @@ pub enum ParseError {
     Json(#[from] serde_json::Error),
     #[error(transparent)]
     Invalid(#[from] ScenarioError),
+    #[error("cannot read the file: {0}")]
+    Read(#[from] std::io::Error),
 }
 
 pub(crate) fn positive(field: &str, x: f64) -> Result<(), ScenarioError> {
@@ -412,6 +414,17 @@ impl Scenario {
         let s: Scenario = serde_json::from_str(text)?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// Read, parse and validate a scenario file: JSON if its extension is `.json` (in any
+    /// case), TOML otherwise. `accrete run` and `accrete check` both read files this way.
+    pub fn from_path(path: &std::path::Path) -> Result<Self, ParseError> {
+        let text = std::fs::read_to_string(path)?;
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+            Scenario::from_json_str(&text)
+        } else {
+            Scenario::from_toml_str(&text)
+        }
     }
 
     /// The scenario as TOML (all defaults written out).
