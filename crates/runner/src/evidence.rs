@@ -66,10 +66,12 @@ pub struct Sampler<'a> {
     params: &'a AnalysisParams,
     t_end: f64,
     next: usize,
+    /// The samples taken so far, in time order.
     pub samples: Vec<MotionSample>,
 }
 
 impl<'a> Sampler<'a> {
+    /// Sample a run that ends at `t_end`, passing every call on to `inner`.
     pub fn new(inner: &'a mut dyn Observer, params: &'a AnalysisParams, t_end: f64) -> Self {
         Sampler { inner, params, t_end, next: 0, samples: Vec::new() }
     }

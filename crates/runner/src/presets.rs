@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 /// A preset's name and what it is.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PresetInfo {
+    /// What `--preset` and the API's `base.preset` take.
     pub name: String,
+    /// One line on what the preset is.
     pub description: String,
 }
 

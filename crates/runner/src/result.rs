@@ -10,17 +10,21 @@ use serde::{Deserialize, Serialize};
 pub struct RunResult {
     /// The scenario after defaults (every field written out).
     pub scenario: Scenario,
+    /// The code that ran it (crate version and git commit).
     pub code_version: String,
+    /// Content hash of the scenario and the code version.
     pub scenario_hash: String,
     /// Q = E_kin(end) / E_kin(start) in the centre-of-mass frame; NaN (`null` in JSON) when
     /// nothing moved at the start.
     #[serde(with = "nan_as_null")]
     pub q: f64,
+    /// The outcome class, its sub-label, whether it had settled, and the evidence.
     pub outcome: Outcome,
     /// The largest fragments, most massive first: every fragment of at least
     /// `AnalysisOptions::listed_fragment_min_particles` particles, at most
     /// `AnalysisOptions::max_listed_fragments` of them. `fragment_counts` covers all.
     pub fragments: Vec<Fragment>,
+    /// How many fragments of each size there were.
     pub fragment_counts: FragmentCounts,
     /// The resolved remnants (fragments with at least `analysis.large_fragment_min_particles`
     /// particles, at most four), with their densities to show compaction.
@@ -42,6 +46,7 @@ pub struct RunResult {
     pub motion_history: Vec<MotionSample>,
     /// The analysis parameters used (linking length, thresholds).
     pub analysis: AnalysisParams,
+    /// How the run went numerically.
     pub diagnostics: RunDiagnostics,
 }
 
@@ -50,29 +55,42 @@ pub struct RunResult {
 pub struct Remnant {
     /// 1 for the largest fragment.
     pub rank: usize,
+    /// Particles in the remnant.
     pub particles: usize,
+    /// Its mass [kg].
     pub mass: f64,
+    /// Its mass over the total mass.
     pub mass_fraction: f64,
+    /// Its mass from each initial body [kg].
     pub mass_by_body: Vec<f64>,
+    /// Mass-weighted mean of the particle densities [kg/m³].
     pub mean_density: f64,
+    /// Mass over the volume of its particles [kg/m³].
     pub bulk_density: f64,
+    /// Lowest particle density [kg/m³].
     pub min_density: f64,
+    /// Highest particle density [kg/m³].
     pub max_density: f64,
+    /// Mean porosity 1 − ρ/ρ_solid (porous material only).
     pub mean_porosity: Option<f64>,
     /// bulk_density / ρ₀: above 1 the remnant was compacted, below 1 dilated.
     pub compaction: f64,
+    /// Shape: the inertia ellipsoid's b/a and c/a.
     pub axis_ratios: [f64; 2],
 }
 
 /// How the run went numerically.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunDiagnostics {
+    /// Time steps taken.
     pub steps: u64,
     /// Wall time of setup, time stepping and analysis [s].
     pub wall_seconds: f64,
     /// particles × steps / wall time of the time stepping alone.
     pub particle_steps_per_second: f64,
+    /// Particles simulated.
     pub particles: usize,
+    /// Threads of the kernel's pool.
     pub threads: usize,
     /// Simulated time of first contact [s].
     pub contact_time: Option<f64>,
@@ -88,10 +106,13 @@ pub struct RunDiagnostics {
     pub angular_momentum_drift: [f64; 3],
     /// |ΔL| / Σ m|r × v|(start), r and v relative to the centre of mass.
     pub angular_momentum_drift_relative: f64,
+    /// Kinetic energy at the start and the end.
     pub energy: EnergyBudget,
     /// Density range at the end [kg/m³].
     pub density_min: f64,
+    /// The highest particle density at the end [kg/m³].
     pub density_max: f64,
+    /// Mean number of neighbours per particle at the end.
     pub neighbours_mean: f64,
     /// The kernel's wall time per stage.
     pub stage_timings: serde_json::Value,
@@ -102,21 +123,27 @@ pub struct RunDiagnostics {
 /// artificial viscosity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnergyBudget {
+    /// At the start [J].
     pub initial_kinetic_energy: f64,
+    /// At the end [J].
     pub final_kinetic_energy: f64,
+    /// The difference [J].
     pub dissipated: f64,
 }
 
 /// Why a run produced no result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunFailure {
+    /// What kind of failure.
     pub kind: FailureKind,
+    /// What went wrong, for a person.
     pub message: String,
     /// For kernel failures: step, time and the diagnostics of the last state.
     pub diagnostics: Option<serde_json::Value>,
 }
 
 impl RunFailure {
+    /// A failure without diagnostics.
     pub fn new(kind: FailureKind, message: impl Into<String>) -> Self {
         RunFailure { kind, message: message.into(), diagnostics: None }
     }
@@ -127,11 +154,17 @@ impl RunFailure {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureKind {
+    /// The scenario does not validate, or a setting contradicts it.
     InvalidScenario,
+    /// A value of the kernel (or of the analysis) became NaN or infinite.
     NonFinite,
+    /// The adaptive time step fell below its floor.
     TimeStepCollapse,
+    /// A density grew without bound.
     RunawayDensity,
+    /// The run was asked to stop.
     Cancelled,
+    /// The run's code panicked, or its thread pool could not be built.
     Panic,
     /// The service's rescuer: the worker stopped heartbeating before its lease ran out.
     LeaseExpired,
@@ -140,6 +173,7 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
+    /// Every kind.
     pub const ALL: [FailureKind; 8] = [
         FailureKind::InvalidScenario,
         FailureKind::NonFinite,
@@ -151,6 +185,7 @@ impl FailureKind {
         FailureKind::WorkerLost,
     ];
 
+    /// The snake_case name.
     pub fn as_str(self) -> &'static str {
         match self {
             FailureKind::InvalidScenario => "invalid_scenario",
@@ -164,6 +199,7 @@ impl FailureKind {
         }
     }
 
+    /// The kind of a name, if it is one.
     pub fn parse(s: &str) -> Option<FailureKind> {
         FailureKind::ALL.into_iter().find(|k| k.as_str() == s)
     }

@@ -23,10 +23,13 @@ pub struct ArtifactSettings {
     pub dir: Option<PathBuf>,
 }
 
+/// Media type of the figures.
 pub const PNG: &str = "image/png";
+/// Media type of the time series.
 pub const CSV: &str = "text/csv; charset=utf-8";
 /// VTK XML files are XML; there is no registered type of their own.
 pub const VTU: &str = "application/xml";
+/// Media type of `result.json`.
 pub const JSON: &str = "application/json";
 
 /// Is `name` a file name artifacts may have (also what the API accepts in a path)?
@@ -47,6 +50,7 @@ pub struct Collector {
 }
 
 impl Collector {
+    /// A collector for a run of `scenario`.
     pub fn new(scenario: &Scenario) -> Self {
         Collector {
             series: None,

@@ -22,14 +22,18 @@ const MIN_COURANT: f64 = 1.0e-3;
 /// Limits of one run.
 #[derive(Clone, Copy, Debug)]
 pub struct RunLimits {
+    /// Particles a run may have.
     pub max_particles: u64,
+    /// Time steps a run may take (estimated before it starts).
     pub max_steps: u64,
 }
 
 /// A problem with one field of the scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Problem {
+    /// The field, as a dotted scenario path.
     pub field: String,
+    /// What is wrong with it.
     pub message: String,
 }
 

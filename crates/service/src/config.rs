@@ -63,6 +63,7 @@ pub struct Config {
     #[arg(long, env = "ACCRETE_RETRY_BASE_SECONDS", default_value_t = 5.0)]
     pub retry_base_seconds: f64,
 
+    /// Longest retry delay [s].
     #[arg(long, env = "ACCRETE_RETRY_MAX_SECONDS", default_value_t = 300.0)]
     pub retry_max_seconds: f64,
 
@@ -168,32 +169,41 @@ impl Config {
         self.work().database_url()
     }
 
+    /// Threads each run computes with (see [`WorkConfig::threads_per_run`]).
     pub fn threads_per_run(&self) -> usize {
         self.work().threads_per_run()
     }
 
+    /// This machine's name in worker ids (see [`WorkConfig::node_id`]).
     pub fn node_id(&self) -> String {
         self.work().node_id()
     }
 
+    /// How long a claim holds a run without a heartbeat.
     pub fn lease(&self) -> Duration {
         secs(self.lease_seconds)
     }
+    /// How often a running run's lease is extended.
     pub fn heartbeat(&self) -> Duration {
         secs(self.heartbeat_seconds)
     }
+    /// How long an idle worker waits before looking for work again.
     pub fn poll(&self) -> Duration {
         secs(self.poll_seconds)
     }
+    /// How often expired leases are looked for.
     pub fn rescue_interval(&self) -> Duration {
         secs(self.rescue_seconds)
     }
+    /// How long a shutdown waits for running runs to stop.
     pub fn shutdown_grace(&self) -> Duration {
         secs(self.shutdown_grace_seconds)
     }
+    /// How long a client may take to send its request headers.
     pub fn header_timeout(&self) -> Duration {
         secs(self.header_timeout_seconds)
     }
+    /// How long a request may take to be answered.
     pub fn request_timeout(&self) -> Duration {
         secs(self.request_timeout_seconds)
     }
@@ -272,6 +282,7 @@ pub struct WorkConfig {
     #[arg(long, env = "ACCRETE_RETRY_BASE_SECONDS", default_value_t = 5.0)]
     pub retry_base_seconds: f64,
 
+    /// Longest retry delay [s].
     #[arg(long, env = "ACCRETE_RETRY_MAX_SECONDS", default_value_t = 300.0)]
     pub retry_max_seconds: f64,
 
@@ -317,6 +328,8 @@ impl WorkConfig {
         }
     }
 
+    /// Threads each run computes with: `--threads-per-run`, or the cores shared among
+    /// the workers.
     pub fn threads_per_run(&self) -> usize {
         self.threads_per_run.filter(|&n| n > 0).unwrap_or_else(|| {
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -324,6 +337,7 @@ impl WorkConfig {
         })
     }
 
+    /// This machine's name in worker ids: `--node-id`, or the host name.
     pub fn node_id(&self) -> String {
         self.node_id.clone().filter(|s| !s.is_empty()).unwrap_or_else(|| {
             std::fs::read_to_string("/etc/hostname")
@@ -335,18 +349,23 @@ impl WorkConfig {
         })
     }
 
+    /// How long a claim holds a run without a heartbeat.
     pub fn lease(&self) -> Duration {
         secs(self.lease_seconds)
     }
+    /// How often a running run's lease is extended.
     pub fn heartbeat(&self) -> Duration {
         secs(self.heartbeat_seconds)
     }
+    /// How long an idle worker waits before looking for work again.
     pub fn poll(&self) -> Duration {
         secs(self.poll_seconds)
     }
+    /// How often expired leases are looked for.
     pub fn rescue_interval(&self) -> Duration {
         secs(self.rescue_seconds)
     }
+    /// How long a shutdown waits for running runs to stop.
     pub fn shutdown_grace(&self) -> Duration {
         secs(self.shutdown_grace_seconds)
     }

@@ -15,9 +15,11 @@ use crate::storage::{FailureKind, FailureRecord, NewArtifact, ResultRecord};
 pub struct ProgressCell(AtomicU64);
 
 impl ProgressCell {
+    /// Record the fraction of the simulated time done.
     pub fn set(&self, fraction: f64) {
         self.0.store(fraction.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
     }
+    /// The fraction last recorded.
     pub fn get(&self) -> f64 {
         f64::from_bits(self.0.load(Ordering::Relaxed))
     }
@@ -44,7 +46,9 @@ impl Observer for RunObserver {
 
 /// A finished run: its outcome, and the artifacts rendered from it (none on failure).
 pub struct Executed {
+    /// The result to store, or why there is none.
     pub outcome: Result<ResultRecord, FailureRecord>,
+    /// The files rendered for a computed result (empty on failure).
     pub artifacts: Vec<NewArtifact>,
 }
 
@@ -102,6 +106,7 @@ fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
     })
 }
 
+/// A runner failure as the queue records it.
 pub fn failure_record(failure: &RunFailure) -> FailureRecord {
     FailureRecord {
         kind: failure.kind,
@@ -110,14 +115,17 @@ pub fn failure_record(failure: &RunFailure) -> FailureRecord {
     }
 }
 
+/// The content hash under which a scenario's result is stored.
 pub fn scenario_hash(scenario: &Scenario) -> String {
     accrete_runner::scenario_hash(scenario)
 }
 
+/// The code version that hash covers.
 pub fn code_version() -> &'static str {
     accrete_runner::code_version()
 }
 
+/// How many particles the scenario will have, before building it.
 pub fn estimated_particles(scenario: &Scenario) -> f64 {
     accrete_sph::setup::estimate_particle_count(scenario)
 }

@@ -7,10 +7,14 @@ use serde::Serialize;
 
 use crate::storage::StoreError;
 
+/// An error as the API answers it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ApiError {
+    /// The HTTP status.
     pub status: StatusCode,
+    /// The machine-readable code, `error` in the body.
     pub code: &'static str,
+    /// For a person.
     pub message: String,
     /// The offending field of the request, as a JSON path or a query parameter name.
     pub field: Option<String>,
@@ -25,6 +29,7 @@ struct Body<'a> {
 }
 
 impl ApiError {
+    /// An error without a field.
     pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
         ApiError { status, code, message: message.into(), field: None }
     }
@@ -43,14 +48,17 @@ impl ApiError {
         ApiError { status: StatusCode::BAD_REQUEST, code: "malformed_json", message, field: Some(field) }
     }
 
+    /// No such resource (404).
     pub fn not_found(what: impl Into<String>) -> Self {
         ApiError::new(StatusCode::NOT_FOUND, "not_found", what)
     }
 
+    /// The resource is in a state that does not allow this (409).
     pub fn conflict(message: impl Into<String>) -> Self {
         ApiError::new(StatusCode::CONFLICT, "conflict", message)
     }
 
+    /// A mutating request without the service's token (401).
     pub fn unauthorized() -> Self {
         ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", "this endpoint needs `Authorization: Bearer TOKEN`")
     }
@@ -80,4 +88,5 @@ impl IntoResponse for ApiError {
     }
 }
 
+/// What handlers return.
 pub type ApiResult<T> = Result<T, ApiError>;

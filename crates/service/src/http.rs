@@ -19,9 +19,12 @@ use tokio::sync::{watch, Semaphore};
 /// Open-file descriptors kept free for the database, the log and run outputs.
 const RESERVED_FILES: u64 = 64;
 
+/// What the accept loop enforces on connections.
 #[derive(Clone, Copy, Debug)]
 pub struct HttpLimits {
+    /// Open connections at most; further ones wait in the listen backlog.
     pub max_connections: usize,
+    /// How long a client may take to send its request headers.
     pub header_timeout: Duration,
 }
 

@@ -22,6 +22,7 @@ const DURATION_BUCKETS: &[f64] = &[1.0, 5.0, 15.0, 60.0, 300.0, 900.0, 3600.0, 4
 /// In-process worker occupancy and counters.
 #[derive(Default)]
 pub struct WorkerStats {
+    /// Workers this process runs.
     pub workers: AtomicUsize,
     busy: AtomicUsize,
     counters: Mutex<Counters>,
@@ -52,10 +53,12 @@ impl Drop for Busy<'_> {
 }
 
 impl WorkerStats {
+    /// Count a worker as busy until the guard is dropped.
     pub fn busy(&self) -> Busy<'_> {
         self.busy.fetch_add(1, Ordering::Relaxed);
         Busy(&self.busy)
     }
+    /// Workers computing a run now.
     pub fn busy_now(&self) -> usize {
         self.busy.load(Ordering::Relaxed)
     }
@@ -84,10 +87,12 @@ impl WorkerStats {
         });
     }
 
+    /// Count a failed attempt of this process.
     pub fn run_failed(&self, kind: FailureKind) {
         self.with(|c| *c.failures.entry(kind.as_str()).or_default() += 1);
     }
 
+    /// Count a response by status.
     pub fn http_response(&self, status: u16) {
         self.with(|c| *c.http.entry(status).or_default() += 1);
     }

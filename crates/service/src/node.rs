@@ -104,10 +104,12 @@ impl WorkerNode {
         Ok(WorkerNode { node_id, store, shutdown, tasks, grace: config.shutdown_grace() })
     }
 
+    /// This node's name in its workers' ids.
     pub fn node_id(&self) -> &str {
         &self.node_id
     }
 
+    /// The store the workers use.
     pub fn store(&self) -> &DynStore {
         &self.store
     }

@@ -17,14 +17,23 @@ use crate::node;
 use crate::spec::Limits;
 use crate::storage::{self, DynStore, StoreError};
 
+/// Why the service did not start.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
+    /// A setting is out of range or contradicts another.
     #[error("configuration: {0}")]
     Config(String),
+    /// The database could not be opened or migrated.
     #[error("{0}")]
     Store(#[from] StoreError),
+    /// The listening address is taken or not ours.
     #[error("cannot listen on {addr}: {source}")]
-    Bind { addr: SocketAddr, source: std::io::Error },
+    Bind {
+        /// The address from `--bind`.
+        addr: SocketAddr,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
 }
 
 /// A running service.
@@ -78,10 +87,12 @@ impl Service {
         Ok(Service { addr, store, shutdown, tasks, grace: config.shutdown_grace() })
     }
 
+    /// The address it listens on (the port chosen when `--bind` gave 0).
     pub fn addr(&self) -> SocketAddr {
         self.addr
     }
 
+    /// Its store.
     pub fn store(&self) -> &DynStore {
         &self.store
     }

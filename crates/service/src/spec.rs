@@ -12,8 +12,11 @@ use crate::error::ApiError;
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
+    /// A name for people.
     pub name: String,
+    /// The scenario every grid point starts from.
     pub base: BaseSpec,
+    /// The grid: every combination of the axes' values is one run.
     pub axes: Vec<AxisSpec>,
     /// Attempts per run before a crash or panic is final (default: the server's setting).
     #[serde(default, deserialize_with = "whole::option")]
@@ -25,8 +28,10 @@ pub struct SweepRequest {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaseSpec {
+    /// A preset name (`accrete presets` lists them).
     #[serde(default)]
     pub preset: Option<String>,
+    /// A full scenario instead of a preset.
     #[serde(default)]
     pub scenario: Option<Box<Scenario>>,
     /// Particles in the larger body (replaces the preset's resolution).
@@ -37,24 +42,32 @@ pub struct BaseSpec {
     pub t_end: Option<f64>,
 }
 
+/// One axis of the grid: its values, listed or as a linear or logarithmic range.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxisSpec {
     /// `sigma0`, `t0`, `b`, `v`, `particles` or a dotted scenario path.
     pub name: String,
+    /// The values, in order.
     #[serde(default)]
     pub values: Option<Vec<f64>>,
+    /// Evenly spaced values.
     #[serde(default)]
     pub linear: Option<RangeSpec>,
+    /// Evenly spaced in the logarithm.
     #[serde(default)]
     pub log: Option<RangeSpec>,
 }
 
+/// A range of `count` values from `start` to `stop`, both included.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RangeSpec {
+    /// The first value.
     pub start: f64,
+    /// The last value.
     pub stop: f64,
+    /// How many values.
     #[serde(deserialize_with = "whole::required")]
     pub count: u32,
 }
@@ -84,34 +97,48 @@ mod whole {
 /// An axis after expansion: its name and its values in order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
+    /// As requested.
     pub name: String,
+    /// In order.
     pub values: Vec<f64>,
 }
 
 /// One grid point: the axis values (in axis order) and the scenario to run.
 #[derive(Clone, Debug)]
 pub struct Point {
+    /// One per axis.
     pub values: Vec<f64>,
+    /// The base with the axis values applied.
     pub scenario: Scenario,
+    /// Its content hash.
     pub hash: String,
 }
 
 /// A validated sweep.
 #[derive(Clone, Debug)]
 pub struct Plan {
+    /// As requested.
     pub name: String,
+    /// The resolved base scenario.
     pub base: Scenario,
+    /// The expanded axes.
     pub axes: Vec<Axis>,
+    /// Every grid point, the last axis varying fastest.
     pub points: Vec<Point>,
+    /// Attempts per run.
     pub max_attempts: u32,
 }
 
 /// Limits that protect the service from requests it cannot serve.
 #[derive(Clone, Copy, Debug)]
 pub struct Limits {
+    /// Grid points a sweep may have.
     pub max_points: u64,
+    /// Particles a run may have.
     pub max_particles_per_run: u64,
+    /// Time steps a run may take (estimated).
     pub max_steps_per_run: u64,
+    /// Attempts per run when the request gives none.
     pub default_max_attempts: u32,
 }
 

@@ -16,17 +16,27 @@ use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, Failu
 /// What every worker of this process shares.
 #[derive(Clone)]
 pub struct WorkerContext {
+    /// The queue.
     pub store: DynStore,
+    /// This machine's name in worker ids.
     pub node_id: String,
+    /// Threads each run computes with.
     pub threads_per_run: usize,
+    /// How long a claim holds a run without a heartbeat.
     pub lease: Duration,
+    /// Time between heartbeats.
     pub heartbeat: Duration,
+    /// How long an idle worker waits before looking again.
     pub poll: Duration,
+    /// How failed attempts are retried.
     pub policy: RetryPolicy,
     /// Poked when work may have appeared (a submission, a retry, a rescue).
     pub wake: Arc<Notify>,
+    /// Turns true when the process shuts down.
     pub shutdown: watch::Receiver<bool>,
+    /// This process's counters for `/metrics`.
     pub stats: Arc<crate::metrics::WorkerStats>,
+    /// Which files to render and where to keep them.
     pub artifacts: Arc<ArtifactSettings>,
 }
 

@@ -15,6 +15,7 @@ use crate::storage::{now_millis, DynStore, HeartbeatReply, Lease};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
 pub enum StopReason {
+    /// Not asked to stop.
     None = 0,
     /// A user cancelled the run's sweep.
     Cancelled = 1,
@@ -27,16 +28,19 @@ pub enum StopReason {
 /// The stop flag the kernel checks every step, with the reason it was raised.
 #[derive(Default)]
 pub struct RunControl {
+    /// The flag the kernel polls.
     pub cancel: AtomicBool,
     reason: AtomicU8,
 }
 
 impl RunControl {
+    /// Raise the flag; the first reason given is kept.
     pub fn stop(&self, reason: StopReason) {
         let _ = self.reason.compare_exchange(0, reason as u8, Ordering::SeqCst, Ordering::SeqCst);
         self.cancel.store(true, Ordering::SeqCst);
     }
 
+    /// Why the flag was raised.
     pub fn reason(&self) -> StopReason {
         match self.reason.load(Ordering::SeqCst) {
             1 => StopReason::Cancelled,
@@ -49,11 +53,17 @@ impl RunControl {
 
 /// The heartbeat of one claimed run.
 pub struct Heartbeat {
+    /// Where the lease is kept.
     pub store: DynStore,
+    /// The run and attempt this heartbeat keeps alive.
     pub lease: Lease,
+    /// Time between beats.
     pub interval: Duration,
+    /// How far each beat extends the lease.
     pub lease_length: Duration,
+    /// The run's progress, written with each beat.
     pub progress: Arc<ProgressCell>,
+    /// The run's stop flag.
     pub control: Arc<RunControl>,
 }
 

@@ -61,12 +61,17 @@ pub async fn recover_node(store: &DynStore, policy: &RetryPolicy, node_id: &str,
 
 /// The periodic rescuer task.
 pub struct Rescuer {
+    /// Where the leases are kept.
     pub store: DynStore,
+    /// How rescued runs are retried.
     pub policy: RetryPolicy,
+    /// Time between looks.
     pub interval: Duration,
 }
 
 impl Rescuer {
+    /// Look for expired leases every `interval` until shutdown; wake the workers when runs
+    /// were put back.
     pub async fn run(self, wake: std::sync::Arc<tokio::sync::Notify>, mut shutdown: watch::Receiver<bool>) {
         loop {
             tokio::select! {

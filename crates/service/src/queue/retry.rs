@@ -7,7 +7,9 @@ use crate::storage::{FailureKind, Millis};
 /// Exponential backoff: `base · 2^(failures − 1)`, at most `cap`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RetryPolicy {
+    /// Delay after the first failure.
     pub base: Duration,
+    /// Longest delay.
     pub cap: Duration,
 }
 

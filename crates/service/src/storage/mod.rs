@@ -19,12 +19,16 @@ pub use sql::{Dialect, SqlStore};
 /// are ordinary return values.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
+    /// The database refused or failed a statement.
     #[error("database: {0}")]
     Database(#[from] sqlx::Error),
+    /// The schema could not be brought up to date.
     #[error("migration: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
+    /// A stored value is not one the schema allows.
     #[error("stored data is corrupt: {0}")]
     Corrupt(String),
+    /// The URL names neither SQLite nor PostgreSQL.
     #[error("unsupported database URL {0} (use sqlite://PATH or postgres://USER@HOST/DB)")]
     UnsupportedUrl(String),
     /// The database could not be opened or reached; the message names the file or host.
@@ -32,6 +36,7 @@ pub enum StoreError {
     Open(String),
 }
 
+/// What storage operations return.
 pub type StoreResult<T> = Result<T, StoreError>;
 
 /// The storage interface of the service: [`SweepStore`] for what the API reads and changes,
@@ -55,6 +60,7 @@ pub trait SweepStore: Send + Sync + 'static {
     async fn create_sweep(&self, sweep: NewSweep) -> StoreResult<Created>;
     /// Newest first; `before` is a sweep id cursor.
     async fn list_sweeps(&self, limit: u32, before: Option<i64>) -> StoreResult<Vec<SweepRow>>;
+    /// One sweep; `None` if there is no such sweep.
     async fn get_sweep(&self, id: i64) -> StoreResult<Option<SweepRow>>;
     /// In id order; `after` is a run id cursor.
     async fn list_runs(
@@ -64,6 +70,7 @@ pub trait SweepStore: Send + Sync + 'static {
         limit: u32,
         after: Option<i64>,
     ) -> StoreResult<Vec<RunRow>>;
+    /// One run with its result; `None` if there is no such run.
     async fn get_run(&self, id: i64) -> StoreResult<Option<RunRow>>;
     /// Every run of the sweep with the typed result columns, for outcome maps.
     async fn outcome_cells(&self, sweep_id: i64) -> StoreResult<Vec<OutcomeCell>>;
@@ -74,10 +81,12 @@ pub trait SweepStore: Send + Sync + 'static {
     /// Every failed run of the sweep goes back to the queue; `None` if no such sweep.
     async fn retry_failed(&self, sweep_id: i64, now: Millis) -> StoreResult<Option<u64>>;
 
+    /// The database-wide gauges: runs per state, queue depth, results.
     async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
 
     /// The artifacts of a result, by name.
     async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>>;
+    /// One artifact of a result, with its bytes when they are in the database.
     async fn get_artifact(&self, result_id: i64, name: &str) -> StoreResult<Option<Artifact>>;
 }
 
@@ -123,6 +132,7 @@ pub trait QueueStore: Send + Sync + 'static {
     async fn put_artifacts(&self, lease: Lease, artifacts: &[NewArtifact], now: Millis) -> StoreResult<u64>;
 }
 
+/// The store as the API and the workers hold it.
 pub type DynStore = Arc<dyn Store>;
 
 /// Open (creating if needed) and migrate the database named by `url`.
