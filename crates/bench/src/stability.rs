@@ -9,9 +9,9 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use accrete_runner::RunOptions;
-use accrete_sph::material::{ElasticSolid, SironoPorous};
-use accrete_sph::scenario::{Collision, MaterialSpec, Numerics, Resolution, Setup, SphereBody};
-use accrete_sph::{Scenario, Simulation};
+pub use accrete_sph::builders::{collision, elastic, sirono};
+use accrete_sph::scenario::MaterialSpec;
+use accrete_sph::{builders, Scenario, Simulation};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -25,44 +25,13 @@ pub struct StabilityOptions {
     pub grid: bool,
 }
 
-/// ρ = 100 kg/m³, K = 6e5 Pa, μ = K/2: the study's elastic constants (c_L = 100 m/s).
-pub fn elastic() -> MaterialSpec {
-    MaterialSpec::Elastic(ElasticSolid { density: 100.0, bulk_modulus: 6e5, shear_modulus: 3e5, yield_strength: None })
-}
-
-pub fn sirono(sigma0: f64, t0: f64) -> MaterialSpec {
-    MaterialSpec::Sirono(SironoPorous { compressive_strength: sigma0, tensile_strength: t0, ..SironoPorous::default() })
-}
-
-/// One unit sphere with angular velocity ω about z.
+/// One unit sphere with angular velocity ω about z, its lattice jittered by `jitter`
+/// spacings.
 pub fn sphere(material: MaterialSpec, particles: u64, omega: f64, jitter: f64, t_end: f64) -> Scenario {
-    Scenario {
-        name: "stability-sphere".into(),
-        t_end,
-        material,
-        setup: Setup::Bodies {
-            bodies: vec![SphereBody {
-                radius: 1.0,
-                centre: [0.0; 3],
-                velocity: [0.0; 3],
-                angular_velocity: [0.0, 0.0, omega],
-            }],
-        },
-        resolution: Resolution { particles: Some(particles), jitter, ..Resolution::default() },
-        numerics: Numerics::default(),
-    }
-}
-
-/// Two spheres (radii r0, r1) at relative speed v and impact parameter b.
-pub fn collision(material: MaterialSpec, particles: u64, radii: [f64; 2], v: f64, b: f64, t_end: f64) -> Scenario {
-    Scenario {
-        name: "stability-collision".into(),
-        t_end,
-        material,
-        setup: Setup::Collision(Collision { radii, relative_speed: v, impact_parameter: b, gap_spacings: 1.0 }),
-        resolution: Resolution { particles: Some(particles), ..Resolution::default() },
-        numerics: Numerics::default(),
-    }
+    let mut scenario = builders::spinning_sphere(material, particles, omega, t_end);
+    scenario.name = "stability-sphere".into();
+    scenario.resolution.jitter = jitter;
+    scenario
 }
 
 /// Smallest distance between two particles over the lattice spacing (clumping: the

@@ -5,7 +5,9 @@
 
 use std::sync::Arc;
 
-use accrete_service::storage::{self, Completion, DynStore, ResultRecord};
+mod queue_checks;
+
+use accrete_service::storage::{self, Completion, DynStore};
 use accrete_service::{router, Config};
 use axum::body::Body;
 use axum::http::{Method, Request};
@@ -106,25 +108,6 @@ fn all_properties_served(spec: &Value, schema: &str, value: &Value) {
     assert_eq!(a, b, "{schema}: served keys against documented properties");
 }
 
-fn result(hash: &str) -> ResultRecord {
-    let json = json!({ "outcome": { "class": "sticking" }, "fragment_counts": {}, "remnants": [],
-                       "fragments": [], "restitution": null, "impact_speed": 20.0, "diagnostics": {} });
-    ResultRecord {
-        scenario_hash: hash.into(),
-        code_version: "test".into(),
-        class: "sticking".into(),
-        q: 0.5,
-        fragment_count: 1,
-        largest_remnant_mass_fraction: 1.0,
-        largest_remnant_density: 120.0,
-        wall_seconds: 0.1,
-        particle_steps_per_second: 1e6,
-        result_json: json.to_string(),
-        sub_label: Some("perfect_sticking".into()),
-        settled: Some(true),
-    }
-}
-
 #[tokio::test]
 async fn responses_carry_exactly_the_documented_properties() {
     let spec: Value = serde_json::from_str(SPEC).unwrap();
@@ -140,7 +123,11 @@ async fn responses_carry_exactly_the_documented_properties() {
     // One run computed (through the queue, as a worker would), one failed.
     let now = storage::now_millis();
     let c = app.store.claim("t:1:0", now, now + 60_000).await.unwrap().unwrap();
-    assert!(app.store.complete(c.lease(), now, Completion::Computed(result(&c.scenario_hash))).await.unwrap());
+    assert!(app
+        .store
+        .complete(c.lease(), now, Completion::Computed(queue_checks::result(&c.scenario_hash)))
+        .await
+        .unwrap());
     let f = app.store.claim("t:1:0", now, now + 60_000).await.unwrap().unwrap();
     let failure = storage::FailureRecord {
         kind: storage::FailureKind::NonFinite,

@@ -4,23 +4,11 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-use accrete_sph::scenario::{Collision, MaterialSpec, Resolution, Setup};
-use accrete_sph::{material::SironoPorous, Scenario, Simulation};
+use accrete_sph::scenario::MaterialSpec;
+use accrete_sph::{builders, material::SironoPorous, Scenario, Simulation};
 
 fn collision(particles_per_body: u64) -> Scenario {
-    Scenario {
-        name: "bench".into(),
-        t_end: 1.0,
-        material: MaterialSpec::Sirono(SironoPorous::default()),
-        setup: Setup::Collision(Collision {
-            radii: [1.0, 1.0],
-            relative_speed: 20.0,
-            impact_parameter: 0.0,
-            gap_spacings: 1.0,
-        }),
-        resolution: Resolution { particles: Some(particles_per_body), ..Resolution::default() },
-        numerics: Default::default(),
-    }
+    builders::collision(MaterialSpec::Sirono(SironoPorous::default()), particles_per_body, [1.0, 1.0], 20.0, 0.0, 1.0)
 }
 
 fn step(c: &mut Criterion) {

@@ -9,6 +9,7 @@
 //! [`Observer`] for progress and an `AtomicBool` for cancellation. The physics follows
 //! `shared/docs/physics-model.md`.
 
+pub mod builders;
 pub mod diagnostics;
 pub mod kernel;
 pub mod material;

@@ -1,7 +1,7 @@
 //! A head-on collision of equal spheres stays mirror-symmetric about the contact plane and
 //! conserves linear momentum to round-off; results do not depend on the thread count.
 
-mod support;
+use accrete_sph::builders;
 
 use std::sync::atomic::AtomicBool;
 
@@ -23,7 +23,7 @@ fn by_id(p: &Particles) -> Vec<usize> {
 /// (spacing ~0.2 m) and 1e-9 relative in density. Momentum: |Σ m v| below 1e-11 of Σ m|v|.
 #[test]
 fn head_on_collision_is_mirror_symmetric() {
-    let scenario = support::collision(support::sirono(600.0, 6000.0), 300, 20.0, 0.0, 0.03);
+    let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.0, 0.03);
     let mut sim = Simulation::new(&scenario).unwrap();
     let scale: f64 = sim.particles().mass.iter().zip(&sim.particles().velocity).map(|(m, v)| m * v.norm()).sum();
     let summary = sim.run(&mut (), &AtomicBool::new(false)).unwrap();
@@ -50,7 +50,7 @@ fn head_on_collision_is_mirror_symmetric() {
 /// fixed-order reductions).
 #[test]
 fn results_do_not_depend_on_thread_count() {
-    let scenario = support::collision(support::sirono(600.0, 6000.0), 200, 20.0, 0.4, 0.01);
+    let scenario = builders::collision(builders::sirono(600.0, 6000.0), 200, [1.0, 1.0], 20.0, 0.4, 0.01);
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
@@ -71,7 +71,7 @@ fn results_do_not_depend_on_thread_count() {
 /// growth bound as above (1e-9 m, 1e-9 relative in density and kinetic energy).
 #[test]
 fn mirror_symmetry_reproduces_the_full_run() {
-    let full_scenario = support::collision(support::sirono(600.0, 6000.0), 300, 20.0, 0.0, 0.03);
+    let full_scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.0, 0.03);
     let mut half_scenario = full_scenario.clone();
     half_scenario.numerics.mirror_symmetry = true;
     let mut full = Simulation::new(&full_scenario).unwrap();

@@ -1,7 +1,7 @@
 //! Extreme but valid parameters never produce NaN or a panic: every run either completes
 //! with finite diagnostics or stops with a typed failure carrying finite diagnostics.
 
-mod support;
+use accrete_sph::builders;
 
 use std::sync::atomic::AtomicBool;
 
@@ -15,7 +15,7 @@ fn extreme_parameters_run_or_fail_cleanly() {
     for sigma0 in [1.0, 1e3, 1e6] {
         for t0 in [1.0, 1e6] {
             for v in [0.1, 100.0] {
-                let scenario = support::collision(support::sirono(sigma0, t0), 150, v, 0.3, 0.01);
+                let scenario = builders::collision(builders::sirono(sigma0, t0), 150, [1.0, 1.0], v, 0.3, 0.01);
                 let mut sim = Simulation::new(&scenario).expect("valid scenario");
                 let outcome = match sim.run(&mut (), &AtomicBool::new(false)) {
                     Ok(summary) => {
@@ -41,7 +41,7 @@ fn extreme_parameters_run_or_fail_cleanly() {
 /// A cancelled run stops at once with the typed failure.
 #[test]
 fn cancellation_stops_the_run() {
-    let scenario = support::collision(support::sirono(600.0, 6000.0), 100, 20.0, 0.0, 1.0);
+    let scenario = builders::collision(builders::sirono(600.0, 6000.0), 100, [1.0, 1.0], 20.0, 0.0, 1.0);
     let mut sim = Simulation::new(&scenario).unwrap();
     let err = sim.run(&mut (), &AtomicBool::new(true)).unwrap_err();
     assert_eq!(err.kind, FailureKind::Cancelled);
@@ -51,10 +51,10 @@ fn cancellation_stops_the_run() {
 /// Mirror symmetry is refused, naming the field, where the collision is not symmetric.
 #[test]
 fn mirror_symmetry_needs_a_symmetric_collision() {
-    let mut oblique = support::collision(support::sirono(600.0, 6000.0), 100, 20.0, 0.4, 0.01);
+    let mut oblique = builders::collision(builders::sirono(600.0, 6000.0), 100, [1.0, 1.0], 20.0, 0.4, 0.01);
     oblique.numerics.mirror_symmetry = true;
     assert_eq!(oblique.validate().unwrap_err().field, "numerics.mirror_symmetry");
-    let mut head_on = support::collision(support::sirono(600.0, 6000.0), 100, 20.0, 0.0, 0.01);
+    let mut head_on = builders::collision(builders::sirono(600.0, 6000.0), 100, [1.0, 1.0], 20.0, 0.0, 0.01);
     head_on.numerics.mirror_symmetry = true;
     assert!(head_on.validate().is_ok());
     head_on.numerics.corrected_momentum = true;

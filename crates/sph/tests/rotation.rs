@@ -1,9 +1,8 @@
 //! A freely rotating elastic sphere conserves angular momentum and grows no spurious stress.
 
-mod support;
-
 use std::sync::atomic::AtomicBool;
 
+use accrete_sph::builders;
 use accrete_sph::{Observer, Simulation};
 
 struct Track {
@@ -36,7 +35,7 @@ impl Observer for Track {
 fn spinning_sphere_conserves_angular_momentum() {
     let omega = 2.0;
     let period = 2.0 * std::f64::consts::PI / omega;
-    let scenario = support::spinning_sphere(500, omega, period);
+    let scenario = builders::spinning_sphere(builders::elastic(), 500, omega, period);
     let mut sim = Simulation::new(&scenario).unwrap();
     let l0 = sim.initial_diagnostics().angular_momentum[2];
     let mut track =
@@ -65,7 +64,7 @@ fn spinning_sphere_conserves_angular_momentum() {
 fn corrected_momentum_keeps_a_spinning_sphere_bounded() {
     let omega = 2.0;
     let period = 2.0 * std::f64::consts::PI / omega;
-    let mut scenario = support::spinning_sphere(500, omega, 3.0 * period);
+    let mut scenario = builders::spinning_sphere(builders::elastic(), 500, omega, 3.0 * period);
     scenario.numerics.corrected_momentum = true;
     let mut sim = Simulation::new(&scenario).unwrap();
     let l0 = sim.initial_diagnostics().angular_momentum[2];

@@ -1,7 +1,7 @@
 //! A compressive pulse in an elastic bar travels at the longitudinal wave speed
 //! c_L = √((K + 4μ/3)/ρ).
 
-mod support;
+use accrete_sph::builders;
 
 use std::sync::atomic::AtomicBool;
 
@@ -50,7 +50,7 @@ fn compressive_pulse_travels_at_the_longitudinal_speed() {
     let scenario = Scenario {
         name: "bar".into(),
         t_end: 0.022,
-        material: support::elastic(),
+        material: builders::elastic(),
         setup: Setup::Bar(Bar { size: [3.0, 1.2, 1.2], pulse_length: 0.3, pulse_velocity: 0.1 }),
         resolution: Resolution { spacing: Some(0.08), ..Resolution::default() },
         numerics: Numerics::default(),
