@@ -4,7 +4,8 @@
 //! budget, result reuse, idempotency, and races between many claimers and stale attempts.
 //! No simulation runs here: the results written are plain records, which is all these
 //! mechanics look at.
-#![allow(dead_code)]
+// Each test target (the two backends' queue tests, the API schema test) uses a part.
+#![allow(dead_code, unused_imports)]
 
 mod artifacts;
 pub mod pg;
