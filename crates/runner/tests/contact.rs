@@ -29,6 +29,7 @@ fn touching_at_rest(body_interface: BodyInterface) -> Scenario {
         }),
         resolution: Resolution { particles: Some(300), ..Resolution::default() },
         numerics: Numerics { body_interface, ..Numerics::default() },
+        stop: Default::default(),
     }
 }
 

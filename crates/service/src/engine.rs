@@ -7,7 +7,7 @@ use std::sync::Arc;
 use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scenario};
 
 use crate::artifacts::{self, ArtifactSettings, Collector};
-use crate::storage::{FailureRecord, NewArtifact, NewResult};
+use crate::storage::{FailureKind, FailureRecord, NewArtifact, ResultRecord};
 
 /// Latest progress fraction of a run, written by the simulation thread every step and read
 /// by the heartbeat at its own (bounded) rate.
@@ -15,9 +15,11 @@ use crate::storage::{FailureRecord, NewArtifact, NewResult};
 pub struct ProgressCell(AtomicU64);
 
 impl ProgressCell {
+    /// Record the fraction of the simulated time done.
     pub fn set(&self, fraction: f64) {
         self.0.store(fraction.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
     }
+    /// The fraction last recorded.
     pub fn get(&self) -> f64 {
         f64::from_bits(self.0.load(Ordering::Relaxed))
     }
@@ -44,7 +46,9 @@ impl Observer for RunObserver {
 
 /// A finished run: its outcome, and the artifacts rendered from it (none on failure).
 pub struct Executed {
-    pub outcome: Result<NewResult, FailureRecord>,
+    /// The result to store, or why there is none.
+    pub outcome: Result<ResultRecord, FailureRecord>,
+    /// The files rendered for a computed result (empty on failure).
     pub artifacts: Vec<NewArtifact>,
 }
 
@@ -73,9 +77,9 @@ pub fn execute(
     }
 }
 
-fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
+fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
     let json = serde_json::to_string(result).map_err(|e| FailureRecord {
-        kind: "panic".into(),
+        kind: FailureKind::Panic,
         message: format!("result does not serialise: {e}"),
         diagnostics_json: None,
     })?;
@@ -85,7 +89,7 @@ fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
     };
     let class = label(serde_json::to_value(result.outcome.class));
     let sub_label = Some(label(serde_json::to_value(result.outcome.sub_label)));
-    Ok(NewResult {
+    Ok(ResultRecord {
         scenario_hash: result.scenario_hash.clone(),
         code_version: result.code_version.clone(),
         class,
@@ -102,31 +106,26 @@ fn to_record(result: &RunResult) -> Result<NewResult, FailureRecord> {
     })
 }
 
+/// A runner failure as the queue records it.
 pub fn failure_record(failure: &RunFailure) -> FailureRecord {
     FailureRecord {
-        kind: failure.kind.clone(),
+        kind: failure.kind,
         message: failure.message.clone(),
         diagnostics_json: failure.diagnostics.as_ref().map(|d| d.to_string()),
     }
 }
 
-/// Kinds of failure worth another attempt: the run did not fail on its own physics.
-/// Kernel failures (non-finite values, step collapse, runaway density) and invalid
-/// scenarios are deterministic, so they fail at once (a person can still retry them).
-pub fn is_retryable(kind: &str) -> bool {
-    matches!(kind, "panic" | "lease_expired" | "worker_lost")
-}
-
-pub const CANCELLED: &str = RunFailure::CANCELLED;
-
+/// The content hash under which a scenario's result is stored.
 pub fn scenario_hash(scenario: &Scenario) -> String {
     accrete_runner::scenario_hash(scenario)
 }
 
+/// The code version that hash covers.
 pub fn code_version() -> &'static str {
     accrete_runner::code_version()
 }
 
+/// How many particles the scenario will have, before building it.
 pub fn estimated_particles(scenario: &Scenario) -> f64 {
     accrete_sph::setup::estimate_particle_count(scenario)
 }

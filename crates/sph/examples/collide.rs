@@ -40,6 +40,7 @@ fn main() {
         }),
         resolution: Resolution { particles: Some(n), ..Resolution::default() },
         numerics: accrete_sph::scenario::Numerics { mirror_symmetry: mirror, ..Default::default() },
+        stop: Default::default(),
     };
     let mut sim = Simulation::new(&scenario).unwrap();
     println!("{} particles, spacing {:.4}, h {:.4}", sim.particles().len(), sim.spacing(), sim.smoothing_length());
