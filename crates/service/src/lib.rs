@@ -11,6 +11,7 @@
 //! limits and timeouts) and [`server`] (start-up and shutdown).
 
 mod api;
+pub mod refine;
 pub mod artifacts;
 pub mod bounds;
 pub mod config;

@@ -21,6 +21,9 @@ pub struct SweepRequest {
     /// Attempts per run before a crash or panic is final (default: the server's setting).
     #[serde(default, deserialize_with = "whole::option")]
     pub max_attempts: Option<u32>,
+    /// Adaptive refinement over some of the axes (`crate::refine`).
+    #[serde(default)]
+    pub refine: Option<crate::refine::RefineRequest>,
 }
 
 /// The base scenario: a preset (as `accrete run` knows them) or a full scenario, with
@@ -74,7 +77,7 @@ pub struct RangeSpec {
 
 /// Integer fields take any JSON number with no fractional part (`9` and `9.0`), as JSON
 /// Schema's `integer` (and so the OpenAPI document) defines them; `null` is "not given".
-mod whole {
+pub(crate) mod whole {
     use serde::de::Error;
     use serde::{Deserialize, Deserializer};
 
@@ -127,6 +130,8 @@ pub struct Plan {
     pub points: Vec<Point>,
     /// Attempts per run.
     pub max_attempts: u32,
+    /// The validated refinement, if one was asked for.
+    pub refine: Option<crate::refine::RefineSpec>,
 }
 
 /// Limits that protect the service from requests it cannot serve.
@@ -216,7 +221,11 @@ impl SweepRequest {
             let hash = engine::scenario_hash(&scenario);
             points.push(Point { values, scenario, hash });
         }
-        Ok(Plan { name: name.to_string(), base, axes, points, max_attempts })
+        let refine = match &self.refine {
+            Some(r) => Some(r.validate(&axes, points.len() as u64, limits.max_points)?),
+            None => None,
+        };
+        Ok(Plan { name: name.to_string(), base, axes, points, max_attempts, refine })
     }
 
     /// The request field that gave axis `k` the value `value`: the element of `values`
