@@ -12,6 +12,7 @@
 
 mod api;
 pub mod refine;
+pub mod refiner;
 pub mod artifacts;
 pub mod bounds;
 pub mod config;

@@ -10,6 +10,7 @@ use tracing::Instrument;
 
 use crate::artifacts::ArtifactSettings;
 use crate::engine::{self, Executed, ProgressCell};
+use crate::refiner;
 use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
 use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, StoreResult};
 
@@ -55,9 +56,16 @@ pub async fn run_worker(ctx: WorkerContext, index: usize) {
         match queue::claim(&ctx.store, &worker_id, ctx.lease, now_millis()).await {
             Ok(Some(claim)) => {
                 let span = tracing::info_span!("run", run = claim.run_id, attempt = claim.attempt);
+                let sweep_id = claim.sweep_id;
                 if let Err(e) = process(&ctx, claim).instrument(span).await {
                     tracing::error!(worker = %worker_id, "storage error while finishing a run: {e}");
                     tokio::time::sleep(ctx.poll).await;
+                }
+                // The sweep's last run may have ended: its refinement's next step.
+                match refiner::advance(&ctx.store, sweep_id).await {
+                    Ok(0) => {}
+                    Ok(_) => ctx.wake.notify_waiters(),
+                    Err(e) => tracing::warn!(sweep = sweep_id, "refinement step failed: {e}"),
                 }
                 continue;
             }

@@ -60,6 +60,10 @@ pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Byt
     let created = state.store.create_sweep(sweep).await?;
     let (status, body) = match created {
         Created::New { sweep_id, runs, reused } => {
+            // A grid answered wholly from stored results refines at once.
+            if reused == runs {
+                crate::refiner::advance(&state.store, sweep_id).await?;
+            }
             state.wake.notify_waiters();
             (StatusCode::CREATED, SweepCreated { id: sweep_id, runs, reused: Some(reused), replayed: false })
         }
@@ -107,11 +111,19 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
         .iter()
         .enumerate()
         .map(|(k, p)| {
+            let point_key = match &plan.refine {
+                Some(r) => Some(r.initial_id(&plan.axes, &p.values).map(|id| id.key()).ok_or_else(|| {
+                    ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "grid point off the refinement lattice")
+                })?),
+                None => None,
+            };
             Ok(NewRun {
                 point_index: k as u32,
                 params_json: spec::params_json(&plan.axes, &p.values).to_string(),
                 scenario_json: serde_json::to_string(&p.scenario).map_err(internal)?,
                 scenario_hash: p.hash.clone(),
+                level: 0,
+                point_key,
             })
         })
         .collect::<ApiResult<Vec<_>>>()?;
@@ -125,6 +137,7 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
         max_attempts: plan.max_attempts,
         created_at: now_millis(),
         runs,
+        refine_json: plan.refine.as_ref().map(serde_json::to_string).transpose().map_err(internal)?,
     })
 }
 

@@ -43,8 +43,11 @@ pub fn axes(row: &SweepRow) -> Vec<Axis> {
 pub fn sweep_status(row: &SweepRow) -> &'static str {
     let c = &row.counts;
     let active = c.pending + c.running;
+    // Refinement still to look at the finished runs: more may come.
+    let refining = row.refine_json.is_some() && row.refined_at.is_none();
     match (row.cancelled_at.is_some(), active) {
         (true, 0) => "cancelled",
+        (false, 0) if refining => "running",
         (true, _) if c.pending == 0 => "cancelling",
         (_, 0) if c.failed > 0 => "failed",
         (_, 0) => "succeeded",

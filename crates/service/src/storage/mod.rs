@@ -81,6 +81,21 @@ pub trait SweepStore: Send + Sync + 'static {
     /// Every failed run of the sweep goes back to the queue; `None` if no such sweep.
     async fn retry_failed(&self, sweep_id: i64, now: Millis) -> StoreResult<Option<u64>>;
 
+    /// Sweeps whose refinement may take its next step: asked for, not finished, not
+    /// cancelled, and none of their runs pending or running.
+    async fn refinable_sweeps(&self) -> StoreResult<Vec<i64>>;
+    /// One refinement step, in one transaction: store `runs` (or, when there are none, mark
+    /// refinement finished) only if the sweep still has exactly `expected_runs` runs, none
+    /// of them pending or running, and refinement is neither finished nor cancelled. Points
+    /// already stored (by lattice key) are skipped, so repeating a step is harmless.
+    async fn add_refined_points(
+        &self,
+        sweep_id: i64,
+        expected_runs: u64,
+        runs: &[NewRun],
+        now: Millis,
+    ) -> StoreResult<RefineWrite>;
+
     /// The database-wide gauges: runs per state, queue depth, results.
     async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
 

@@ -90,6 +90,8 @@ pub struct NewSweep {
     pub created_at: Millis,
     /// One per grid point.
     pub runs: Vec<NewRun>,
+    /// The validated refinement (`refine::RefineSpec`), as JSON; `None`: no refinement.
+    pub refine_json: Option<String>,
 }
 
 /// One grid point of a new sweep.
@@ -103,6 +105,27 @@ pub struct NewRun {
     pub scenario_json: String,
     /// Content hash of the scenario and the code version: equal hashes share a result.
     pub scenario_hash: String,
+    /// Refinement level: 0 for the initial grid.
+    pub level: u32,
+    /// The lattice point (`refine::PointId::key`) on a sweep with refinement: unique per sweep.
+    pub point_key: Option<String>,
+}
+
+/// What [`SweepStore::add_refined_points`](super::SweepStore::add_refined_points) did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RefineWrite {
+    /// Points stored (`reused` of them with a known result, already succeeded).
+    Added {
+        /// Runs stored.
+        runs: u64,
+        /// Of which answered from a stored result.
+        reused: u64,
+    },
+    /// No points to add: refinement is marked finished.
+    Finished,
+    /// The sweep changed since it was read (runs added, queued, cancelled) or refinement
+    /// is over: nothing written.
+    Stale,
 }
 
 /// What storing a sweep did.
@@ -185,6 +208,13 @@ pub struct SweepRow {
     pub first_started_at: Option<Millis>,
     /// When its last run finished.
     pub last_finished_at: Option<Millis>,
+    /// Its refinement (`refine::RefineSpec` as JSON), if it has one.
+    pub refine_json: Option<String>,
+    /// When refinement found nothing more to add.
+    pub refined_at: Option<Millis>,
+    /// Runs added by refinement (level > 0).
+    #[sqlx(try_from = "i64")]
+    pub refined_points: u64,
 }
 
 /// A stored result, as joined to a run (the columns that clash with the run's are renamed):
@@ -256,6 +286,8 @@ pub struct RunRow {
     pub error_message: Option<String>,
     /// The kernel's diagnostics of the last failure, as JSON.
     pub error_json: Option<String>,
+    /// Refinement level: 0 for the initial grid.
+    pub level: i64,
     /// Decoded from the same joined row when the run has a result.
     #[sqlx(skip)]
     pub result: Option<ResultRow>,
@@ -287,6 +319,10 @@ pub struct OutcomeCell {
     pub sub_label: Option<String>,
     /// Whether the outcome had settled at t_end (`None`: not assessed).
     pub settled: Option<bool>,
+    /// Refinement level: 0 for the initial grid.
+    pub level: i64,
+    /// The lattice point on a sweep with refinement.
+    pub point_key: Option<String>,
 }
 
 /// What cancelling a sweep did.

@@ -35,8 +35,11 @@ pub fn sweep(points: u32, hash_prefix: &str) -> NewSweep {
                 params_json: format!(r#"{{"v":{k}}}"#),
                 scenario_json: "{}".into(),
                 scenario_hash: format!("{hash_prefix}{k}"),
+                level: 0,
+                point_key: None,
             })
             .collect(),
+        refine_json: None,
     }
 }
 

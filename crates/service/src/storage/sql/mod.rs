@@ -16,6 +16,7 @@
 //! condition on the newest row version, so the fence holds across machines too.
 
 mod queue;
+mod refine;
 mod rows;
 mod sweeps;
 
@@ -31,16 +32,22 @@ pub trait Dialect: Database<QueryResult: RowsAffected> {
     /// (`IMMEDIATE`), so a second process on the file waits instead of failing on a lock
     /// upgrade; PostgreSQL locks rows as it goes.
     const BEGIN_WRITE: &'static str;
+    /// Ends a `SELECT` of one row that a transaction is about to act on (a refinement
+    /// step on its sweep). PostgreSQL locks it until commit, so two nodes take a sweep's
+    /// steps one after the other; SQLite's write transaction already excludes all others.
+    const ROW_LOCK: &'static str;
 }
 
 impl Dialect for sqlx::Sqlite {
     const CLAIM_LOCK: &'static str = "";
     const BEGIN_WRITE: &'static str = "BEGIN IMMEDIATE";
+    const ROW_LOCK: &'static str = "";
 }
 
 impl Dialect for sqlx::Postgres {
     const CLAIM_LOCK: &'static str = "FOR UPDATE SKIP LOCKED";
     const BEGIN_WRITE: &'static str = "BEGIN";
+    const ROW_LOCK: &'static str = "FOR UPDATE";
 }
 
 /// How many rows a statement changed (sqlx has it on each driver's result type, not in a trait).

@@ -19,7 +19,7 @@ pub(super) const STATE_COUNTS: &str = "\
 pub(super) const RUN_COLUMNS: &str = "r.id, r.sweep_id, r.point_index, r.params_json, r.scenario_json, \
     r.scenario_hash, r.state, r.attempt, r.failures, r.max_attempts, r.available_at, r.lease_until, \
     r.worker_id, r.heartbeat_at, r.cancel_requested, r.progress, r.started_at, r.finished_at, \
-    r.reused, r.error_kind, r.error_message, r.error_json, r.result_id, \
+    r.reused, r.error_kind, r.error_message, r.error_json, r.result_id, r.level, \
     x.code_version, x.class, x.q, x.fragment_count, x.largest_remnant_mass_fraction, \
     x.largest_remnant_density, x.wall_seconds, x.particle_steps_per_second, x.result_json, \
     x.sub_label, x.settled, x.run_id AS result_run_id, x.attempt AS result_attempt, \
@@ -34,7 +34,9 @@ pub(super) fn sweep_columns() -> String {
                            THEN r.progress ELSE 0 END), 0) AS DOUBLE PRECISION) AS work_done, \
          CAST(COALESCE(SUM(CASE WHEN r.state IN ('pending', 'running') THEN 1 - r.progress ELSE 0 END), 0) \
            AS DOUBLE PRECISION) AS work_left, \
-         MIN(r.started_at) AS first_started_at, MAX(r.finished_at) AS last_finished_at"
+         MIN(r.started_at) AS first_started_at, MAX(r.finished_at) AS last_finished_at, \
+         s.refine_json, s.refined_at, \
+         CAST(COALESCE(SUM(CASE WHEN r.level > 0 THEN 1 ELSE 0 END), 0) AS BIGINT) AS refined_points"
     )
 }
 

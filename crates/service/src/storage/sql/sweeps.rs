@@ -51,7 +51,7 @@ where
         // the winner's sweep once it has committed.
         let inserted: Option<i64> = sqlx::query_scalar(
             "INSERT INTO sweeps (name, request_json, base_json, axes_json, idempotency_key, \
-             request_hash, max_attempts, created_at) VALUES ($1, $2, $3, $4, $5, $6, $7, $8) \
+             request_hash, max_attempts, created_at, refine_json) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) \
              ON CONFLICT (idempotency_key) DO NOTHING RETURNING id",
         )
         .bind(&sweep.name)
@@ -62,6 +62,7 @@ where
         .bind(&sweep.request_hash)
         .bind(sweep.max_attempts as i64)
         .bind(sweep.created_at)
+        .bind(&sweep.refine_json)
         .fetch_optional(&mut *tx)
         .await?;
         let Some(sweep_id) = inserted else {
@@ -70,30 +71,7 @@ where
         };
         let mut reused = 0u64;
         for run in &sweep.runs {
-            // A known scenario hash is answered from the stored result, never recomputed.
-            let result_id: Option<i64> = sqlx::query_scalar("SELECT id FROM results WHERE scenario_hash = $1")
-                .bind(&run.scenario_hash)
-                .fetch_optional(&mut *tx)
-                .await?;
-            reused += result_id.is_some() as u64;
-            sqlx::query(
-                "INSERT INTO runs (sweep_id, point_index, params_json, scenario_json, scenario_hash, \
-                 state, max_attempts, available_at, progress, finished_at, result_id, reused) \
-                 VALUES ($1, $2, $3, $4, $5, CASE WHEN CAST($6 AS BIGINT) IS NULL THEN 'pending' ELSE 'succeeded' END, \
-                 $7, $8, CASE WHEN CAST($6 AS BIGINT) IS NULL THEN 0.0 ELSE 1.0 END, \
-                 CASE WHEN CAST($6 AS BIGINT) IS NULL THEN NULL ELSE $8 END, $6, $9)",
-            )
-            .bind(sweep_id)
-            .bind(run.point_index as i64)
-            .bind(&run.params_json)
-            .bind(&run.scenario_json)
-            .bind(&run.scenario_hash)
-            .bind(result_id)
-            .bind(sweep.max_attempts as i64)
-            .bind(sweep.created_at)
-            .bind(result_id.is_some())
-            .execute(&mut *tx)
-            .await?;
+            reused += insert_run(&mut tx, sweep_id, sweep.max_attempts, sweep.created_at, run).await?.unwrap_or(false) as u64;
         }
         tx.commit().await?;
         Ok(Created::New { sweep_id, runs: sweep.runs.len() as u64, reused })
@@ -148,8 +126,8 @@ where
     async fn outcome_cells(&self, sweep_id: i64) -> StoreResult<Vec<OutcomeCell>> {
         Ok(sqlx::query_as(
             "SELECT r.id AS run_id, r.point_index, r.params_json, r.state, x.class, x.q, x.fragment_count, \
-             x.largest_remnant_mass_fraction, x.largest_remnant_density, x.sub_label, x.settled \
-             FROM runs r LEFT JOIN results x ON x.id = r.result_id WHERE r.sweep_id = $1 ORDER BY r.point_index",
+             x.largest_remnant_mass_fraction, x.largest_remnant_density, x.sub_label, x.settled, \
+             r.level, r.point_key FROM runs r LEFT JOIN results x ON x.id = r.result_id WHERE r.sweep_id = $1 ORDER BY r.point_index",
         )
         .bind(sweep_id)
         .fetch_all(&self.reader)
@@ -191,6 +169,11 @@ where
             .await?
             .rows_affected();
         if requeued == 1 {
+            // Its new result may want more points: refinement looks again once it is done.
+            sqlx::query("UPDATE sweeps SET refined_at = NULL WHERE id = (SELECT sweep_id FROM runs WHERE id = $1)")
+                .bind(id)
+                .execute(&self.writer)
+                .await?;
             return Ok(RetryOutcome::Requeued);
         }
         let state: Option<String> =
@@ -215,8 +198,23 @@ where
             .execute(&mut *tx)
             .await?
             .rows_affected();
+        sqlx::query("UPDATE sweeps SET refined_at = NULL WHERE id = $1").bind(sweep_id).execute(&mut *tx).await?;
         tx.commit().await?;
         Ok(Some(n))
+    }
+
+    async fn refinable_sweeps(&self) -> StoreResult<Vec<i64>> {
+        self.refinable().await
+    }
+
+    async fn add_refined_points(
+        &self,
+        sweep_id: i64,
+        expected_runs: u64,
+        runs: &[NewRun],
+        now: Millis,
+    ) -> StoreResult<RefineWrite> {
+        self.refine_step(sweep_id, expected_runs, runs, now).await
     }
 
     async fn metrics(&self) -> StoreResult<MetricsSnapshot> {
@@ -237,4 +235,53 @@ where
         let sql = format!("SELECT {ARTIFACT_COLUMNS}, data FROM artifacts WHERE result_id = $1 AND name = $2");
         Ok(sqlx::query_as(&sql).bind(result_id).bind(name.to_owned()).fetch_optional(&self.reader).await?)
     }
+}
+
+/// Store one run of a sweep; a known scenario hash is answered from the stored result,
+/// never recomputed. `ON CONFLICT DO NOTHING`: a point already stored (its index, or its
+/// lattice key) is left as it is. Returns whether the run was stored and reused a result
+/// (`None`: not stored).
+pub(super) async fn insert_run<DB: Dialect>(
+    tx: &mut sqlx::Transaction<'static, DB>,
+    sweep_id: i64,
+    max_attempts: u32,
+    now: Millis,
+    run: &NewRun,
+) -> StoreResult<Option<bool>>
+where
+    for<'c> &'c mut DB::Connection: Executor<'c, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    usize: ColumnIndex<DB::Row>,
+    i64: Column<DB>,
+    bool: Column<DB>,
+    String: Column<DB>,
+    Option<i64>: Column<DB>,
+    Option<String>: Column<DB>,
+{
+    let result_id: Option<i64> = sqlx::query_scalar("SELECT id FROM results WHERE scenario_hash = $1")
+        .bind(&run.scenario_hash)
+        .fetch_optional(&mut **tx)
+        .await?;
+    let stored = sqlx::query(
+        "INSERT INTO runs (sweep_id, point_index, params_json, scenario_json, scenario_hash, \
+         state, max_attempts, available_at, progress, finished_at, result_id, reused, level, point_key) \
+         VALUES ($1, $2, $3, $4, $5, CASE WHEN CAST($6 AS BIGINT) IS NULL THEN 'pending' ELSE 'succeeded' END, \
+         $7, $8, CASE WHEN CAST($6 AS BIGINT) IS NULL THEN 0.0 ELSE 1.0 END, \
+         CASE WHEN CAST($6 AS BIGINT) IS NULL THEN NULL ELSE $8 END, $6, $9, $10, $11) ON CONFLICT DO NOTHING",
+    )
+    .bind(sweep_id)
+    .bind(run.point_index as i64)
+    .bind(&run.params_json)
+    .bind(&run.scenario_json)
+    .bind(&run.scenario_hash)
+    .bind(result_id)
+    .bind(max_attempts as i64)
+    .bind(now)
+    .bind(result_id.is_some())
+    .bind(run.level as i64)
+    .bind(&run.point_key)
+    .execute(&mut **tx)
+    .await?
+    .rows_affected();
+    Ok((stored == 1).then_some(result_id.is_some()))
 }
