@@ -97,7 +97,7 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        "v,b,run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density"
+        "v,b,run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density,level"
     );
     assert!(lines[1..].iter().all(|l| l.split(',').nth(6).is_some_and(|s| s == "true" || s == "false")), "{text}");
     assert_eq!(lines.len(), 5);

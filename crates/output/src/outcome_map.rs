@@ -71,6 +71,9 @@ fn fallback_colour(class: &str) -> [u8; 3] {
 pub struct MapAxis {
     pub label: String,
     pub values: Vec<f64>,
+    /// Label every n-th value (a refined axis labels the values of its initial grid);
+    /// 0 picks a stride that fits.
+    pub tick_stride: usize,
 }
 
 /// What is known about one grid point.
@@ -92,6 +95,10 @@ pub struct MapCell {
     /// 0 for a one-axis map.
     pub iy: usize,
     pub state: PointState,
+    /// Side of its square in index units, centred on the point: 1 on a regular grid; on
+    /// a refined map the cell of a coarser level covers the finer points' places, and
+    /// those are drawn over it.
+    pub span: u32,
 }
 
 /// A whole figure.
@@ -104,6 +111,9 @@ pub struct OutcomeMapFigure {
     /// `None` for a map over one axis (a single row).
     pub y: Option<MapAxis>,
     pub cells: Vec<MapCell>,
+    /// Boundaries between classes, as line segments in index space (a point's centre at
+    /// `(ix + 0.5, iy + 0.5)`).
+    pub boundaries: Vec<[(f64, f64); 2]>,
     pub width: u32,
     pub height: u32,
 }
@@ -265,15 +275,15 @@ fn draw<DB: DrawingBackend>(
         .y_label_formatter(&|_| String::new())
         .draw()?;
     let tick_font = (FAMILY, 16).into_font();
-    let every = |n: usize| n.div_ceil(16).max(1);
-    for (i, v) in fig.x.values.iter().enumerate().step_by(every(nx)) {
+    let every = |axis: &MapAxis| if axis.tick_stride > 0 { axis.tick_stride } else { axis.values.len().div_ceil(16).max(1) };
+    for (i, v) in fig.x.values.iter().enumerate().step_by(every(&fig.x)) {
         let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
         root.draw(&PathElement::new(vec![(px, py), (px, py + 4)], BLACK.stroke_width(1)))?;
         let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Center, VPos::Top));
         root.draw(&Text::new(format_value(*v), (px, py + 12), style))?;
     }
     if let Some(y) = &fig.y {
-        for (j, v) in y.values.iter().enumerate().step_by(every(ny)) {
+        for (j, v) in y.values.iter().enumerate().step_by(every(y)) {
             let (px, py) = chart.backend_coord(&(0.0, j as f64 + 0.5));
             root.draw(&PathElement::new(vec![(px - 4, py), (px, py)], BLACK.stroke_width(1)))?;
             let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Right, VPos::Center));
@@ -282,10 +292,15 @@ fn draw<DB: DrawingBackend>(
     }
 
     let square = |c: &MapCell| {
-        let (x, y) = (c.ix as f64, c.iy as f64);
-        [(x, y + 1.0), (x + 1.0, y)]
+        let (x, y, h) = (c.ix as f64 + 0.5, c.iy as f64 + 0.5, c.span.max(1) as f64 / 2.0);
+        let y_top = if fig.y.is_some() { (y + h).min(ny as f64) } else { 1.0 };
+        let y_bottom = if fig.y.is_some() { (y - h).max(0.0) } else { 0.0 };
+        [((x - h).max(0.0), y_top), ((x + h).min(nx as f64), y_bottom)]
     };
-    chart.draw_series(fig.cells.iter().map(|c| {
+    // Coarse cells first: finer points are drawn over the part of them they refine.
+    let mut order: Vec<&MapCell> = fig.cells.iter().collect();
+    order.sort_by_key(|c| std::cmp::Reverse(c.span));
+    chart.draw_series(order.iter().map(|c| {
         let colour = match &c.state {
             PointState::Done { class, .. } => rgb(class_colour(class)),
             PointState::Failed => rgb(PALETTE[PALETTE.len() - 2].rgb),
@@ -294,15 +309,17 @@ fn draw<DB: DrawingBackend>(
         Rectangle::new(square(c), colour.filled())
     }))?;
     // White gaps between cells, so neighbours of one class still read as separate points.
-    chart.draw_series(fig.cells.iter().map(|c| Rectangle::new(square(c), WHITE.stroke_width(2))))?;
+    let gap = if fig.cells.iter().any(|c| c.span > 1) { 1 } else { 2 };
+    chart.draw_series(order.iter().map(|c| Rectangle::new(square(c), WHITE.stroke_width(gap))))?;
+    chart.draw_series(fig.boundaries.iter().map(|s| PathElement::new(vec![s[0], s[1]], BLACK.stroke_width(3))))?;
     // Marks: × on failed points, a ring on unsettled ones.
     let cell_px = {
         let a = chart.backend_coord(&(0.0, 0.0));
         let b = chart.backend_coord(&(1.0, 1.0));
         (a.0 - b.0).abs().min((a.1 - b.1).abs())
     };
-    let r = (cell_px / 6).clamp(3, 18);
     for c in &fig.cells {
+        let r = (cell_px * c.span.max(1) as i32 / 6).clamp(3, 18);
         let at = (c.ix as f64 + 0.5, c.iy as f64 + 0.5);
         match &c.state {
             PointState::Failed => {
@@ -374,20 +391,21 @@ mod tests {
 
     fn figure(cells: Vec<MapCell>, nx: usize, ny: Option<usize>) -> OutcomeMapFigure {
         let axis =
-            |n: usize, label: &str| MapAxis { label: label.into(), values: (0..n).map(|k| k as f64 * 10.0).collect() };
+            |n: usize, label: &str| MapAxis { label: label.into(), values: (0..n).map(|k| k as f64 * 10.0).collect(), tick_stride: 0 };
         OutcomeMapFigure {
             title: "test map".into(),
             subtitle: "sub".into(),
             x: axis(nx, "v [m/s]"),
             y: ny.map(|n| axis(n, "b [m]")),
             cells,
+            boundaries: Vec::new(),
             width: 1100,
             height: 760,
         }
     }
 
     fn done(ix: usize, iy: usize, class: &str, settled: bool) -> MapCell {
-        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled } }
+        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled }, span: 1 }
     }
 
     /// Columns of pixels of exactly `c` inside the plot (left of the legend band).
@@ -427,8 +445,8 @@ mod tests {
         let cells = vec![
             done(0, 0, "sticking", true),
             done(1, 0, "bouncing", true),
-            MapCell { ix: 0, iy: 1, state: PointState::Failed },
-            MapCell { ix: 1, iy: 1, state: PointState::Pending },
+            MapCell { ix: 0, iy: 1, state: PointState::Failed, span: 1 },
+            MapCell { ix: 1, iy: 1, state: PointState::Pending, span: 1 },
         ];
         let svg = render_outcome_map_svg(&figure(cells, 2, Some(2))).unwrap();
         for text in ["test map", "v [m/s]", "b [m]", "sticking", "bouncing", "failed", "not computed (yet)"] {

@@ -113,15 +113,21 @@ async fn figure(
     Ok(([(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, "no-cache")], rendered).into_response())
 }
 
-fn map_axis(axis: &Axis) -> MapAxis {
-    MapAxis { label: axis_label(&axis.name), values: axis.values.clone() }
+/// A refined axis (drawn at the map's deepest level) labels the values of its initial grid.
+fn map_axis(axis: &Axis, map: &OutcomeMap) -> MapAxis {
+    let tick_stride = match &map.refine {
+        Some(r) if r.axes.contains(&axis.name) => 1 << r.level,
+        _ => 0,
+    };
+    MapAxis { label: axis_label(&axis.name), values: axis.values.clone(), tick_stride }
 }
 
 fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -> ApiResult<OutcomeMapFigure> {
     let corrupt =
         |what: &str| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("outcome map: {what}"));
-    let x = map.x.as_ref().map(map_axis).ok_or_else(|| corrupt("no x axis"))?;
-    let y = map.y.as_ref().map(map_axis);
+    let x = map.x.as_ref().map(|a| map_axis(a, map)).ok_or_else(|| corrupt("no x axis"))?;
+    let y = map.y.as_ref().map(|a| map_axis(a, map));
+    let level = map.refine.as_ref().map_or(0, |r| r.level as i64);
     let mut cells = Vec::new();
     for c in &map.cells {
         let ix = c.ix.ok_or_else(|| corrupt("cell without ix"))?;
@@ -135,7 +141,9 @@ fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -
             (RunState::Failed, _) => PointState::Failed,
             _ => PointState::Pending,
         };
-        cells.push(MapCell { ix, iy, state });
+        // A point of a coarser level than the map's stands for the cell around it.
+        let span = 1u32 << (level - c.level).clamp(0, 16);
+        cells.push(MapCell { ix, iy, state, span });
     }
     let done = cells.iter().filter(|c| matches!(c.state, PointState::Done { .. })).count();
     let mut parts: Vec<String> =
@@ -147,6 +155,11 @@ fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -
         x,
         y,
         cells,
+        boundaries: map
+            .boundaries
+            .iter()
+            .map(|b| [(b.index_from[0] + 0.5, b.index_from[1] + 0.5), (b.index_to[0] + 0.5, b.index_to[1] + 0.5)])
+            .collect(),
         width,
         height,
     })

@@ -9,6 +9,7 @@ mod limits;
 pub use limits::ApiLimits;
 mod outcomes;
 mod query;
+mod refined;
 mod runs;
 mod sweeps;
 mod ui;

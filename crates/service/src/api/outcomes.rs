@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::query::ApiQuery;
+use super::refined::{BoundaryView, RefineView, Refined};
 use super::{parse_id, views, AppState};
 use crate::error::{ApiError, ApiResult};
 use crate::spec::Axis;
@@ -45,6 +46,10 @@ pub struct OutcomeMap {
     /// The value of every axis that is not a map axis.
     pub fixed: BTreeMap<String, f64>,
     pub cells: Vec<MapCellView>,
+    /// The sweep's refinement; `None` for a sweep without.
+    pub refine: Option<RefineView>,
+    /// Segments between classes (on a map over two refined axes; empty otherwise).
+    pub boundaries: Vec<BoundaryView>,
 }
 
 /// One grid point of the map; `ix`/`iy` index the x and y axes' values.
@@ -63,6 +68,8 @@ pub struct MapCellView {
     pub fragment_count: Option<i64>,
     pub largest_remnant_mass_fraction: Option<f64>,
     pub largest_remnant_density: Option<f64>,
+    /// Refinement level: 0 for the initial grid.
+    pub level: i64,
 }
 
 /// The slice requested: map axes and fixed values (index into each axis's values).
@@ -93,37 +100,65 @@ pub(super) async fn outcome_map(state: &AppState, id: i64, q: &OutcomeQuery) -> 
         state.store.get_sweep(id).await?.ok_or_else(|| ApiError::not_found(format!("no sweep with id {id}")))?;
     let axes = views::axes(&sweep);
     let slice = slice(&axes, q)?;
-    let mut cells = Vec::new();
+    let refined = Refined::of(&sweep, &axes)?;
+    let mut kept = Vec::new();
     for cell in state.store.outcome_cells(id).await? {
         let values = cell_values(&cell, &axes)?;
         let index: Vec<Option<usize>> = axes.iter().zip(&values).map(|(a, v)| value_index(a, *v)).collect();
-        if !slice.fixed.iter().zip(&index).all(|(f, i)| f.is_none() || f == i) {
-            continue;
+        if slice.fixed.iter().zip(&index).all(|(f, i)| f.is_none() || f == i) {
+            kept.push((cell, values, index));
         }
+    }
+    // Refined map axes are drawn at the deepest level among the map's points.
+    let level = kept.iter().map(|(c, ..)| c.level).max().unwrap_or(0) as u32;
+    let on_lattice = |k: Option<usize>| k.and_then(|k| refined.as_ref().and_then(|r| r.rank(k)).map(|r| (k, r)));
+    let map_axis = |k: Option<usize>| match (k, &refined, on_lattice(k)) {
+        (_, Some(r), Some((k, rank))) => Some(r.axis(rank, &axes[k].name, level)),
+        (Some(k), ..) => Some(axes[k].clone()),
+        _ => None,
+    };
+    let mut cells = Vec::new();
+    let mut points = Vec::new();
+    for (cell, values, index) in &kept {
+        let id = refined.as_ref().map(|r| r.id(cell)).transpose()?;
+        let map_index = |k: Option<usize>| match (on_lattice(k), &refined, &id) {
+            (Some((_, rank)), Some(r), Some(id)) => Some(r.index(id.coord[rank], level)),
+            _ => k.and_then(|k| index[k]),
+        };
         cells.push(MapCellView {
             run_id: cell.run_id,
             point_index: cell.point_index,
-            params: axes.iter().zip(values).map(|(a, v)| (a.name.clone(), v)).collect(),
-            ix: slice.x.and_then(|k| index[k]),
-            iy: slice.y.and_then(|k| index[k]),
+            params: axes.iter().zip(values).map(|(a, v)| (a.name.clone(), *v)).collect(),
+            ix: map_index(slice.x),
+            iy: map_index(slice.y),
             state: cell.state,
-            class: cell.class,
-            sub_label: cell.sub_label,
+            class: cell.class.clone(),
+            sub_label: cell.sub_label.clone(),
             settled: cell.settled,
             q: cell.q,
             fragment_count: cell.fragment_count,
             largest_remnant_mass_fraction: cell.largest_remnant_mass_fraction,
             largest_remnant_density: cell.largest_remnant_density,
+            level: cell.level,
         });
+        if let Some(id) = id {
+            points.push((id, cell));
+        }
     }
+    let boundaries = match (&refined, on_lattice(slice.x), on_lattice(slice.y)) {
+        (Some(r), Some((_, rx)), Some((_, ry))) => r.boundaries(rx, ry, &points, level),
+        _ => Vec::new(),
+    };
     let fixed = axes.iter().zip(&slice.fixed).filter_map(|(a, f)| f.map(|i| (a.name.clone(), a.values[i]))).collect();
     Ok(OutcomeMap {
         sweep_id: id,
-        x: slice.x.map(|k| axes[k].clone()),
-        y: slice.y.map(|k| axes[k].clone()),
+        x: map_axis(slice.x),
+        y: map_axis(slice.y),
+        refine: refined.as_ref().map(|r| r.view(&sweep, level)),
         axes,
         fixed,
         cells,
+        boundaries,
     })
 }
 
@@ -132,7 +167,7 @@ fn to_csv(map: &OutcomeMap) -> String {
     let mut out = String::new();
     let names: Vec<&str> = map.axes.iter().map(|a| a.name.as_str()).collect();
     out.push_str(&names.join(","));
-    out.push_str(",run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density\n");
+    out.push_str(",run_id,state,class,sub_label,settled,q,fragment_count,largest_remnant_mass_fraction,largest_remnant_density,level\n");
     for cell in &map.cells {
         let mut fields: Vec<String> = map.axes.iter().map(|a| cell.params[&a.name].to_string()).collect();
         fields.push(cell.run_id.to_string());
@@ -144,6 +179,7 @@ fn to_csv(map: &OutcomeMap) -> String {
         fields.push(cell.fragment_count.map(|n| n.to_string()).unwrap_or_default());
         fields.push(opt(cell.largest_remnant_mass_fraction));
         fields.push(opt(cell.largest_remnant_density));
+        fields.push(cell.level.to_string());
         out.push_str(&fields.join(","));
         out.push('\n');
     }
