@@ -125,6 +125,8 @@ pub struct RunView {
     pub id: i64,
     pub sweep_id: i64,
     pub point_index: i64,
+    /// Refinement level: 0 for the initial grid.
+    pub level: i64,
     pub params: Value,
     pub state: RunState,
     pub attempt: i64,
@@ -225,6 +227,7 @@ impl RunView {
             id: row.id,
             sweep_id: row.sweep_id,
             point_index: row.point_index,
+            level: row.level,
             params: parse_json(&row.params_json),
             state: row.state,
             attempt: row.attempt,
