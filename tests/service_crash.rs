@@ -125,3 +125,64 @@ async fn sigterm_gives_the_claim_back_and_the_run_resumes_after_restart() {
     second.child.kill().unwrap();
     second.child.wait().unwrap();
 }
+
+/// A sweep whose refinement takes several levels (everything is unsettled this early, so
+/// every cell wants splitting until the budget is spent).
+fn refined_body() -> Value {
+    json!({
+        "name": "crash refine",
+        "base": { "preset": "study-v20-b0", "particles": 100, "t_end": 0.05 },
+        "axes": [{ "name": "v", "values": [10, 30] }, { "name": "b", "values": [0, 0.8] }],
+        "refine": { "axes": ["v", "b"], "budget": 12, "max_depth": 2 },
+    })
+}
+
+async fn points(client: &reqwest::Client, base: &str, id: i64) -> Vec<(Value, Value)> {
+    runs(client, base, id).await.iter().map(|r| (r["params"].clone(), r["level"].clone())).collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigkill_mid_refinement_neither_loses_nor_duplicates_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("refine.db");
+    let client = reqwest::Client::new();
+    let mut first = spawn_server(&db);
+    let id = submit(&client, &first.base, &refined_body()).await;
+    // Kill while a point added by refinement is being computed.
+    let mut seen = None;
+    for _ in 0..6000 {
+        let all = runs(&client, &first.base, id).await;
+        if let Some(r) = all.iter().find(|r| r["level"].as_i64() >= Some(1) && r["state"] == "running") {
+            seen = Some((r.clone(), all.len()));
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+    let (victim, stored_then) = seen.expect("a refined point ran");
+    first.child.kill().expect("SIGKILL");
+    first.child.wait().unwrap();
+    assert!(stored_then > 4, "refinement had added points before the kill");
+
+    let mut second = spawn_server(&db);
+    let finished = |s: &Value| s["status"] == "succeeded" || s["status"] == "failed";
+    let sweep = wait_sweep(&client, &second.base, id, finished).await;
+    assert_eq!(sweep["status"], "succeeded", "{sweep}");
+    let crashed = points(&client, &second.base, id).await;
+    assert!(crashed.len() > stored_then && crashed.len() <= 4 + 12, "{} points", crashed.len());
+    assert!(crashed.iter().any(|p| p.1 == 2), "refinement went on to level 2 after the restart");
+    let mut keys: Vec<String> = crashed.iter().map(|p| p.0.to_string()).collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), crashed.len(), "no point stored twice");
+    let killed: Value =
+        client.get(format!("{}/api/v1/runs/{}", second.base, victim["id"])).send().await.unwrap().json().await.unwrap();
+    assert_eq!(killed["state"], "succeeded", "{killed}");
+
+    // The same sweep from scratch on the same results (all reused, so refinement runs at
+    // once): exactly the points the interrupted one ended with, in the same order.
+    let again = submit(&client, &second.base, &refined_body()).await;
+    wait_sweep(&client, &second.base, again, finished).await;
+    assert_eq!(points(&client, &second.base, again).await, crashed);
+    second.child.kill().unwrap();
+    second.child.wait().unwrap();
+}
