@@ -14,7 +14,8 @@ use std::sync::Arc;
 
 use accrete_output::{ImageOptions, PlotOptions, View};
 use accrete_sph::scenario::MaterialSpec;
-use accrete_sph::Scenario;
+use accrete_runner::profiles::Profile;
+use accrete_sph::{Scenario, SettledStop, StopRule};
 
 use files::{prepare_out, result_document, StoppedEarly};
 use observer::CliObserver;
@@ -48,6 +49,15 @@ pub struct RunArgs {
     /// Simulated seconds between VTK snapshots; 0 writes none [default: t_end / 20].
     #[arg(long = "snapshot-every", allow_negative_numbers = true)]
     pub snapshot_every: Option<f64>,
+    /// Run profile: `full` (the scenario as written), `skips` (mirror symmetry where exact
+    /// and stop when settled) or `screening` (the skips and Courant 0.6); see
+    /// docs/benchmarks.md for what each costs in accuracy.
+    #[arg(long, value_parser = parse_profile)]
+    pub profile: Option<Profile>,
+    /// End the run as soon as the outcome has settled (the classifier's own test, with its
+    /// default tolerances) instead of at t_end; same as `stop = { when = "settled" }`.
+    #[arg(long = "stop-when-settled")]
+    pub stop_when_settled: bool,
     /// Fixed colour range of the density images, in g/cm³ (`0.1,0.3`), so that runs can be
     /// compared [default: from the run's own densities].
     #[arg(long = "density-range", value_parser = parse_density_range, allow_hyphen_values = true)]
@@ -101,7 +111,30 @@ fn apply_overrides(scenario: &mut Scenario, particles: Option<u64>, t_end: Optio
     }
 }
 
+fn parse_profile(name: &str) -> Result<Profile, String> {
+    Profile::parse(name).ok_or_else(|| {
+        let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
+        format!("unknown profile `{name}`; known: {}", known.join(", "))
+    })
+}
+
+/// The scenario with the profile and the stop flag applied, validated again.
 fn load(args: &RunArgs) -> Result<Scenario, CliError> {
+    let mut scenario = load_scenario(args)?;
+    if args.profile.is_none() && !args.stop_when_settled {
+        return Ok(scenario);
+    }
+    if let Some(profile) = args.profile {
+        profile.apply(&mut scenario);
+    }
+    if args.stop_when_settled && scenario.stop.is_end_time() {
+        scenario.stop = StopRule::Settled(SettledStop::default());
+    }
+    scenario.validate().map_err(|e| CliError(format!("with --profile / --stop-when-settled: {e}")))?;
+    Ok(scenario)
+}
+
+fn load_scenario(args: &RunArgs) -> Result<Scenario, CliError> {
     match (&args.preset, &args.scenario) {
         (Some(name), _) => {
             accrete_runner::presets::resolve(name, args.particles, args.t_end).map_err(|e| {

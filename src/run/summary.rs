@@ -114,6 +114,11 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
     t.row("steps", d.steps.to_string());
     let contact = d.contact_time.map(|tc| format!(" (first contact at {} s)", fmt_num(tc))).unwrap_or_default();
     t.row("simulated time", format!("{} s{contact}", fmt_num(d.final_time)));
+    if r.ended.reason == accrete_runner::EndReason::Settled {
+        let at = r.ended.time_after_contact.map(fmt_num).unwrap_or_default();
+        let planned = fmt_num(r.ended.planned_time_after_contact);
+        t.row("stopped", format!("settled {at} s after contact (of {planned} s planned)"));
+    }
     t.row(
         "wall time",
         format!("{} s, {} particle-steps/s", fmt_num(d.wall_seconds), super::observer::si(d.particle_steps_per_second)),

@@ -252,6 +252,13 @@ pub fn assess_settledness(
             ));
         }
     }
+    // Parts that still approach each other have not finished colliding, however steady
+    // their speed looks over a short window (a run ended early in the compression phase).
+    if let (Some(p), Some(v)) = (&last.parts, impact_speed.filter(|v| *v > 0.0)) {
+        if -p.normal_speed > t.speed_change_fraction * v {
+            unsettled_by.push(format!("the parts still approach at {:.3} m/s", -p.normal_speed));
+        }
+    }
     let largest_change = (last.largest_fraction - first.largest_fraction).abs();
     let second_change = (last.second_fraction - first.second_fraction).abs();
     if largest_change.max(second_change) > t.mass_change_fraction {

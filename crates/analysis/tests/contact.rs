@@ -161,6 +161,12 @@ fn settledness_needs_motion_fragments_and_energy_to_stop_changing() {
     let shedding = vec![sample(0.8, 2.0, 0.0, 0.5, false), sample(1.0, 2.0, 0.0, 0.45, false)];
     assert!(!assess_settledness(&shedding, 1.0, Some(IMPACT_SPEED), e0, &t).settled);
 
+    // Still approaching at a steady 5 m/s (a run ended in the compression phase): the
+    // collision is not over, however constant the speed.
+    let approaching = vec![sample(0.8, 2.0, -5.0, 1.0, true), sample(1.0, 2.0, -5.0, 1.0, true)];
+    let s = assess_settledness(&approaching, 1.0, Some(IMPACT_SPEED), e0, &t);
+    assert!(!s.settled && s.unsettled_by[0].contains("approach"), "{:?}", s.unsettled_by);
+
     // One sample is not enough to say anything.
     let s = assess_settledness(&quiet[3..], 1.0, Some(IMPACT_SPEED), e0, &t);
     assert!(!s.settled && s.samples == 1);

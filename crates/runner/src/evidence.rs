@@ -6,7 +6,7 @@
 use std::sync::atomic::AtomicBool;
 
 use accrete_analysis::{
-    closest_approach, friends_of_friends, main_parts_motion, AnalysisParams, BodyPart, ContactProbe, MotionSample,
+    assess_settledness, closest_approach, friends_of_friends, main_parts_motion, AnalysisParams, BodyPart, ContactProbe, MotionSample,
     ParticleState,
 };
 use accrete_sph::{Material, Observer, Particles, Progress, Scenario, Simulation, SimulationError};
@@ -60,20 +60,59 @@ pub fn sample(sim: &Simulation, params: &AnalysisParams) -> MotionSample {
 }
 
 /// Passes every call on to the caller's observer and takes [`MOTION_SAMPLES`] + 1 samples
-/// at fixed times after contact.
+/// at fixed times after contact. With a `stop = { when = "settled" }` rule it asks the
+/// kernel to stop after the first sample at which the classifier's own settledness test,
+/// applied as if the run ended there, says settled.
 pub struct Sampler<'a> {
     inner: &'a mut dyn Observer,
     params: &'a AnalysisParams,
     t_end: f64,
     next: usize,
-    /// The samples taken so far, in time order.
+    stop: Option<SettleCheck>,
+    /// The samples taken so far, oldest first.
     pub samples: Vec<MotionSample>,
+    /// Time after contact at which the run was found settled and asked to stop.
+    pub settled_at: Option<f64>,
+}
+
+/// What the settledness test needs besides the samples.
+pub struct SettleCheck {
+    /// Never stop before this time after contact [s].
+    pub earliest: f64,
+    /// Relative speed of the bodies at the start [m/s] (scales the speed tolerance).
+    pub impact_speed: Option<f64>,
+    /// Kinetic energy at the start [J] (scales the energy tolerance).
+    pub initial_kinetic_energy: f64,
 }
 
 impl<'a> Sampler<'a> {
-    /// Sample a run that ends at `t_end`, passing every call on to `inner`.
+    /// Sample for a run that ends `t_end` after contact, passing every call on to `inner`.
     pub fn new(inner: &'a mut dyn Observer, params: &'a AnalysisParams, t_end: f64) -> Self {
-        Sampler { inner, params, t_end, next: 0, samples: Vec::new() }
+        Sampler { inner, params, t_end, next: 0, stop: None, samples: Vec::new(), settled_at: None }
+    }
+
+    /// Stop the run once settled (at the earliest `check.earliest` after contact).
+    pub fn stopping_when_settled(mut self, check: SettleCheck) -> Self {
+        self.stop = Some(check);
+        self
+    }
+
+    fn check_settled(&mut self, sim: &Simulation, after: f64) {
+        let Some(check) = &self.stop else { return };
+        if self.settled_at.is_some() || after < check.earliest * (1.0 - 1e-9) {
+            return;
+        }
+        let verdict = assess_settledness(
+            &self.samples,
+            after,
+            check.impact_speed,
+            check.initial_kinetic_energy,
+            &self.params.settle,
+        );
+        if verdict.settled {
+            self.settled_at = Some(after);
+            sim.request_stop();
+        }
     }
 }
 
@@ -92,6 +131,7 @@ impl Observer for Sampler<'_> {
             while self.next <= MOTION_SAMPLES && after >= due(self.next) * (1.0 - 1e-9) {
                 self.next += 1;
             }
+            self.check_settled(sim, after);
         }
     }
 }

@@ -9,11 +9,12 @@ pub mod axes;
 pub mod evidence;
 mod identity;
 pub mod presets;
+pub mod profiles;
 mod result;
 mod run;
 
 pub use accrete_sph::{Observer, Progress, Scenario, ScenarioError};
 pub use identity::{canonical_json, code_version, scenario_hash};
 pub use presets::PresetInfo;
-pub use result::{EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunFailure, RunResult};
+pub use result::{EndReason, EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunEnd, RunFailure, RunResult};
 pub use run::{run, run_with_analysis, AnalysisOptions, RunOptions};

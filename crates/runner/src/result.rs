@@ -44,10 +44,36 @@ pub struct RunResult {
     /// force across the interface (+ tension) — the evidence behind `outcome.settled`.
     #[serde(default)]
     pub motion_history: Vec<MotionSample>,
+    /// When the run ended and why: at `t_end`, or earlier because the outcome had settled
+    /// (`stop = { when = "settled" }`).
+    #[serde(default)]
+    pub ended: RunEnd,
     /// The analysis parameters used (linking length, thresholds).
     pub analysis: AnalysisParams,
     /// How the run went numerically.
     pub diagnostics: RunDiagnostics,
+}
+
+/// Why the run ended where it did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunEnd {
+    /// `end_time` (reached `t_end` after contact, or the no-contact deadline) or `settled`.
+    pub reason: EndReason,
+    /// Simulated time after first contact at the end [s] (none without contact).
+    pub time_after_contact: Option<f64>,
+    /// The scenario's `t_end` [s].
+    pub planned_time_after_contact: f64,
+}
+
+/// See [`RunEnd`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// Ran to `t_end` after contact (or to the no-contact deadline).
+    #[default]
+    EndTime,
+    /// Stopped early: the outcome had settled.
+    Settled,
 }
 
 /// Densities and composition of one remnant.
@@ -86,7 +112,8 @@ pub struct RunDiagnostics {
     pub steps: u64,
     /// Wall time of setup, time stepping and analysis [s].
     pub wall_seconds: f64,
-    /// particles × steps / wall time of the time stepping alone.
+    /// Integrated particles × steps / wall time of the time stepping alone (with mirror
+    /// symmetry the simulated half: the work done, not the system's size).
     pub particle_steps_per_second: f64,
     /// Particles simulated.
     pub particles: usize,

@@ -7,14 +7,14 @@ use std::time::Instant;
 
 use accrete_analysis::{
     analyse, assess_settledness, energy_ratio, friends_of_friends, main_parts_motion, AnalysisError, AnalysisParams,
-    ClassificationThresholds, CollisionContext, ContactProbe, ParticleState,
+    ClassificationThresholds, CollisionContext, ContactProbe, ParticleState, SettleThresholds,
 };
 use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::{FailureKind as KernelFailure, Observer, Particles, Scenario, Simulation, SimulationError};
 use nalgebra::Vector3;
 
-use crate::evidence::{self, Sampler};
-use crate::result::{EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunFailure, RunResult};
+use crate::evidence::{self, Sampler, SettleCheck};
+use crate::result::{EndReason, EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunEnd, RunFailure, RunResult};
 
 /// The support of the kernel's cubic spline in units of h (physics-model.md §3).
 const KERNEL_SUPPORT: f64 = 2.0;
@@ -144,17 +144,33 @@ fn simulate(
     let params = analysis_params(scenario, &sim, options);
     let stepping = Instant::now();
     let mut sampler = Sampler::new(observer, &params, scenario.t_end);
+    if let Some(rule) = scenario.stop.settled() {
+        sampler = sampler.stopping_when_settled(SettleCheck {
+            earliest: rule.min_fraction * scenario.t_end,
+            impact_speed: initial.impact_speed,
+            initial_kinetic_energy: sim.initial_diagnostics().kinetic_energy,
+        });
+    }
     let summary = sim.run(&mut sampler, cancel).map_err(kernel_failure)?;
     let stepping_seconds = stepping.elapsed().as_secs_f64();
+    let settled_at = sampler.settled_at;
+    let simulated = sim.simulated_particles();
     let motion_history = sampler.samples;
+    let ended = RunEnd {
+        reason: if settled_at.is_some() { EndReason::Settled } else { EndReason::EndTime },
+        time_after_contact: summary.contact_time.map(|t| summary.final_time - t),
+        planned_time_after_contact: scenario.t_end,
+    };
 
     // The final state is analysed as it was at t_end: the test pull changes the simulation.
     let p = sim.particles().clone();
     let state = ParticleState::new(&p.position, &p.velocity, &p.mass, &p.density, &p.body).map_err(analysis_failure)?;
     let contact_probe = probe_if_resting(&mut sim, scenario, &state, &params, initial.impact_speed, cancel)?;
+    // A run stopped as settled is assessed as ending where it stopped: the same test on
+    // the same samples, so the classifier agrees with the stop.
     let settledness = assess_settledness(
         &motion_history,
-        scenario.t_end,
+        settled_at.unwrap_or(scenario.t_end),
         initial.impact_speed,
         summary.initial.kinetic_energy,
         &params.settle,
@@ -199,7 +215,7 @@ fn simulate(
     let diagnostics = RunDiagnostics {
         steps: summary.steps,
         wall_seconds: started.elapsed().as_secs_f64(),
-        particle_steps_per_second: particles as f64 * summary.steps as f64 / stepping_seconds.max(1e-9),
+        particle_steps_per_second: simulated as f64 * summary.steps as f64 / stepping_seconds.max(1e-9),
         particles,
         threads,
         contact_time: summary.contact_time,
@@ -247,6 +263,7 @@ fn simulate(
         fragments,
         remnants,
         motion_history,
+        ended,
         analysis: params,
         diagnostics,
     })
@@ -290,6 +307,15 @@ fn analysis_params(scenario: &Scenario, sim: &Simulation, options: &AnalysisOpti
     }
     if let Some(t) = &options.thresholds {
         params.thresholds = t.clone();
+    }
+    if let Some(rule) = scenario.stop.settled() {
+        // The run's stop rule and its classification share one settledness test.
+        params.settle = SettleThresholds {
+            window_fraction: rule.window_fraction,
+            speed_change_fraction: rule.speed_change_fraction,
+            mass_change_fraction: rule.mass_change_fraction,
+            energy_change_fraction: rule.energy_change_fraction,
+        };
     }
     params
 }

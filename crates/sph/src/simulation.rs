@@ -189,6 +189,12 @@ impl Simulation {
         self.whole.as_ref().unwrap_or(&self.particles)
     }
 
+    /// Particles the kernel integrates: all of them, or with mirror symmetry the simulated
+    /// half (the work per step, for throughput figures).
+    pub fn simulated_particles(&self) -> usize {
+        self.particles.len()
+    }
+
     /// With mirror symmetry, rebuild the whole system from the simulated half.
     fn refresh_whole(&mut self) {
         if self.mirror.is_some() {

@@ -1,0 +1,87 @@
+//! Run profiles: named changes to a scenario's numerics and skips, for users who want a
+//! cheaper answer and know what it costs (measured in `docs/benchmarks.md`, "Profiles").
+//! A profile rewrites the scenario, so what ran is recorded in the result and the hash.
+
+use accrete_sph::{Scenario, SettledStop, StopRule, Symmetry};
+use serde::{Deserialize, Serialize};
+
+/// A named set of changes to a scenario.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// The scenario as written.
+    #[default]
+    Full,
+    /// The skips that leave the outcome unchanged to within round-off or the settledness
+    /// tolerances: mirror symmetry where exact, stop when settled.
+    Skips,
+    /// The skips plus a Courant factor of 0.6 (twice the default): for a first look at a
+    /// parameter space, classes to be confirmed at `full`.
+    Screening,
+}
+
+/// The screening profile's Courant factor.
+pub const SCREENING_COURANT: f64 = 0.6;
+
+impl Profile {
+    /// Every profile, for listings and error messages.
+    pub const ALL: [Profile; 3] = [Profile::Full, Profile::Skips, Profile::Screening];
+
+    /// The profile's name as written in files, flags and requests.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Profile::Full => "full",
+            Profile::Skips => "skips",
+            Profile::Screening => "screening",
+        }
+    }
+
+    /// The profile called `name`, if any.
+    pub fn parse(name: &str) -> Option<Profile> {
+        Profile::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Apply to `scenario`. A stop rule the scenario already has is kept (its tolerances
+    /// are the user's), as is an explicit `numerics.mirror_symmetry`.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        if *self == Profile::Full {
+            return;
+        }
+        scenario.numerics.symmetry = Symmetry::Auto;
+        if scenario.stop.is_end_time() {
+            scenario.stop = StopRule::Settled(SettledStop::default());
+        }
+        if *self == Profile::Screening {
+            scenario.numerics.courant = SCREENING_COURANT;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn profiles_change_only_what_they_say() {
+        let base = crate::presets::get("study-v20-b0").unwrap();
+        let mut full = base.clone();
+        Profile::Full.apply(&mut full);
+        assert_eq!(full, base);
+        let mut skips = base.clone();
+        Profile::Skips.apply(&mut skips);
+        assert!(skips.uses_mirror_symmetry(), "head-on equal bodies: mirror is exact");
+        assert_eq!(skips.stop, StopRule::Settled(SettledStop::default()));
+        assert_eq!(skips.numerics.courant, base.numerics.courant);
+        let mut screening = base.clone();
+        Profile::Screening.apply(&mut screening);
+        assert_eq!(screening.numerics.courant, SCREENING_COURANT);
+        let mut oblique = crate::presets::get("study-v20-b0.8").unwrap();
+        Profile::Screening.apply(&mut oblique);
+        assert!(!oblique.uses_mirror_symmetry(), "b > 0: no mirror");
+        oblique.validate().unwrap();
+        for p in Profile::ALL {
+            assert_eq!(Profile::parse(p.name()), Some(p));
+        }
+        assert_eq!(Profile::parse("fast"), None);
+    }
+}
