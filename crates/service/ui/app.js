@@ -330,10 +330,18 @@ function drawMap(box, legend, map, colour) {
     const span = hi > lo ? hi - lo : 1;
     scale = v => ((m.log ? Math.log10(v) : v) - lo) / span;
   }
-  for (const c of map.cells) {
-    const ix = c.ix, iy = map.y ? c.iy : 0;
+  // A refined map: a point of a coarser level stands for the cell around it; finer points
+  // are drawn over it (coarse first).
+  const level = map.refine ? map.refine.level : 0;
+  const span = c => 2 ** Math.max(0, level - (c.level || 0));
+  const cells = [...map.cells].sort((a, b) => span(b) - span(a));
+  for (const c of cells) {
+    const ix = c.ix, iy = map.y ? c.iy : 0, k = span(c);
+    const x0 = Math.max(left, left + (ix + 0.5 - k / 2) * cellW), x1 = Math.min(left + xs.length * cellW, left + (ix + 0.5 + k / 2) * cellW);
+    const y0 = Math.max(top, top + (ys.length - 1 - iy + 0.5 - (map.y ? k / 2 : 0.5)) * cellH);
+    const y1 = Math.min(top + ys.length * cellH, top + (ys.length - 1 - iy + 0.5 + (map.y ? k / 2 : 0.5)) * cellH);
     const x = left + ix * cellW, y = top + (ys.length - 1 - iy) * cellH;
-    const rect = svgEl("rect", { x: x + 1, y: y + 1, width: cellW - 2, height: cellH - 2, class: "cell",
+    const rect = svgEl("rect", { x: x0 + 1, y: y0 + 1, width: x1 - x0 - 2, height: y1 - y0 - 2, class: "cell",
       fill: cellColour(c, colour, scale), "data-run": c.run_id, "data-class": c.class || c.state, "data-state": c.state });
     rect.addEventListener("mousemove", e => showTooltip(e, c, map));
     rect.addEventListener("mouseleave", hideTooltip);
@@ -346,12 +354,18 @@ function drawMap(box, legend, map, colour) {
       svg.append(svgEl("circle", { cx, cy, r, fill: "#fff", stroke: "#000", "stroke-width": 2, "pointer-events": "none", class: "unsettled" }));
     }
   }
-  // Axis ticks and titles.
-  const step = n => Math.max(1, Math.ceil(n / 12));
-  xs.forEach((v, i) => { if (i % step(xs.length) === 0) svg.append(svgEl("text", { x: left + (i + 0.5) * cellW, y: top + ys.length * cellH + 16, "text-anchor": "middle", "font-size": 12 }, fmt(v))); });
+  // Boundaries between classes (refined maps), in index space.
+  const at = p => [left + (p[0] + 0.5) * cellW, top + (ys.length - 1 - p[1] + 0.5) * cellH];
+  for (const b of map.boundaries || []) {
+    const [a, z] = [at(b.index_from), at(b.index_to)];
+    svg.append(svgEl("path", { d: `M${a[0]},${a[1]}L${z[0]},${z[1]}`, stroke: "#000", "stroke-width": 3, "pointer-events": "none", class: "boundary" }));
+  }
+  // Axis ticks and titles; a refined map labels its initial grid's values.
+  const step = (n, axis) => map.refine && map.refine.axes.includes(axis.name) ? 2 ** level : Math.max(1, Math.ceil(n / 12));
+  xs.forEach((v, i) => { if (i % step(xs.length, map.x) === 0) svg.append(svgEl("text", { x: left + (i + 0.5) * cellW, y: top + ys.length * cellH + 16, "text-anchor": "middle", "font-size": 12 }, fmt(v))); });
   svg.append(svgEl("text", { x: left + xs.length * cellW / 2, y: height - 12, "text-anchor": "middle", "font-size": 13 }, axisLabel(map.x.name)));
   if (map.y) {
-    ys.forEach((v, i) => { if (i % step(ys.length) === 0) svg.append(svgEl("text", { x: left - 6, y: top + (ys.length - 1 - i + 0.5) * cellH + 4, "text-anchor": "end", "font-size": 12 }, fmt(v))); });
+    ys.forEach((v, i) => { if (i % step(ys.length, map.y) === 0) svg.append(svgEl("text", { x: left - 6, y: top + (ys.length - 1 - i + 0.5) * cellH + 4, "text-anchor": "end", "font-size": 12 }, fmt(v))); });
     const my = top + ys.length * cellH / 2;
     svg.append(svgEl("text", { x: 14, y: my, transform: `rotate(-90 14 ${my})`, "text-anchor": "middle", "font-size": 13 }, axisLabel(map.y.name)));
   }
