@@ -117,6 +117,19 @@ async fn invalid_bodies_name_the_field_and_store_nothing() {
             "1 to",
         ),
         ("{\"name\": \"x\", ".to_string(), "", "malformed"),
+        (
+            json!({ "name": "x", "base": { "preset": "study-v20-b0", "profile": "fast" }, "axes": v_axis })
+                .to_string(),
+            "base.profile",
+            "screening",
+        ),
+        (
+            json!({ "name": "x", "base": { "preset": "study-v20-b0",
+                    "stop": { "when": "settled", "window_fraction": 0.9 } }, "axes": v_axis })
+            .to_string(),
+            "base.stop.window_fraction",
+            "(0, 0.5]",
+        ),
     ];
     for (body, field, word) in &cases {
         let (status, err) = post_raw(&server, body).await;
@@ -194,5 +207,41 @@ async fn token_guards_mutations_and_idempotency_key_returns_the_same_sweep() {
     let (_, sweep) = server.get(&format!("/api/v1/sweeps/{id}")).await;
     assert_eq!(sweep["status"], "cancelled");
     assert_eq!(sweep["counts"]["cancelled"], 2);
+    server.service.shutdown().await;
+}
+
+/// `base.profile` and `base.stop` reach every run's scenario (so its hash): the sweep's
+/// base shows them and a screening sweep's run differs in hash from the full one.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn profile_and_stop_rule_reach_every_run() {
+    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let axes = json!([{ "name": "v", "values": [10, 20] }]);
+    let mut screening = tiny_sweep("screening", 0.01, axes.clone());
+    screening["base"]["profile"] = json!("screening");
+    let (status, created) = server.post("/api/v1/sweeps", &screening).await;
+    assert_eq!(status, 201, "{created}");
+    let (_, sweep) = server.get(&format!("/api/v1/sweeps/{}", created["id"])).await;
+    let base = &sweep["base"];
+    assert_eq!(base["numerics"]["courant"], 0.6, "{base}");
+    assert_eq!(base["numerics"]["symmetry"], "auto");
+    assert_eq!(base["stop"]["when"], "settled");
+    let mut stopping = tiny_sweep("stopping", 0.01, axes.clone());
+    stopping["base"]["stop"] = json!({ "when": "settled", "min_fraction": 0.5 });
+    let (_, created_stop) = server.post("/api/v1/sweeps", &stopping).await;
+    let (_, sweep) = server.get(&format!("/api/v1/sweeps/{}", created_stop["id"])).await;
+    assert_eq!(sweep["base"]["stop"]["min_fraction"], 0.5);
+    assert_eq!(sweep["base"]["numerics"]["courant"], 0.3, "a stop rule alone keeps the numerics");
+    let (_, full) = server.post("/api/v1/sweeps", &tiny_sweep("full", 0.01, axes)).await;
+    let hashes = |id: &Value| {
+        let id = id.clone();
+        let server = &server;
+        async move {
+            let (_, runs) = server.get(&format!("/api/v1/sweeps/{id}/runs")).await;
+            runs["runs"].as_array().unwrap().iter().map(|r| r["scenario_hash"].clone()).collect::<Vec<_>>()
+        }
+    };
+    let (a, b) = (hashes(&created["id"]).await, hashes(&full["id"]).await);
+    assert_eq!(a.len(), 2);
+    assert!(a.iter().all(|h| !b.contains(h)), "screening runs are other runs than full ones: {a:?} {b:?}");
     server.service.shutdown().await;
 }

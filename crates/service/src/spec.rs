@@ -1,7 +1,9 @@
 //! A sweep request: parsing, validation and expansion into grid points. Everything is
 //! checked here, before anything is stored; every error names the offending field.
 
+use accrete_runner::profiles::Profile;
 use accrete_runner::Scenario;
+use accrete_sph::StopRule;
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{self, RunLimits};
@@ -40,6 +42,12 @@ pub struct BaseSpec {
     /// Simulated time after first contact [s].
     #[serde(default)]
     pub t_end: Option<f64>,
+    /// Run profile applied to every point (`full`, `skips`, `screening`).
+    #[serde(default)]
+    pub profile: Option<Profile>,
+    /// When each run ends (the scenario's `stop`), e.g. `{"when": "settled"}`.
+    #[serde(default)]
+    pub stop: Option<StopRule>,
 }
 
 /// One axis of the grid: its values, listed or as a linear or logarithmic range.
@@ -288,6 +296,12 @@ impl BaseSpec {
                 s
             }
         };
+        if let Some(profile) = self.profile {
+            profile.apply(&mut scenario);
+        }
+        if let Some(stop) = &self.stop {
+            scenario.stop = stop.clone();
+        }
         // The preset path validates too; this keeps one final check for both.
         scenario.validate().map_err(|e| prefixed("base", e))?;
         if scenario.name.is_empty() {
