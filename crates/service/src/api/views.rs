@@ -186,6 +186,8 @@ pub struct ResultDetail {
     pub restitution: Value,
     pub impact_speed: Value,
     pub diagnostics: Value,
+    /// When the run ended and why (`end_time` or `settled`).
+    pub ended: Value,
 }
 
 /// Why the run's last attempt failed.
