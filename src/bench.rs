@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use accrete_bench::convergence::{self, Measurement};
-use accrete_bench::settle::SettleCriteria;
-use accrete_bench::{report, stability};
+use accrete_bench::{profiles, report, stability};
+use accrete_runner::profiles::Profile;
+use accrete_sph::{SettledStop, StopRule};
 
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
@@ -22,6 +23,47 @@ pub enum BenchCommand {
     /// Long stability stress tests: sphere at rest, spinning sphere, jittered lattice,
     /// grid of extreme inputs.
     Stability(StabilityArgs),
+    /// Kernel throughput (particle-steps/s) of the porous study material over whole runs.
+    Throughput(ThroughputArgs),
+    /// The run profiles (skips, screening) against the full settings on the study setups:
+    /// class agreement, errors in Q and remnant density, wall time.
+    Profiles(ProfilesArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ThroughputArgs {
+    /// Particles per body, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "4000,11500")]
+    pub particles: Vec<u64>,
+    /// Simulated time after contact [default: the preset's 0.662 s].
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ProfilesArgs {
+    /// Presets to compare, comma separated [default: the study's ten setups].
+    #[arg(long, value_delimiter = ',')]
+    pub presets: Vec<String>,
+    /// Particles per body.
+    #[arg(long, default_value_t = 1000)]
+    pub particles: u64,
+    /// Profiles to compare with the full settings, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "skips,screening", value_parser = parse_profile)]
+    pub profiles: Vec<Profile>,
+    /// Worker threads per run [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (runs are cached in OUT/runs).
+    #[arg(long, default_value = "bench-profiles")]
+    pub out: PathBuf,
+}
+
+fn parse_profile(name: &str) -> Result<Profile, String> {
+    Profile::parse(name).ok_or_else(|| format!("unknown profile `{name}`; known: full, skips, screening"))
 }
 
 #[derive(clap::Args, Debug)]
@@ -85,6 +127,8 @@ pub fn bench(args: BenchArgs) -> ExitCode {
     let outcome = match args.command {
         BenchCommand::Convergence(a) => convergence_cmd(&a),
         BenchCommand::Stability(a) => stability_cmd(&a),
+        BenchCommand::Throughput(a) => throughput_cmd(&a),
+        BenchCommand::Profiles(a) => profiles_cmd(&a),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -133,20 +177,19 @@ fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
     if !a.no_ladder {
         for spec in convergence::ladder(&base, &sorted) {
             eprintln!("ladder {} {}", a.preset, spec.label);
-            ladder.push(convergence::measure_run(&spec, a.threads, None, Some(&cache), reuse));
+            ladder.push(convergence::measure_run(&spec, a.threads, Some(&cache), reuse));
         }
         let reference = convergence::finest(&ladder).ok_or("no run of the ladder succeeded")?.clone();
         let title = format!("{}: error against wall time (reference {})", a.preset, reference.label);
         let md = write_set(&a.out, "convergence", &title, &ladder, &reference, true)?;
         println!("{md}");
         if a.settle {
-            let criteria = SettleCriteria::default();
             let mut settled = Vec::new();
-            for spec in convergence::ladder(&base, &sorted) {
+            for mut spec in convergence::ladder(&base, &sorted) {
                 eprintln!("settle {} {}", a.preset, spec.label);
-                let mut m = convergence::measure_run(&spec, a.threads, Some(&criteria), Some(&cache), reuse);
-                m.label = format!("{} settled", m.label);
-                settled.push(m);
+                spec.scenario.stop = StopRule::Settled(SettledStop::default());
+                spec.label = format!("{} settled", spec.label);
+                settled.push(convergence::measure_run(&spec, a.threads, Some(&cache), reuse));
             }
             let mut both: Vec<Measurement> = Vec::new();
             for (full, early) in ladder.iter().zip(settled) {
@@ -161,7 +204,7 @@ fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
         let mut runs = Vec::new();
         for spec in convergence::numerics_variations(&base, n) {
             eprintln!("variation {} {} at N={n}", a.preset, spec.label);
-            runs.push(convergence::measure_run(&spec, a.threads, None, Some(&cache), reuse));
+            runs.push(convergence::measure_run(&spec, a.threads, Some(&cache), reuse));
         }
         let baseline = runs[0].clone();
         let title = format!("{}: numerics variations at N={n} against the baseline", a.preset);
@@ -189,6 +232,30 @@ fn stability_cmd(a: &StabilityArgs) -> Result<(), String> {
     write(&a.out.join("stability.json"), &json)?;
     let md = stability::markdown(&report);
     write(&a.out.join("stability.md"), &md)?;
+    println!("{md}");
+    Ok(())
+}
+
+fn throughput_cmd(a: &ThroughputArgs) -> Result<(), String> {
+    let runs = profiles::throughput(&a.particles, a.t_end, a.threads)?;
+    if let Some(failed) = runs.iter().find_map(|m| m.failure.as_ref()) {
+        return Err(format!("a run failed: {failed}"));
+    }
+    println!("{}", profiles::throughput_markdown(&runs));
+    Ok(())
+}
+
+fn profiles_cmd(a: &ProfilesArgs) -> Result<(), String> {
+    let presets: Vec<String> = if a.presets.is_empty() {
+        profiles::STUDY_PRESETS.iter().map(|p| p.to_string()).collect()
+    } else {
+        a.presets.clone()
+    };
+    let cache = a.out.join("runs");
+    std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
+    let rows = profiles::compare(&presets, a.particles, &a.profiles, a.threads, Some(&cache), convergence::Reuse::SameHash)?;
+    let md = profiles::markdown(&rows);
+    write(&a.out.join("profiles.md"), &md)?;
     println!("{md}");
     Ok(())
 }

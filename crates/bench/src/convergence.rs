@@ -17,7 +17,6 @@ use accrete_sph::{Observer, Progress, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::richardson::{extrapolate, Extrapolation};
-use crate::settle::{SettleCriteria, SettleObserver};
 
 /// One run to make: a label, the particle count per body it was asked for, the scenario.
 #[derive(Clone, Debug)]
@@ -165,19 +164,12 @@ pub enum Reuse {
     SameLabel,
 }
 
-/// Run one spec (optionally stopping when settled). With `cache`, a measurement stored
-/// there is reused per `reuse` instead of re-running (long ladders survive an
-/// interruption).
-pub fn measure_run(
-    spec: &RunSpec,
-    threads: Option<usize>,
-    settle: Option<&SettleCriteria>,
-    cache: Option<&Path>,
-    reuse: Reuse,
-) -> Measurement {
+/// Run one spec. With `cache`, a measurement stored there is reused per `reuse` instead
+/// of re-running (long ladders survive an interruption). Skips such as stopping when
+/// settled are the scenario's own (`stop`, `numerics.symmetry`), as in the product.
+pub fn measure_run(spec: &RunSpec, threads: Option<usize>, cache: Option<&Path>, reuse: Reuse) -> Measurement {
     let hash = scenario_hash(&spec.scenario);
-    let settle_tag = settle.map_or(String::new(), |_| "-settled".to_string());
-    let file = cache.map(|dir| dir.join(format!("{}{settle_tag}.json", sanitize(&spec.label))));
+    let file = cache.map(|dir| dir.join(format!("{}.json", sanitize(&spec.label))));
     if let Some(f) = &file {
         if let Some(m) = std::fs::read_to_string(f).ok().and_then(|t| serde_json::from_str::<Measurement>(&t).ok()) {
             if m.scenario_hash == hash || reuse == Reuse::SameLabel {
@@ -188,15 +180,7 @@ pub fn measure_run(
     }
     let mut beat = Heartbeat { label: spec.label.clone(), next: 0.0, started: Instant::now() };
     let cancel = AtomicBool::new(false);
-    let options = RunOptions { threads };
-    let result = match settle {
-        Some(criteria) => {
-            let speed = impact_speed(&spec.scenario);
-            let mut obs = SettleObserver::new(criteria.clone(), speed, &mut beat);
-            accrete_runner::run(&spec.scenario, &options, &mut obs, &cancel)
-        }
-        None => accrete_runner::run(&spec.scenario, &options, &mut beat, &cancel),
-    };
+    let result = accrete_runner::run(&spec.scenario, &RunOptions { threads }, &mut beat, &cancel);
     let m = match result {
         Ok(r) => Measurement::from_result(spec, hash, &r),
         Err(failure) => Measurement {

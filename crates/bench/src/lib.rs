@@ -7,7 +7,8 @@
 //!   run and a Richardson estimate of the converged value ([`richardson`]);
 //! - [`stability`]: long stress cases (sphere at rest, spinning sphere, jittered lattice,
 //!   a grid of extreme inputs) with the numbers they reach;
-//! - [`settle`]: the "stop when settled" observer, measured here against fixed end times;
+//! - [`profiles`]: the run profiles (skips, screening) against the full settings, and the
+//!   kernel's throughput;
 //! - [`report`]: CSV and markdown tables of the above (plots through `accrete-output`).
 //!
 //! The command line (`accrete bench ...`) is a thin layer over this crate; the numbers it
@@ -16,5 +17,5 @@
 pub mod convergence;
 pub mod report;
 pub mod richardson;
-pub mod settle;
+pub mod profiles;
 pub mod stability;

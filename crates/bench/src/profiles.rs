@@ -1,0 +1,198 @@
+//! What the run profiles cost in accuracy and save in time: each study setup run at the
+//! full settings and under each profile ([`accrete_runner::profiles::Profile`]), compared
+//! by outcome class, Q, remnant density and mass fraction; and the kernel's throughput.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use accrete_runner::profiles::Profile;
+use accrete_sph::Scenario;
+
+use crate::convergence::{measure_run, Measurement, Reuse, RunSpec};
+
+/// The study's ten setups (series 1 and 2), in the study's order.
+pub const STUDY_PRESETS: [&str; 10] = [
+    "study-v20-b0",
+    "study-v20-b0.2",
+    "study-v20-b0.4",
+    "study-v20-b0.8",
+    "study-v20-b1.2",
+    "study-v10-s600-t6000",
+    "study-v10-s600-t600",
+    "study-v10-s6000-t6000",
+    "study-v10-s60000-t6000",
+    "study-v10-s60000-t60000",
+];
+
+/// One setup under one profile, against the same setup at the full settings.
+#[derive(Clone, Debug)]
+pub struct ProfileComparison {
+    pub preset: String,
+    pub profile: Profile,
+    pub full: Measurement,
+    pub run: Measurement,
+}
+
+impl ProfileComparison {
+    pub fn class_agrees(&self) -> bool {
+        self.full.outcome == self.run.outcome
+    }
+
+    /// |x/x_full − 1| of Q.
+    pub fn q_error(&self) -> f64 {
+        relative_error(self.run.q, self.full.q)
+    }
+
+    pub fn density_error(&self) -> f64 {
+        relative_error(self.run.remnant_density, self.full.remnant_density)
+    }
+
+    /// |ΔM₁/M|, an absolute difference of mass fractions.
+    pub fn mass_fraction_error(&self) -> f64 {
+        (self.run.largest_fraction - self.full.largest_fraction).abs()
+    }
+
+    pub fn speedup(&self) -> f64 {
+        self.full.wall_seconds / self.run.wall_seconds
+    }
+}
+
+fn relative_error(x: f64, reference: f64) -> f64 {
+    (x / reference - 1.0).abs()
+}
+
+/// The scenario of `preset` at `particles` per body under `profile`.
+pub fn spec(base: &Scenario, preset: &str, particles: u64, profile: Profile) -> RunSpec {
+    let mut scenario = base.clone();
+    scenario.resolution.particles = Some(particles);
+    scenario.resolution.spacing = None;
+    profile.apply(&mut scenario);
+    RunSpec { label: format!("{preset}-N{particles}-{}", profile.name()), particles_per_body: particles, scenario }
+}
+
+/// Run every preset at the full settings and under every profile in `profiles`.
+pub fn compare(
+    presets: &[String],
+    particles: u64,
+    profiles: &[Profile],
+    threads: Option<usize>,
+    cache: Option<&Path>,
+    reuse: Reuse,
+) -> Result<Vec<ProfileComparison>, String> {
+    let mut out = Vec::new();
+    for preset in presets {
+        let base = accrete_runner::presets::resolve(preset, None, None).map_err(|e| e.to_string())?;
+        eprintln!("profiles {preset} full");
+        let full = measure_run(&spec(&base, preset, particles, Profile::Full), threads, cache, reuse);
+        for &profile in profiles.iter().filter(|p| **p != Profile::Full) {
+            eprintln!("profiles {preset} {}", profile.name());
+            let run = measure_run(&spec(&base, preset, particles, profile), threads, cache, reuse);
+            out.push(ProfileComparison { preset: preset.clone(), profile, full: full.clone(), run });
+        }
+    }
+    Ok(out)
+}
+
+/// The comparison as a markdown table plus a per-profile summary line.
+pub fn markdown(rows: &[ProfileComparison]) -> String {
+    let mut s = String::from(
+        "| setup | profile | class (full → profile) | stopped at [s] | Q full | Q profile | err Q % | err ρ_rem % | ΔM1/M | wall full [s] | wall profile [s] | speed-up |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} → {}{} | {:.3} | {:.4e} | {:.4e} | {:.1} | {:.2} | {:.4} | {:.1} | {:.1} | {:.1}× |",
+            r.preset,
+            r.profile.name(),
+            r.full.outcome,
+            r.run.outcome,
+            if r.class_agrees() { "" } else { " **(differs)**" },
+            r.run.time_after_contact,
+            r.full.q,
+            r.run.q,
+            100.0 * r.q_error(),
+            100.0 * r.density_error(),
+            r.mass_fraction_error(),
+            r.full.wall_seconds,
+            r.run.wall_seconds,
+            r.speedup(),
+        );
+    }
+    let mut profiles: Vec<Profile> = rows.iter().map(|r| r.profile).collect();
+    profiles.dedup();
+    for p in profiles {
+        let of: Vec<&ProfileComparison> = rows.iter().filter(|r| r.profile == p).collect();
+        let agree = of.iter().filter(|r| r.class_agrees()).count();
+        let (full, run): (f64, f64) = of.iter().map(|r| (r.full.wall_seconds, r.run.wall_seconds)).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let worst_q = of.iter().map(|r| r.q_error()).fold(0.0, f64::max);
+        let worst_rho = of.iter().map(|r| r.density_error()).fold(0.0, f64::max);
+        let _ = writeln!(
+            s,
+            "\n**{}**: class agrees in {agree} of {}; largest error in Q {:.1} %, in remnant density {:.2} %; \
+             wall time {:.0} s against {:.0} s at full settings ({:.1}× faster).",
+            p.name(),
+            of.len(),
+            100.0 * worst_q,
+            100.0 * worst_rho,
+            run,
+            full,
+            full / run
+        );
+    }
+    s
+}
+
+/// Throughput of the porous study material (the head-on preset) at each particle count
+/// per body, over a whole run to `t_end` after contact (the preset's when `None`).
+pub fn throughput(particles: &[u64], t_end: Option<f64>, threads: Option<usize>) -> Result<Vec<Measurement>, String> {
+    let base = accrete_runner::presets::resolve("study-v20-b0", None, t_end).map_err(|e| e.to_string())?;
+    Ok(particles
+        .iter()
+        .map(|&n| {
+            eprintln!("throughput N={n}");
+            measure_run(&spec(&base, "study-v20-b0", n, Profile::Full), threads, None, Reuse::SameHash)
+        })
+        .collect())
+}
+
+/// The throughput table.
+pub fn throughput_markdown(runs: &[Measurement]) -> String {
+    let mut s = String::from(
+        "| particles per body | particles | threads | steps | wall [s] | particle-steps/s | \
+         neighbours [s] | rates [s] | integration [s] |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for m in runs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.1} | **{:.0}** | {:.1} | {:.1} | {:.1} |",
+            m.particles_per_body,
+            m.particles,
+            m.threads,
+            m.steps,
+            m.wall_seconds,
+            m.particle_steps_per_second,
+            m.stage_seconds[0],
+            m.stage_seconds[1],
+            m.stage_seconds[2]
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_study_preset_exists_and_takes_every_profile() {
+        for preset in STUDY_PRESETS {
+            let base = accrete_runner::presets::resolve(preset, None, None).unwrap();
+            for profile in Profile::ALL {
+                let s = spec(&base, preset, 500, profile);
+                s.scenario.validate().unwrap_or_else(|e| panic!("{preset} {}: {e}", profile.name()));
+                assert_eq!(s.scenario.resolution.particles, Some(500));
+            }
+        }
+    }
+}
