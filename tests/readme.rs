@@ -53,7 +53,7 @@ fn binary_flags() -> BTreeSet<String> {
     for sub in ["check", "run", "presets", "bench", "serve", "work"] {
         all.extend(flags(&help(&[sub])));
     }
-    for sub in ["convergence", "stability"] {
+    for sub in ["convergence", "stability", "throughput", "profiles"] {
         let o = accrete().args(["bench", sub, "--help"]).output().unwrap();
         all.extend(flags(&String::from_utf8_lossy(&o.stdout)));
     }
@@ -115,7 +115,8 @@ fn the_readme_s_run_commands_work_and_write_the_files_it_names() {
         if args[0] == "serve" {
             continue; // started by the curl test below
         }
-        if args[0] == "run" {
+        let is_run = args[0] == "run";
+        if is_run || (args.len() > 1 && args[0] == "bench" && args[1] == "throughput") {
             // The same command at a resolution and end time a test can afford.
             let mut set = |flag: &str, value: String| match args.iter().position(|a| a == flag) {
                 Some(k) => args[k + 1] = value,
@@ -123,7 +124,9 @@ fn the_readme_s_run_commands_work_and_write_the_files_it_names() {
             };
             set("--particles", "300".into());
             set("--t-end", "0.002".into());
-            set("--out", dir.path().join(format!("out{ran}")).display().to_string());
+            if is_run {
+                set("--out", dir.path().join(format!("out{ran}")).display().to_string());
+            }
         }
         let o = accrete().args(&args).output().unwrap();
         assert!(
