@@ -47,7 +47,7 @@ pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
     if s.numerics.courant < MIN_COURANT {
         return Err(problem("numerics.courant", format!("must be at least {MIN_COURANT}, got {}", s.numerics.courant)));
     }
-    let particles = accrete_sph::setup::estimate_particle_count(s);
+    let particles = s.particle_count_estimate();
     let resolution_field = if s.resolution.spacing.is_some() { "resolution.spacing" } else { "resolution.particles" };
     if !particles.is_finite() || particles > limits.max_particles as f64 {
         return Err(problem(
@@ -167,7 +167,7 @@ mod tests {
     fn the_study_preset_passes() {
         let s = accrete_runner::presets::resolve("study-v20-b0", None, None).unwrap();
         assert_eq!(check(&s, &LIMITS), Ok(()));
-        let steps = estimated_steps(&s, accrete_sph::setup::estimate_particle_count(&s));
+        let steps = estimated_steps(&s, s.particle_count_estimate());
         assert!(steps > 10.0 && steps < 1e6, "{steps}");
     }
 
@@ -218,7 +218,7 @@ mod tests {
         if let Setup::Collision(c) = &mut s.setup {
             c.radii = [1e103, 1e103];
         }
-        let n = accrete_sph::setup::estimate_particle_count(&s);
+        let n = s.particle_count_estimate();
         assert!(n.is_nan(), "the estimate this guards against: {n}");
         assert!(!(n > 1e9), "a plain comparison lets NaN through");
         assert!(check(&s, &LIMITS).is_err());

@@ -127,7 +127,7 @@ pub fn code_version() -> &'static str {
 
 /// How many particles the scenario will have, before building it.
 pub fn estimated_particles(scenario: &Scenario) -> f64 {
-    accrete_sph::setup::estimate_particle_count(scenario)
+    scenario.particle_count_estimate()
 }
 
 pub use accrete_runner::axes::apply as apply_axis;

@@ -7,10 +7,26 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::integrator::StepLimit;
 use crate::particles::Particles;
 
 const CHUNK: usize = 1024;
+
+/// Which limit set the time step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepLimit {
+    /// Courant condition on the longitudinal wave speed (plus the viscous signal speed).
+    #[default]
+    Courant,
+    /// √(h/|a|).
+    Acceleration,
+    /// Relative density change per step.
+    DensityRate,
+    /// Relative stress change per step.
+    StressRate,
+    /// `numerics.dt_max`.
+    Maximum,
+}
 
 /// State of the whole system after a step.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

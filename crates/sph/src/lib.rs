@@ -14,19 +14,20 @@ pub mod diagnostics;
 pub mod kernel;
 pub mod material;
 pub mod neighbours;
+pub mod numerics;
 pub mod particles;
 pub mod scenario;
 pub mod setup;
 pub mod simulation;
 pub mod skips;
+mod validate;
 pub mod terms;
 
-mod integrator;
 mod symmetry;
 
 pub use diagnostics::Diagnostics;
-pub use integrator::StepLimit;
-pub use material::{Branch, Material, MaterialModel};
+pub use diagnostics::StepLimit;
+pub use material::{Branch, Material, MaterialSpec};
 pub use particles::Particles;
 pub use scenario::{Scenario, ScenarioError};
 pub use skips::{SettledStop, StopRule, Symmetry};

@@ -4,10 +4,17 @@
 //! value is checked by [`Scenario::validate`], so a run's result depends only on its
 //! scenario and the code version.
 
+use std::f64::consts::{PI, SQRT_2};
+
 use serde::{Deserialize, Serialize};
 
-use crate::material::{ElasticSolid, SironoPorous};
+pub use crate::material::MaterialSpec;
+pub use crate::numerics::{
+    ArtificialViscosity, BodyInterface, IntegratorKind, J2Convention, Numerics, PlasticReturn,
+};
 use crate::skips::{StopRule, Symmetry};
+pub use crate::validate::ScenarioError;
+use crate::validate::{finite3, non_negative, positive};
 
 /// Everything that defines one simulation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,26 +35,6 @@ pub struct Scenario {
     /// scenarios keep their content hash.
     #[serde(default, skip_serializing_if = "StopRule::is_end_time")]
     pub stop: StopRule,
-}
-
-/// The material of all bodies.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum MaterialSpec {
-    /// Sirono (2004) porous ice with plastic compaction (the study's material).
-    Sirono(SironoPorous),
-    /// Linear elastic(-perfectly-plastic) solid, for verification.
-    Elastic(ElasticSolid),
-}
-
-impl MaterialSpec {
-    /// Initial (reference) density of the bodies [kg/m³].
-    pub fn initial_density(&self) -> f64 {
-        match self {
-            MaterialSpec::Sirono(m) => m.initial_density,
-            MaterialSpec::Elastic(m) => m.density,
-        }
-    }
 }
 
 /// How the bodies are built.
@@ -146,226 +133,8 @@ impl Default for Resolution {
     }
 }
 
-/// Time integrator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum IntegratorKind {
-    /// Kick–drift–kick leapfrog with a velocity predictor: one rate evaluation per step.
-    #[default]
-    Leapfrog,
-    /// Heun's predictor–corrector (RK2): two rate evaluations per step.
-    Rk2,
-}
-
-/// Convention for the second invariant used in the von Mises limiter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum J2Convention {
-    /// J₂ = ½ S:S (the usual definition; Benz & Asphaug).
-    #[default]
-    Half,
-    /// J₂ = S:S (as the study's text writes it).
-    Full,
-}
-
-/// How the deviator is brought back to the von Mises surface once √(3J₂) > Y.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum PlasticReturn {
-    /// S → f S with f = min(Y²/(3J₂), 1) (Benz & Asphaug 1994, as in the study): lands
-    /// inside the yield surface, so yielding also dissipates the elastic shear energy.
-    #[default]
-    BenzAsphaug,
-    /// S → √f S: the radial return, landing exactly on the yield surface.
-    RadialReturn,
-}
-
-/// How particles of *different* bodies interact (physics-model.md §7: in the ordinary sums
-/// the interface carries the material's full tension and welds). The rule is a pair rule
-/// applied identically in both pair passes (velocity gradient and force), so a pair either
-/// is part of one continuum or is not there at all; a dropped pair leaves each side with a
-/// free surface, which the correction tensor handles.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum BodyInterface {
-    /// One continuum: cross-body pairs are ordinary pairs (the study's equations as stated).
-    #[default]
-    Continuum,
-    /// A cross-body pair interacts only while the pair is in compression, ½(p_i + p_j) ≥ 0:
-    /// the interface carries pressure and (while pressed) shear, never tension.
-    Compressive,
-    /// A cross-body pair interacts while ½(p_i + p_j) ≥ −`tension_fraction` · T₀: the
-    /// interface carries tension up to a fraction of the material's tensile strength T₀.
-    LimitedTension { tension_fraction: f64 },
-}
-
-/// Monaghan–Gingold artificial viscosity.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ArtificialViscosity {
-    #[serde(default = "yes")]
-    pub enabled: bool,
-    #[serde(default = "one")]
-    pub alpha: f64,
-    #[serde(default = "two")]
-    pub beta: f64,
-    /// Sirono's switch: apply only to pairs approaching faster than the sound speed.
-    #[serde(default = "yes")]
-    pub sirono_switch: bool,
-}
-
-impl Default for ArtificialViscosity {
-    fn default() -> Self {
-        ArtificialViscosity { enabled: true, alpha: 1.0, beta: 2.0, sirono_switch: true }
-    }
-}
-
-/// Numerical parameters. The defaults are the production settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Numerics {
-    /// Smoothing length over lattice spacing. 1.1 puts the support 2h = 2.2 spacings just
-    /// inside the fifth close-packed shell (√5 ≈ 2.24), i.e. 54 neighbours in fcc.
-    #[serde(default = "default_h_factor")]
-    pub smoothing_length_factor: f64,
-    /// Courant factor on h / (longitudinal wave speed + viscous signal speed).
-    #[serde(default = "default_courant")]
-    pub courant: f64,
-    /// Factor on √(h/|a|).
-    #[serde(default = "default_accel_factor")]
-    pub acceleration_factor: f64,
-    /// Largest relative change of stress (against ‖S‖ + μ) or density in one step.
-    #[serde(default = "default_rate_factor")]
-    pub rate_factor: f64,
-    /// The run fails when the step falls below this [s].
-    #[serde(default = "default_dt_floor")]
-    pub dt_floor: f64,
-    /// Upper limit of the step [s] (also the first step's cap).
-    #[serde(default = "default_dt_max")]
-    pub dt_max: f64,
-    /// The run fails when any density exceeds this multiple of the initial density.
-    #[serde(default = "default_density_runaway")]
-    pub density_runaway_factor: f64,
-    #[serde(default)]
-    pub integrator: IntegratorKind,
-    /// Use the correction tensor C = B⁻¹ in the velocity gradient.
-    #[serde(default = "yes")]
-    pub correction_tensor: bool,
-    /// Also use it in the momentum equation (energy-consistent form; the study did not).
-    #[serde(default)]
-    pub corrected_momentum: bool,
-    /// Simulate a head-on collision of equal bodies as one body against its mirror image
-    /// (ghost particles across the contact plane): about half the work, same result.
-    /// Not written when off, so existing scenarios keep their content hash.
-    #[serde(default, skip_serializing_if = "is_false")]
-    pub mirror_symmetry: bool,
-    /// `auto`: mirror symmetry wherever it is exact ([`Scenario::uses_mirror_symmetry`]).
-    #[serde(default, skip_serializing_if = "Symmetry::is_off")]
-    pub symmetry: Symmetry,
-    #[serde(default)]
-    pub artificial_viscosity: ArtificialViscosity,
-    #[serde(default)]
-    pub j2_convention: J2Convention,
-    #[serde(default)]
-    pub plastic_return: PlasticReturn,
-    #[serde(default)]
-    pub body_interface: BodyInterface,
-    /// Extra neighbour-list radius as a fraction of 2h (Verlet skin).
-    #[serde(default = "default_skin")]
-    pub neighbour_skin: f64,
-    /// Re-sort particles by cell every this many neighbour rebuilds (cache locality).
-    #[serde(default = "default_reorder")]
-    pub reorder_interval: u32,
-    /// Largest number of particles this scenario may create.
-    #[serde(default = "default_max_particles")]
-    pub max_particles: u64,
-}
-
-fn is_false(x: &bool) -> bool {
-    !*x
-}
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
-}
-fn yes() -> bool {
-    true
-}
-fn one() -> f64 {
-    1.0
-}
-fn two() -> f64 {
-    2.0
-}
-fn default_h_factor() -> f64 {
-    1.1
-}
-fn default_courant() -> f64 {
-    0.3
-}
-fn default_accel_factor() -> f64 {
-    0.25
-}
-fn default_rate_factor() -> f64 {
-    0.1
-}
-fn default_dt_floor() -> f64 {
-    1e-9
-}
-fn default_dt_max() -> f64 {
-    1e-2
-}
-fn default_density_runaway() -> f64 {
-    50.0
-}
-fn default_skin() -> f64 {
-    0.1
-}
-fn default_reorder() -> u32 {
-    10
-}
-fn default_max_particles() -> u64 {
-    2_000_000
-}
-
-impl Default for Numerics {
-    fn default() -> Self {
-        Numerics {
-            smoothing_length_factor: default_h_factor(),
-            courant: default_courant(),
-            acceleration_factor: default_accel_factor(),
-            rate_factor: default_rate_factor(),
-            dt_floor: default_dt_floor(),
-            dt_max: default_dt_max(),
-            density_runaway_factor: default_density_runaway(),
-            integrator: IntegratorKind::default(),
-            correction_tensor: true,
-            corrected_momentum: false,
-            mirror_symmetry: false,
-            symmetry: Symmetry::Off,
-            artificial_viscosity: ArtificialViscosity::default(),
-            j2_convention: J2Convention::default(),
-            plastic_return: PlasticReturn::default(),
-            body_interface: BodyInterface::default(),
-            neighbour_skin: default_skin(),
-            reorder_interval: default_reorder(),
-            max_particles: default_max_particles(),
-        }
-    }
-}
-
-/// A scenario value that is out of range, with the dotted path of the field.
-#[derive(Clone, Debug, PartialEq, thiserror::Error, Serialize, Deserialize)]
-#[error("{field}: {problem}")]
-pub struct ScenarioError {
-    /// Dotted path of the offending field, e.g. `setup.radii[1]`.
-    pub field: String,
-    pub problem: String,
-}
-
-impl ScenarioError {
-    pub fn new(field: impl Into<String>, problem: impl Into<String>) -> Self {
-        ScenarioError { field: field.into(), problem: problem.into() }
-    }
 }
 
 /// Why a scenario document could not be read.
@@ -381,36 +150,48 @@ pub enum ParseError {
     Read(#[from] std::io::Error),
 }
 
-pub(crate) fn positive(field: &str, x: f64) -> Result<(), ScenarioError> {
-    if !x.is_finite() {
-        Err(ScenarioError::new(field, format!("must be a finite number, got {x}")))
-    } else if x <= 0.0 {
-        Err(ScenarioError::new(field, format!("must be > 0, got {x}")))
-    } else {
-        Ok(())
-    }
-}
-
-pub(crate) fn non_negative(field: &str, x: f64) -> Result<(), ScenarioError> {
-    if !x.is_finite() {
-        Err(ScenarioError::new(field, format!("must be a finite number, got {x}")))
-    } else if x < 0.0 {
-        Err(ScenarioError::new(field, format!("must be >= 0, got {x}")))
-    } else {
-        Ok(())
-    }
-}
-
-fn finite3(field: &str, v: &[f64; 3]) -> Result<(), ScenarioError> {
-    for (k, x) in v.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(ScenarioError::new(format!("{field}[{k}]"), "must be a finite number"));
+impl Scenario {
+    /// Rough particle count of a scenario (for validation before anything is allocated).
+    pub fn particle_count_estimate(&self) -> f64 {
+            let s = self;
+        let volume: f64 = match &s.setup {
+            Setup::Bar(b) => b.size[0] * b.size[1] * b.size[2],
+            _ => s.body_radii().iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum(),
+        };
+        match (s.resolution.spacing, s.resolution.particles) {
+            (Some(d), _) => SQRT_2 * volume / d.powi(3),
+            (None, Some(n)) => match &s.setup {
+                Setup::Bar(_) => n as f64,
+                _ => {
+                    let r_max = s.body_radii().into_iter().fold(0.0, f64::max);
+                    n as f64 * volume / (4.0 / 3.0 * PI * r_max.powi(3))
+                }
+            },
+            (None, None) => 0.0,
         }
     }
-    Ok(())
-}
 
-impl Scenario {
+    /// Whether the run simulates body 0 against its mirror image: demanded by
+    /// `numerics.mirror_symmetry` or chosen by `numerics.symmetry = "auto"` where exact.
+    pub fn uses_mirror_symmetry(&self) -> bool {
+        self.numerics.mirror_symmetry || (self.numerics.symmetry == Symmetry::Auto && self.mirror_problem().is_none())
+    }
+
+    /// Why mirror symmetry would not reproduce this scenario, if it would not.
+    pub fn mirror_problem(&self) -> Option<&'static str> {
+        match &self.setup {
+            Setup::Collision(c) if c.impact_parameter == 0.0 && c.radii[0] == c.radii[1] => {}
+            _ => return Some("needs a head-on collision (impact_parameter = 0) of equal radii"),
+        }
+        if self.resolution.jitter > 0.0 {
+            return Some("cannot be combined with resolution.jitter (not mirror-symmetric)");
+        }
+        if self.numerics.corrected_momentum {
+            return Some("is not supported together with numerics.corrected_momentum yet");
+        }
+        None
+    }
+
     /// Parse and validate a TOML document.
     pub fn from_toml_str(text: &str) -> Result<Self, ParseError> {
         let s: Scenario = toml::from_str(text)?;
@@ -540,7 +321,7 @@ impl Scenario {
             // Beyond ±0.3 d two sites can nearly coincide (the nearest shell is at d).
             return Err(ScenarioError::new("resolution.jitter", format!("must be at most 0.3, got {}", r.jitter)));
         }
-        let estimate = crate::setup::estimate_particle_count(self);
+        let estimate = self.particle_count_estimate();
         if estimate > self.numerics.max_particles as f64 {
             return Err(ScenarioError::new(
                 "resolution",

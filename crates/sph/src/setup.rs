@@ -86,25 +86,6 @@ pub fn scenario_spacing(s: &Scenario) -> f64 {
     }
 }
 
-/// Rough particle count of a scenario (for validation before anything is allocated).
-pub fn estimate_particle_count(s: &Scenario) -> f64 {
-    let volume: f64 = match &s.setup {
-        Setup::Bar(b) => b.size[0] * b.size[1] * b.size[2],
-        _ => s.body_radii().iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum(),
-    };
-    match (s.resolution.spacing, s.resolution.particles) {
-        (Some(d), _) => SQRT_2 * volume / d.powi(3),
-        (None, Some(n)) => match &s.setup {
-            Setup::Bar(_) => n as f64,
-            _ => {
-                let r_max = s.body_radii().into_iter().fold(0.0, f64::max);
-                n as f64 * volume / (4.0 / 3.0 * PI * r_max.powi(3))
-            }
-        },
-        (None, None) => 0.0,
-    }
-}
-
 /// Particles of a scenario at rest density, and the time the bodies need to close their
 /// initial gap (zero where there is no approach).
 pub struct Built {

@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{Scenario, ScenarioError, Setup};
+use crate::validate::ScenarioError;
 
 /// Whether to simulate a head-on collision of equal bodies as one body against its mirror
 /// image (`numerics.mirror_symmetry = true` demands it and fails where it is not exact).
@@ -99,100 +99,5 @@ impl SettledStop {
         fraction("mass_change_fraction", self.mass_change_fraction, 1.0)?;
         fraction("energy_change_fraction", self.energy_change_fraction, 1.0)?;
         fraction("min_fraction", self.min_fraction, 1.0)
-    }
-}
-
-impl Scenario {
-    /// Whether the run simulates body 0 against its mirror image: demanded by
-    /// `numerics.mirror_symmetry` or chosen by `numerics.symmetry = "auto"` where exact.
-    pub fn uses_mirror_symmetry(&self) -> bool {
-        self.numerics.mirror_symmetry || (self.numerics.symmetry == Symmetry::Auto && self.mirror_problem().is_none())
-    }
-
-    /// Why mirror symmetry would not reproduce this scenario, if it would not.
-    pub fn mirror_problem(&self) -> Option<&'static str> {
-        match &self.setup {
-            Setup::Collision(c) if c.impact_parameter == 0.0 && c.radii[0] == c.radii[1] => {}
-            _ => return Some("needs a head-on collision (impact_parameter = 0) of equal radii"),
-        }
-        if self.resolution.jitter > 0.0 {
-            return Some("cannot be combined with resolution.jitter (not mirror-symmetric)");
-        }
-        if self.numerics.corrected_momentum {
-            return Some("is not supported together with numerics.corrected_momentum yet");
-        }
-        None
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::builders;
-
-    fn head_on() -> Scenario {
-        builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.0, 0.03)
-    }
-
-    /// `auto` mirrors exactly the scenarios `mirror_symmetry = true` accepts, and is never
-    /// an error elsewhere (it falls back to simulating every body).
-    #[test]
-    fn auto_mirrors_only_where_exact() {
-        let mut s = head_on();
-        assert!(!s.uses_mirror_symmetry(), "off by default");
-        s.numerics.symmetry = Symmetry::Auto;
-        assert!(s.uses_mirror_symmetry());
-        let mut oblique = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.4, 0.03);
-        oblique.numerics.symmetry = Symmetry::Auto;
-        let mut unequal = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 0.3], 10.0, 0.0, 0.03);
-        unequal.numerics.symmetry = Symmetry::Auto;
-        let mut jittered = s.clone();
-        jittered.resolution.jitter = 0.1;
-        let mut corrected = s.clone();
-        corrected.numerics.corrected_momentum = true;
-        for (name, case) in [("oblique", &oblique), ("unequal", &unequal), ("jittered", &jittered), ("corrected", &corrected)]
-        {
-            assert!(!case.uses_mirror_symmetry(), "{name}");
-            case.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-            let mut demanded = case.clone();
-            demanded.numerics.mirror_symmetry = true;
-            assert_eq!(demanded.validate().unwrap_err().field, "numerics.mirror_symmetry", "{name}");
-        }
-    }
-
-    /// Off and end-time are not written, so scenarios without them keep their content
-    /// hash; the settled rule is written with every tolerance.
-    #[test]
-    fn defaults_are_not_serialised_and_tolerances_are() {
-        let s = head_on();
-        let text = serde_json::to_string(&s).unwrap();
-        assert!(!text.contains("symmetry\":") && !text.contains("\"stop\""), "{text}");
-        let mut stopping = s.clone();
-        stopping.stop = StopRule::Settled(SettledStop::default());
-        let value = serde_json::to_value(&stopping).unwrap();
-        assert_eq!(value["stop"]["when"], "settled");
-        assert_eq!(value["stop"]["energy_change_fraction"], 0.005);
-        let back: Scenario = serde_json::from_value(value).unwrap();
-        assert_eq!(back, stopping);
-        let toml = "t_end = 0.1\nstop = { when = \"settled\", min_fraction = 0.5 }\n[material]\nkind = \"sirono\"\n\
-                    [setup]\nkind = \"collision\"\nradii = [1.0, 1.0]\nrelative_speed = 20.0\n[resolution]\nparticles = 300\n";
-        let parsed = Scenario::from_toml_str(toml).unwrap();
-        assert_eq!(parsed.stop.settled().unwrap().min_fraction, 0.5);
-        assert_eq!(parsed.stop.settled().unwrap().window_fraction, 0.2, "unnamed tolerances take the defaults");
-    }
-
-    #[test]
-    fn stop_tolerances_are_validated_by_name() {
-        for (field, bad) in [("window_fraction", 0.9), ("min_fraction", 0.0), ("energy_change_fraction", f64::NAN)] {
-            let mut s = head_on();
-            let mut rule = SettledStop::default();
-            match field {
-                "window_fraction" => rule.window_fraction = bad,
-                "min_fraction" => rule.min_fraction = bad,
-                _ => rule.energy_change_fraction = bad,
-            }
-            s.stop = StopRule::Settled(rule);
-            assert_eq!(s.validate().unwrap_err().field, format!("stop.{field}"));
-        }
     }
 }

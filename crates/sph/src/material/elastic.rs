@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Branch, EosState, Material};
-use crate::scenario::{positive, ScenarioError};
+use crate::validate::{non_negative, positive, ScenarioError};
 
 /// p = K (ρ/ρ₀ − 1), constant μ, optional constant von Mises yield strength.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,7 +24,7 @@ impl ElasticSolid {
     pub(crate) fn validate(&self, at: &str) -> Result<(), ScenarioError> {
         positive(&format!("{at}.density"), self.density)?;
         positive(&format!("{at}.bulk_modulus"), self.bulk_modulus)?;
-        crate::scenario::non_negative(&format!("{at}.shear_modulus"), self.shear_modulus)?;
+        non_negative(&format!("{at}.shear_modulus"), self.shear_modulus)?;
         if let Some(y) = self.yield_strength {
             positive(&format!("{at}.yield_strength"), y)?;
         }

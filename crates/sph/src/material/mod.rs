@@ -58,55 +58,60 @@ pub trait Material {
     }
 }
 
-/// The materials a scenario can name, dispatched statically in the hot loops.
-#[derive(Clone, Debug, PartialEq)]
-pub enum MaterialModel {
+/// The material of all bodies (a scenario's `material`), dispatched statically in the
+/// hot loops.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialSpec {
+    /// Sirono (2004) porous ice with plastic compaction (the study's material).
     Sirono(SironoPorous),
+    /// Linear elastic(-perfectly-plastic) solid, for verification.
     Elastic(ElasticSolid),
 }
 
-impl Material for MaterialModel {
+impl MaterialSpec {
+    /// Initial (reference) density of the bodies [kg/m³].
+    pub fn initial_density(&self) -> f64 {
+        match self {
+            MaterialSpec::Sirono(m) => m.initial_density,
+            MaterialSpec::Elastic(m) => m.density,
+        }
+    }
+}
+
+impl Material for MaterialSpec {
     fn initial_density(&self) -> f64 {
         match self {
-            MaterialModel::Sirono(m) => m.initial_density(),
-            MaterialModel::Elastic(m) => m.initial_density(),
+            MaterialSpec::Sirono(m) => m.initial_density(),
+            MaterialSpec::Elastic(m) => m.initial_density(),
         }
     }
     #[inline]
     fn equation_of_state(&self, density: f64, reference_density: f64) -> EosState {
         match self {
-            MaterialModel::Sirono(m) => m.equation_of_state(density, reference_density),
-            MaterialModel::Elastic(m) => m.equation_of_state(density, reference_density),
+            MaterialSpec::Sirono(m) => m.equation_of_state(density, reference_density),
+            MaterialSpec::Elastic(m) => m.equation_of_state(density, reference_density),
         }
     }
     #[inline]
     fn bulk_modulus(&self, reference_density: f64) -> f64 {
         match self {
-            MaterialModel::Sirono(m) => m.bulk_modulus(reference_density),
-            MaterialModel::Elastic(m) => m.bulk_modulus(reference_density),
+            MaterialSpec::Sirono(m) => m.bulk_modulus(reference_density),
+            MaterialSpec::Elastic(m) => m.bulk_modulus(reference_density),
         }
     }
     #[inline]
     fn shear_modulus(&self, reference_density: f64) -> f64 {
         match self {
-            MaterialModel::Sirono(m) => m.shear_modulus(reference_density),
-            MaterialModel::Elastic(m) => m.shear_modulus(reference_density),
+            MaterialSpec::Sirono(m) => m.shear_modulus(reference_density),
+            MaterialSpec::Elastic(m) => m.shear_modulus(reference_density),
         }
     }
     #[inline]
     fn yield_strength(&self, density: f64) -> f64 {
         match self {
-            MaterialModel::Sirono(m) => m.yield_strength(density),
-            MaterialModel::Elastic(m) => m.yield_strength(density),
-        }
-    }
-}
-
-impl From<&crate::scenario::MaterialSpec> for MaterialModel {
-    fn from(spec: &crate::scenario::MaterialSpec) -> Self {
-        match spec {
-            crate::scenario::MaterialSpec::Sirono(m) => MaterialModel::Sirono(m.clone()),
-            crate::scenario::MaterialSpec::Elastic(m) => MaterialModel::Elastic(m.clone()),
+            MaterialSpec::Sirono(m) => m.yield_strength(density),
+            MaterialSpec::Elastic(m) => m.yield_strength(density),
         }
     }
 }

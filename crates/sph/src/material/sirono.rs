@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Branch, EosState, Material};
-use crate::scenario::{positive, ScenarioError};
+use crate::validate::{non_negative, positive, ScenarioError};
 
 /// Porous agglomerate material. Defaults are the study's values (Schäfer et al. 2007).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -132,7 +132,7 @@ impl SironoPorous {
             ("compressive_strength_exponent", self.compressive_strength_exponent),
             ("tensile_strength_exponent", self.tensile_strength_exponent),
         ] {
-            crate::scenario::non_negative(&format!("{at}.{name}"), e)?;
+            non_negative(&format!("{at}.{name}"), e)?;
             if e > 20.0 {
                 return Err(ScenarioError::new(format!("{at}.{name}"), "must be at most 20"));
             }

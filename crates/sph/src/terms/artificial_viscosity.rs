@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use crate::scenario::ArtificialViscosity;
+use crate::numerics::ArtificialViscosity;
 
 /// Π_ij and |μ_ij| for a pair, given x_ij = x_i − x_j and v_ij = v_i − v_j.
 /// Zero for receding pairs and, with the switch on, for pairs approaching slower than the

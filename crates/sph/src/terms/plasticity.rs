@@ -2,7 +2,7 @@
 
 use nalgebra::Matrix3;
 
-use crate::scenario::{J2Convention, PlasticReturn};
+use crate::numerics::{J2Convention, PlasticReturn};
 
 /// Second invariant of the deviator in the chosen convention.
 #[inline]

@@ -17,7 +17,7 @@ use super::pairs::SupportPairs;
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
 use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
-use crate::scenario::ArtificialViscosity;
+use crate::numerics::ArtificialViscosity;
 
 /// What the pair loops need besides the state.
 #[derive(Clone, Debug)]

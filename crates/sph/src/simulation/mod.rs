@@ -1,21 +1,23 @@
 //! The simulation: state, run loop, progress, cancellation and failure detection.
 
+mod integrator;
+mod time_step;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::diagnostics::{self, Diagnostics};
-use crate::integrator::{self, StepLimit};
+use crate::diagnostics::{self, Diagnostics, StepLimit};
 use crate::kernel::{CubicSpline, SmoothingKernel};
-use crate::material::{Material, MaterialModel};
+use crate::material::MaterialSpec;
 use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::Particles;
-use crate::scenario::{BodyInterface, MaterialSpec, Numerics, Scenario, ScenarioError};
+use crate::scenario::{BodyInterface, Numerics, Scenario, ScenarioError};
 use crate::setup;
 use crate::symmetry::{self, MirrorGhosts};
-use crate::terms::{evaluate_rates, ParticleRates, TermsConfig};
+use crate::terms::{ParticleRates, TermsConfig};
 
 /// Why a run stopped early.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -89,22 +91,22 @@ pub struct StageTimings {
 
 /// A running simulation.
 pub struct Simulation {
-    pub(crate) particles: Particles,
+    particles: Particles,
     /// Mirror symmetry: the ghosts, and the whole system (half + image) after each step.
-    pub(crate) mirror: Option<MirrorGhosts>,
+    mirror: Option<MirrorGhosts>,
     whole: Option<Particles>,
-    pub(crate) material: MaterialModel,
-    pub(crate) numerics: Numerics,
-    pub(crate) kernel: CubicSpline,
-    pub(crate) config: TermsConfig,
-    pub(crate) spacing: f64,
-    pub(crate) neighbours: NeighbourList,
-    pub(crate) rates: Vec<ParticleRates>,
-    pub(crate) shear_modulus: Vec<f64>,
-    pub(crate) time: f64,
-    pub(crate) step: u64,
+    material: MaterialSpec,
+    numerics: Numerics,
+    kernel: CubicSpline,
+    config: TermsConfig,
+    spacing: f64,
+    neighbours: NeighbourList,
+    rates: Vec<ParticleRates>,
+    shear_modulus: Vec<f64>,
+    time: f64,
+    step: u64,
     /// Step the next call of `step` will take (before clipping to the end time).
-    pub(crate) dt: f64,
+    dt: f64,
     dt_limit: StepLimit,
     rebuilds: u64,
     contact_time: Option<f64>,
@@ -113,7 +115,7 @@ pub struct Simulation {
     body_masses: Vec<f64>,
     initial: Diagnostics,
     latest: Diagnostics,
-    pub(crate) timings: StageTimings,
+    timings: StageTimings,
     /// Set by an observer ([`Simulation::request_stop`]) to end the run after this step.
     stop_requested: AtomicBool,
 }
@@ -150,7 +152,7 @@ impl Simulation {
             particles: built.particles,
             mirror: mirror.then(|| MirrorGhosts::select(&[], 0.0)),
             whole: None,
-            material: MaterialModel::from(&scenario.material),
+            material: scenario.material.clone(),
             numerics,
             kernel,
             config,
@@ -172,10 +174,10 @@ impl Simulation {
             stop_requested: AtomicBool::new(false),
         };
         sim.rebuild_neighbours(true);
-        integrator::commit_equation_of_state(&mut sim);
+        sim.commit_equation_of_state();
         sim.evaluate_committed_rates();
         sim.note_contact();
-        (sim.dt, sim.dt_limit) = integrator::stable_time_step(&sim);
+        (sim.dt, sim.dt_limit) = sim.stable_time_step();
         let counts: Vec<u32> = sim.rates.iter().map(|r| r.neighbours).collect();
         sim.refresh_whole();
         sim.initial = diagnostics::measure(sim.particles(), &sim.whole_counts(&counts), 0, 0.0, 0.0);
@@ -231,7 +233,7 @@ impl Simulation {
     pub fn body_masses(&self) -> &[f64] {
         &self.body_masses
     }
-    pub fn material(&self) -> &MaterialModel {
+    pub fn material(&self) -> &MaterialSpec {
         &self.material
     }
     pub fn diagnostics(&self) -> &Diagnostics {
@@ -270,7 +272,7 @@ impl Simulation {
             }
         });
         self.evaluate_committed_rates();
-        (self.dt, self.dt_limit) = integrator::stable_time_step(self);
+        (self.dt, self.dt_limit) = self.stable_time_step();
         self.refresh_whole();
     }
 
@@ -350,16 +352,16 @@ impl Simulation {
             ));
         }
         let dt = natural.min((self.stop_time() - self.time).max(0.0)).max(f64::MIN_POSITIVE);
-        let drift = integrator::drift_bound(self, dt);
+        let drift = self.drift_bound(dt);
         if self.neighbours.max_displacement(&self.particles.position) + drift > self.skin_distance() / 2.0 {
             let reorder = self.rebuilds % self.numerics.reorder_interval as u64 == 0;
             self.rebuild_neighbours(reorder);
         }
-        integrator::advance(self, dt);
+        self.advance(dt);
         self.time += dt;
         self.step += 1;
         self.note_contact();
-        (self.dt, self.dt_limit) = integrator::stable_time_step(self);
+        (self.dt, self.dt_limit) = self.stable_time_step();
         let started = Instant::now();
         let counts: Vec<u32> = self.rates.iter().map(|r| r.neighbours).collect();
         self.refresh_whole();
@@ -409,20 +411,6 @@ impl Simulation {
         self.rebuilds += 1;
         self.timings.neighbour_rebuilds = self.rebuilds;
         self.timings.neighbours += started.elapsed().as_secs_f64();
-    }
-
-    /// Rates at the committed particle state (start of a step).
-    pub(crate) fn evaluate_committed_rates(&mut self) {
-        let started = Instant::now();
-        let p = &self.particles;
-        let input = integrator::committed_input(p, &self.shear_modulus, &p.position, &p.velocity);
-        let n = p.len();
-        symmetry::with_ghosts(&self.mirror, input, |input| {
-            evaluate_rates(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates)
-        });
-        // Ghosts (if any) were evaluated too; only the real particles' rates are kept.
-        self.rates.truncate(n);
-        self.timings.rates += started.elapsed().as_secs_f64();
     }
 
     fn check_health(&self) -> Result<(), SimulationError> {
