@@ -60,6 +60,10 @@ pub struct ProfilesArgs {
     /// Output directory (runs are cached in OUT/runs).
     #[arg(long, default_value = "bench-profiles")]
     pub out: PathBuf,
+    /// Reuse any run stored under OUT/runs with the same label, even from another code
+    /// version (by default only runs of this code version and scenario are reused).
+    #[arg(long = "reuse-runs")]
+    pub reuse_runs: bool,
 }
 
 fn parse_profile(name: &str) -> Result<Profile, String> {
@@ -253,7 +257,8 @@ fn profiles_cmd(a: &ProfilesArgs) -> Result<(), String> {
     };
     let cache = a.out.join("runs");
     std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
-    let rows = profiles::compare(&presets, a.particles, &a.profiles, a.threads, Some(&cache), convergence::Reuse::SameHash)?;
+    let reuse = if a.reuse_runs { convergence::Reuse::SameLabel } else { convergence::Reuse::SameHash };
+    let rows = profiles::compare(&presets, a.particles, &a.profiles, a.threads, Some(&cache), reuse)?;
     let md = profiles::markdown(&rows);
     write(&a.out.join("profiles.md"), &md)?;
     println!("{md}");

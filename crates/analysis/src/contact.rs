@@ -252,11 +252,16 @@ pub fn assess_settledness(
             ));
         }
     }
-    // Parts that still approach each other have not finished colliding, however steady
-    // their speed looks over a short window (a run ended early in the compression phase).
+    // Parts that still approach each other have not finished colliding, and parts that
+    // move apart while still in contact are about to part, however steady their speed
+    // looks over a short window (seen on series 1 at b = 0.2 m: "settled" in contact at
+    // a quarter of t_end, separated by t_end).
     if let (Some(p), Some(v)) = (&last.parts, impact_speed.filter(|v| *v > 0.0)) {
-        if -p.normal_speed > t.speed_change_fraction * v {
+        let tolerance = t.speed_change_fraction * v;
+        if -p.normal_speed > tolerance {
             unsettled_by.push(format!("the parts still approach at {:.3} m/s", -p.normal_speed));
+        } else if p.normal_speed > tolerance && (p.same_fragment || p.gap.is_some()) {
+            unsettled_by.push(format!("the parts move apart at {:.3} m/s while still in contact", p.normal_speed));
         }
     }
     let largest_change = (last.largest_fraction - first.largest_fraction).abs();

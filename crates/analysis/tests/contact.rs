@@ -167,6 +167,17 @@ fn settledness_needs_motion_fragments_and_energy_to_stop_changing() {
     let s = assess_settledness(&approaching, 1.0, Some(IMPACT_SPEED), e0, &t);
     assert!(!s.settled && s.unsettled_by[0].contains("approach"), "{:?}", s.unsettled_by);
 
+    // Moving apart at 2 m/s while still touching: about to part, not settled; the same
+    // speed once apart (no contact) is free flight, settled.
+    let parting_slowly = vec![sample(0.8, 2.0, 2.0, 0.5, false), sample(1.0, 2.0, 2.0, 0.5, false)];
+    let s = assess_settledness(&parting_slowly, 1.0, Some(IMPACT_SPEED), e0, &t);
+    assert!(!s.settled && s.unsettled_by[0].contains("apart"), "{:?}", s.unsettled_by);
+    let mut flying = parting_slowly.clone();
+    for s in flying.iter_mut() {
+        s.parts.as_mut().unwrap().gap = None;
+    }
+    assert!(assess_settledness(&flying, 1.0, Some(IMPACT_SPEED), e0, &t).settled);
+
     // One sample is not enough to say anything.
     let s = assess_settledness(&quiet[3..], 1.0, Some(IMPACT_SPEED), e0, &t);
     assert!(!s.settled && s.samples == 1);

@@ -76,7 +76,11 @@ impl Measurement {
             threads: d.threads,
             time_after_contact: d.final_time - d.contact_time.unwrap_or(0.0),
             q: r.q,
-            outcome: format!("{:?}", r.outcome.class).to_lowercase(),
+            // The class as the API and result.json name it (`at_rest_without_sticking`).
+            outcome: serde_json::to_value(r.outcome.class)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_else(|| format!("{:?}", r.outcome.class)),
             largest_fraction: r.outcome.evidence.largest_fraction,
             second_fraction: r.outcome.evidence.second_fraction,
             remnant_density: r.largest_remnant_density,
