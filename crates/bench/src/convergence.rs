@@ -17,7 +17,6 @@ use accrete_sph::{Observer, Progress, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::richardson::{extrapolate, Extrapolation};
-use crate::settle::{SettleCriteria, SettleObserver};
 
 /// One run to make: a label, the particle count per body it was asked for, the scenario.
 #[derive(Clone, Debug)]
@@ -77,7 +76,11 @@ impl Measurement {
             threads: d.threads,
             time_after_contact: d.final_time - d.contact_time.unwrap_or(0.0),
             q: r.q,
-            outcome: format!("{:?}", r.outcome.class).to_lowercase(),
+            // The class as the API and result.json name it (`at_rest_without_sticking`).
+            outcome: serde_json::to_value(r.outcome.class)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_else(|| format!("{:?}", r.outcome.class)),
             largest_fraction: r.outcome.evidence.largest_fraction,
             second_fraction: r.outcome.evidence.second_fraction,
             remnant_density: r.largest_remnant_density,
@@ -165,19 +168,12 @@ pub enum Reuse {
     SameLabel,
 }
 
-/// Run one spec (optionally stopping when settled). With `cache`, a measurement stored
-/// there is reused per `reuse` instead of re-running (long ladders survive an
-/// interruption).
-pub fn measure_run(
-    spec: &RunSpec,
-    threads: Option<usize>,
-    settle: Option<&SettleCriteria>,
-    cache: Option<&Path>,
-    reuse: Reuse,
-) -> Measurement {
+/// Run one spec. With `cache`, a measurement stored there is reused per `reuse` instead
+/// of re-running (long ladders survive an interruption). Skips such as stopping when
+/// settled are the scenario's own (`stop`, `numerics.symmetry`), as in the product.
+pub fn measure_run(spec: &RunSpec, threads: Option<usize>, cache: Option<&Path>, reuse: Reuse) -> Measurement {
     let hash = scenario_hash(&spec.scenario);
-    let settle_tag = settle.map_or(String::new(), |_| "-settled".to_string());
-    let file = cache.map(|dir| dir.join(format!("{}{settle_tag}.json", sanitize(&spec.label))));
+    let file = cache.map(|dir| dir.join(format!("{}.json", sanitize(&spec.label))));
     if let Some(f) = &file {
         if let Some(m) = std::fs::read_to_string(f).ok().and_then(|t| serde_json::from_str::<Measurement>(&t).ok()) {
             if m.scenario_hash == hash || reuse == Reuse::SameLabel {
@@ -188,15 +184,7 @@ pub fn measure_run(
     }
     let mut beat = Heartbeat { label: spec.label.clone(), next: 0.0, started: Instant::now() };
     let cancel = AtomicBool::new(false);
-    let options = RunOptions { threads };
-    let result = match settle {
-        Some(criteria) => {
-            let speed = impact_speed(&spec.scenario);
-            let mut obs = SettleObserver::new(criteria.clone(), speed, &mut beat);
-            accrete_runner::run(&spec.scenario, &options, &mut obs, &cancel)
-        }
-        None => accrete_runner::run(&spec.scenario, &options, &mut beat, &cancel),
-    };
+    let result = accrete_runner::run(&spec.scenario, &RunOptions { threads }, &mut beat, &cancel);
     let m = match result {
         Ok(r) => Measurement::from_result(spec, hash, &r),
         Err(failure) => Measurement {
