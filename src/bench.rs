@@ -251,7 +251,7 @@ fn throughput_cmd(a: &ThroughputArgs) -> Result<(), String> {
 
 fn profiles_cmd(a: &ProfilesArgs) -> Result<(), String> {
     let presets: Vec<String> = if a.presets.is_empty() {
-        profiles::STUDY_PRESETS.iter().map(|p| p.to_string()).collect()
+        profiles::study_presets()
     } else {
         a.presets.clone()
     };

@@ -10,19 +10,10 @@ use accrete_sph::Scenario;
 
 use crate::convergence::{measure_run, Measurement, Reuse, RunSpec};
 
-/// The study's ten setups (series 1 and 2), in the study's order.
-pub const STUDY_PRESETS: [&str; 10] = [
-    "study-v20-b0",
-    "study-v20-b0.2",
-    "study-v20-b0.4",
-    "study-v20-b0.8",
-    "study-v20-b1.2",
-    "study-v10-s600-t6000",
-    "study-v10-s600-t600",
-    "study-v10-s6000-t6000",
-    "study-v10-s60000-t6000",
-    "study-v10-s60000-t60000",
-];
+/// The study's ten setups (series 1 and 2), in the study's order: the `study-*` presets.
+pub fn study_presets() -> Vec<String> {
+    accrete_runner::presets::list().into_iter().map(|p| p.name).filter(|n| n.starts_with("study-")).collect()
+}
 
 /// One setup under one profile, against the same setup at the full settings.
 #[derive(Clone, Debug)]
@@ -34,8 +25,10 @@ pub struct ProfileComparison {
 }
 
 impl ProfileComparison {
+    /// Same outcome class (measurements stored before the classes were written as the API
+    /// names them spell them without underscores).
     pub fn class_agrees(&self) -> bool {
-        self.full.outcome == self.run.outcome
+        self.full.outcome.replace('_', "") == self.run.outcome.replace('_', "")
     }
 
     /// |x/x_full − 1| of Q.
@@ -96,13 +89,13 @@ pub fn compare(
 /// The comparison as a markdown table plus a per-profile summary line.
 pub fn markdown(rows: &[ProfileComparison]) -> String {
     let mut s = String::from(
-        "| setup | profile | class (full → profile) | stopped at [s] | Q full | Q profile | err Q % | err ρ_rem % | ΔM1/M | wall full [s] | wall profile [s] | speed-up |\n\
-         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| setup | profile | class (full → profile) | stopped at [s] | Q full | Q profile | err Q % | err ρ_rem % | ΔM1/M | steps full | steps profile | wall full [s] | wall profile [s] | speed-up |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} → {}{} | {:.3} | {:.4e} | {:.4e} | {:.1} | {:.2} | {:.4} | {:.1} | {:.1} | {:.1}× |",
+            "| {} | {} | {} → {}{} | {:.3} | {:.4e} | {:.4e} | {:.1} | {:.2} | {:.4} | {} | {} | {:.1} | {:.1} | {:.1}× |",
             r.preset,
             r.profile.name(),
             r.full.outcome,
@@ -114,6 +107,8 @@ pub fn markdown(rows: &[ProfileComparison]) -> String {
             100.0 * r.q_error(),
             100.0 * r.density_error(),
             r.mass_fraction_error(),
+            r.full.steps,
+            r.run.steps,
             r.full.wall_seconds,
             r.run.wall_seconds,
             r.speedup(),
@@ -184,7 +179,9 @@ mod tests {
 
     #[test]
     fn every_study_preset_exists_and_takes_every_profile() {
-        for preset in STUDY_PRESETS {
+        let presets = study_presets();
+        assert_eq!(presets.len(), 10);
+        for preset in &presets {
             let base = accrete_runner::presets::resolve(preset, None, None).unwrap();
             for profile in Profile::ALL {
                 let s = spec(&base, preset, 500, profile);
