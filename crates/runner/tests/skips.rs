@@ -18,11 +18,12 @@ fn go(scenario: &Scenario) -> RunResult {
 
 /// A run stopped as settled is classified as settled (the stop and the classifier use one
 /// test on the same samples), ends at a sample time inside [min_fraction · t_end, t_end),
-/// and has the class of the run to t_end. At 300 particles per body the head-on case
-/// settles at rest after ~0.2 s of the 0.662 s.
+/// and has the class of the run to t_end. At 300 particles per body the grazing case
+/// (b = 1.2 m) bounces and its parts fly apart freely after ~0.23 s of the 0.662 s; the
+/// head-on case rings in contact until the end and is not stopped.
 #[test]
 fn stop_when_settled_agrees_with_the_classifier() {
-    let full_scenario = head_on(None);
+    let full_scenario = presets::resolve("study-v20-b1.2", Some(300), None).unwrap();
     let mut stopping = full_scenario.clone();
     stopping.stop = StopRule::Settled(SettledStop::default());
     let (full, early) = (go(&full_scenario), go(&stopping));
