@@ -94,44 +94,52 @@ impl NeighbourList {
 
     fn from_cells(positions: &[Vector3<f64>], radius: f64, cells: &CellList) -> Self {
         let r2 = radius * radius;
-        // Candidates are gathered per cell so each hash lookup serves a whole cell.
-        let per_cell: Vec<Vec<(u32, Vec<u32>)>> = (0..cells.cell_count())
+        // Per cell: the candidates of the 27 cells around it copied once into one
+        // contiguous buffer (index and position), then every member's list written into one
+        // flat buffer of the cell, each sorted. (Hand-written: a list per particle cost an
+        // allocation each and a walk over the cells' scattered members per particle.)
+        let per_cell: Vec<(Vec<u32>, Vec<u32>)> = (0..cells.cell_count())
             .into_par_iter()
             .map(|c| {
-                let around = cells.surrounding(c);
-                cells
-                    .members(c as u32)
+                let candidates: Vec<(u32, Vector3<f64>)> = cells
+                    .surrounding(c)
                     .iter()
-                    .map(|&i| {
-                        let xi = positions[i as usize];
-                        let mut list: Vec<u32> = around
-                            .iter()
-                            .flat_map(|&n| cells.members(n).iter().copied())
-                            .filter(|&j| j != i && (positions[j as usize] - xi).norm_squared() < r2)
-                            .collect();
-                        list.sort_unstable();
-                        (i, list)
-                    })
-                    .collect()
+                    .flat_map(|&n| cells.members(n).iter().map(|&j| (j, positions[j as usize])))
+                    .collect();
+                let members = cells.members(c as u32);
+                let mut counts = Vec::with_capacity(members.len());
+                let mut flat = Vec::with_capacity(members.len() * candidates.len() / 2);
+                for &i in members {
+                    let xi = positions[i as usize];
+                    let start = flat.len();
+                    flat.extend(
+                        candidates.iter().filter(|(j, x)| *j != i && (x - xi).norm_squared() < r2).map(|(j, _)| *j),
+                    );
+                    flat[start..].sort_unstable();
+                    counts.push((flat.len() - start) as u32);
+                }
+                (counts, flat)
             })
             .collect();
         let n = positions.len();
-        let mut counts = vec![0u32; n];
-        for cell in &per_cell {
-            for (i, list) in cell {
-                counts[*i as usize] = list.len() as u32;
+        let mut count_of = vec![0u32; n];
+        for (c, (counts, _)) in per_cell.iter().enumerate() {
+            for (&i, &k) in cells.members(c as u32).iter().zip(counts) {
+                count_of[i as usize] = k;
             }
         }
         let mut offsets = Vec::with_capacity(n + 1);
         offsets.push(0u32);
-        for c in &counts {
+        for c in &count_of {
             offsets.push(offsets.last().unwrap() + c);
         }
         let mut indices = vec![0u32; *offsets.last().unwrap() as usize];
-        for cell in per_cell {
-            for (i, list) in cell {
+        for (c, (counts, flat)) in per_cell.iter().enumerate() {
+            let mut from = 0;
+            for (&i, &k) in cells.members(c as u32).iter().zip(counts) {
                 let at = offsets[i as usize] as usize;
-                indices[at..at + list.len()].copy_from_slice(&list);
+                indices[at..at + k as usize].copy_from_slice(&flat[from..from + k as usize]);
+                from += k as usize;
             }
         }
         NeighbourList { offsets, indices, radius, anchor: positions.to_vec() }
