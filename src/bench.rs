@@ -250,11 +250,7 @@ fn throughput_cmd(a: &ThroughputArgs) -> Result<(), String> {
 }
 
 fn profiles_cmd(a: &ProfilesArgs) -> Result<(), String> {
-    let presets: Vec<String> = if a.presets.is_empty() {
-        profiles::study_presets()
-    } else {
-        a.presets.clone()
-    };
+    let presets: Vec<String> = if a.presets.is_empty() { profiles::study_presets() } else { a.presets.clone() };
     let cache = a.out.join("runs");
     std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
     let reuse = if a.reuse_runs { convergence::Reuse::SameLabel } else { convergence::Reuse::SameHash };

@@ -13,8 +13,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::sync::Arc;
 
 use accrete_output::{ImageOptions, PlotOptions, View};
-use accrete_sph::scenario::MaterialSpec;
 use accrete_runner::profiles::Profile;
+use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::{Scenario, SettledStop, StopRule};
 
 use files::{prepare_out, result_document, StoppedEarly};

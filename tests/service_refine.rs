@@ -102,7 +102,8 @@ async fn a_refined_sweep_adds_points_level_by_level_on_postgres() {
     let service = accrete_service::Service::start(config)
         .await
         .unwrap_or_else(|e| panic!("accrete serve on PostgreSQL ({url}) did not start: {e}; is the local server up?"));
-    let server = TestServer { base: format!("http://{}", service.addr()), service, client: reqwest::Client::new(), dir };
+    let server =
+        TestServer { base: format!("http://{}", service.addr()), service, client: reqwest::Client::new(), dir };
     check_refined_sweep(&server).await;
 }
 
@@ -132,6 +133,7 @@ async fn refinement_requests_are_validated_field_by_field() {
         assert_eq!(e["field"], field, "{refine}: {e}");
     }
     // At the limit: 4 grid points + 6 = 10 is allowed.
-    let (status, ok) = server.post("/api/v1/sweeps", &with(json!({ "axes": ["v", "b"], "budget": 6, "max_depth": 2 }))).await;
+    let (status, ok) =
+        server.post("/api/v1/sweeps", &with(json!({ "axes": ["v", "b"], "budget": 6, "max_depth": 2 }))).await;
     assert_eq!(status, 201, "{ok}");
 }

@@ -118,8 +118,7 @@ async fn invalid_bodies_name_the_field_and_store_nothing() {
         ),
         ("{\"name\": \"x\", ".to_string(), "", "malformed"),
         (
-            json!({ "name": "x", "base": { "preset": "study-v20-b0", "profile": "fast" }, "axes": v_axis })
-                .to_string(),
+            json!({ "name": "x", "base": { "preset": "study-v20-b0", "profile": "fast" }, "axes": v_axis }).to_string(),
             "base.profile",
             "screening",
         ),

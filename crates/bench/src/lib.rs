@@ -15,7 +15,7 @@
 //! produced are in `docs/benchmarks.md`.
 
 pub mod convergence;
+pub mod profiles;
 pub mod report;
 pub mod richardson;
-pub mod profiles;
 pub mod stability;

@@ -117,7 +117,10 @@ pub fn markdown(rows: &[ProfileComparison]) -> String {
     for p in Profile::ALL.into_iter().filter(|p| rows.iter().any(|r| r.profile == *p)) {
         let of: Vec<&ProfileComparison> = rows.iter().filter(|r| r.profile == p).collect();
         let agree = of.iter().filter(|r| r.class_agrees()).count();
-        let (full, run): (f64, f64) = of.iter().map(|r| (r.full.wall_seconds, r.run.wall_seconds)).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let (full, run): (f64, f64) = of
+            .iter()
+            .map(|r| (r.full.wall_seconds, r.run.wall_seconds))
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
         let worst_q = of.iter().map(|r| r.q_error()).fold(0.0, f64::max);
         let worst_rho = of.iter().map(|r| r.density_error()).fold(0.0, f64::max);
         let _ = writeln!(

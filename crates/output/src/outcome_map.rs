@@ -275,7 +275,8 @@ fn draw<DB: DrawingBackend>(
         .y_label_formatter(&|_| String::new())
         .draw()?;
     let tick_font = (FAMILY, 16).into_font();
-    let every = |axis: &MapAxis| if axis.tick_stride > 0 { axis.tick_stride } else { axis.values.len().div_ceil(16).max(1) };
+    let every =
+        |axis: &MapAxis| if axis.tick_stride > 0 { axis.tick_stride } else { axis.values.len().div_ceil(16).max(1) };
     for (i, v) in fig.x.values.iter().enumerate().step_by(every(&fig.x)) {
         let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
         root.draw(&PathElement::new(vec![(px, py), (px, py + 4)], BLACK.stroke_width(1)))?;
@@ -390,8 +391,11 @@ mod tests {
     }
 
     fn figure(cells: Vec<MapCell>, nx: usize, ny: Option<usize>) -> OutcomeMapFigure {
-        let axis =
-            |n: usize, label: &str| MapAxis { label: label.into(), values: (0..n).map(|k| k as f64 * 10.0).collect(), tick_stride: 0 };
+        let axis = |n: usize, label: &str| MapAxis {
+            label: label.into(),
+            values: (0..n).map(|k| k as f64 * 10.0).collect(),
+            tick_stride: 0,
+        };
         OutcomeMapFigure {
             title: "test map".into(),
             subtitle: "sub".into(),

@@ -6,8 +6,8 @@
 use std::sync::atomic::AtomicBool;
 
 use accrete_analysis::{
-    assess_settledness, closest_approach, friends_of_friends, main_parts_motion, AnalysisParams, BodyPart, ContactProbe, MotionSample,
-    ParticleState,
+    assess_settledness, closest_approach, friends_of_friends, main_parts_motion, AnalysisParams, BodyPart,
+    ContactProbe, MotionSample, ParticleState,
 };
 use accrete_sph::{Material, Observer, Particles, Progress, Scenario, Simulation, SimulationError};
 use nalgebra::Vector3;

@@ -43,7 +43,12 @@ fn stop_when_settled_agrees_with_the_classifier() {
     assert!(at >= 0.25 * stopping.t_end && at < stopping.t_end, "stopped at {at}");
     let last_sample = early.motion_history.last().unwrap().time_after_contact;
     assert!((last_sample - at).abs() < 1e-12, "the stop comes right after a sample ({last_sample} vs {at})");
-    assert_eq!(early.outcome.settled, Some(true), "stopped as settled, classified as settled: {:?}", early.outcome.settledness);
+    assert_eq!(
+        early.outcome.settled,
+        Some(true),
+        "stopped as settled, classified as settled: {:?}",
+        early.outcome.settledness
+    );
     assert_eq!(early.outcome.class, full.outcome.class);
     assert!(early.diagnostics.steps < full.diagnostics.steps);
     assert_eq!(early.analysis.settle.energy_change_fraction, SettledStop::default().energy_change_fraction);

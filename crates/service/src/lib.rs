@@ -11,8 +11,6 @@
 //! limits and timeouts) and [`server`] (start-up and shutdown).
 
 mod api;
-pub mod refine;
-pub mod refiner;
 pub mod artifacts;
 pub mod bounds;
 pub mod config;
@@ -22,6 +20,8 @@ pub mod http;
 pub mod metrics;
 pub mod node;
 pub mod queue;
+pub mod refine;
+pub mod refiner;
 pub mod server;
 pub mod spec;
 pub mod storage;

@@ -12,10 +12,10 @@ use std::collections::BTreeMap;
 
 use accrete_runner::Scenario;
 
+use crate::engine;
 use crate::refine::{self, PointId, RefineSpec, Status};
 use crate::spec::{self, Axis};
 use crate::storage::{now_millis, DynStore, NewRun, OutcomeCell, RefineWrite, RunState, StoreError, StoreResult};
-use crate::engine;
 
 /// Take the refinement steps sweep `id` is ready for. Returns how many runs were queued
 /// (0: refinement waits for runs, is over, or the sweep has none).
@@ -104,11 +104,18 @@ pub fn status(c: &OutcomeCell) -> Status {
     }
 }
 
-fn new_run(spec: &RefineSpec, axes: &[Axis], base: &Scenario, point: &refine::NewPoint, index: usize) -> Result<NewRun, String> {
+fn new_run(
+    spec: &RefineSpec,
+    axes: &[Axis],
+    base: &Scenario,
+    point: &refine::NewPoint,
+    index: usize,
+) -> Result<NewRun, String> {
     let values = spec.values(axes, &point.id).ok_or("point outside the lattice")?;
     let mut scenario = base.clone();
     for (axis, &v) in axes.iter().zip(&values) {
-        engine::apply_axis(&mut scenario, &axis.name, v).map_err(|e| format!("{} = {v}: {}: {}", axis.name, e.field, e.problem))?;
+        engine::apply_axis(&mut scenario, &axis.name, v)
+            .map_err(|e| format!("{} = {v}: {}: {}", axis.name, e.field, e.problem))?;
     }
     scenario.validate().map_err(|e| format!("{}: {}", e.field, e.problem))?;
     Ok(NewRun {

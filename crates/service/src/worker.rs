@@ -10,8 +10,8 @@ use tracing::Instrument;
 
 use crate::artifacts::ArtifactSettings;
 use crate::engine::{self, Executed, ProgressCell};
-use crate::refiner;
 use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
+use crate::refiner;
 use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, StoreResult};
 
 /// What every worker of this process shares.

@@ -20,8 +20,8 @@ pub mod scenario;
 pub mod setup;
 pub mod simulation;
 pub mod skips;
-mod validate;
 pub mod terms;
+mod validate;
 
 mod symmetry;
 
@@ -30,5 +30,5 @@ pub use diagnostics::StepLimit;
 pub use material::{Branch, Material, MaterialSpec};
 pub use particles::Particles;
 pub use scenario::{Scenario, ScenarioError};
-pub use skips::{SettledStop, StopRule, Symmetry};
 pub use simulation::{FailureKind, Observer, Progress, RunSummary, Simulation, SimulationError};
+pub use skips::{SettledStop, StopRule, Symmetry};

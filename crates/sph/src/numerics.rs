@@ -124,7 +124,6 @@ pub struct Numerics {
     pub max_particles: u64,
 }
 
-
 impl Default for Numerics {
     fn default() -> Self {
         Numerics {
@@ -150,4 +149,3 @@ impl Default for Numerics {
         }
     }
 }
-

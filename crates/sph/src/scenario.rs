@@ -9,9 +9,7 @@ use std::f64::consts::{PI, SQRT_2};
 use serde::{Deserialize, Serialize};
 
 pub use crate::material::MaterialSpec;
-pub use crate::numerics::{
-    ArtificialViscosity, BodyInterface, IntegratorKind, J2Convention, Numerics, PlasticReturn,
-};
+pub use crate::numerics::{ArtificialViscosity, BodyInterface, IntegratorKind, J2Convention, Numerics, PlasticReturn};
 use crate::skips::{StopRule, Symmetry};
 pub use crate::validate::ScenarioError;
 use crate::validate::{finite3, non_negative, positive};
@@ -153,7 +151,7 @@ pub enum ParseError {
 impl Scenario {
     /// Rough particle count of a scenario (for validation before anything is allocated).
     pub fn particle_count_estimate(&self) -> f64 {
-            let s = self;
+        let s = self;
         let volume: f64 = match &s.setup {
             Setup::Bar(b) => b.size[0] * b.size[1] * b.size[2],
             _ => s.body_radii().iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum(),

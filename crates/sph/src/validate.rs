@@ -47,4 +47,3 @@ pub(crate) fn finite3(field: &str, v: &[f64; 3]) -> Result<(), ScenarioError> {
     }
     Ok(())
 }
-

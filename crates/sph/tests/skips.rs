@@ -25,7 +25,8 @@ fn auto_mirrors_only_where_exact() {
     jittered.resolution.jitter = 0.1;
     let mut corrected = s.clone();
     corrected.numerics.corrected_momentum = true;
-    for (name, case) in [("oblique", &oblique), ("unequal", &unequal), ("jittered", &jittered), ("corrected", &corrected)]
+    for (name, case) in
+        [("oblique", &oblique), ("unequal", &unequal), ("jittered", &jittered), ("corrected", &corrected)]
     {
         assert!(!case.uses_mirror_symmetry(), "{name}");
         case.validate().unwrap_or_else(|e| panic!("{name}: {e}"));

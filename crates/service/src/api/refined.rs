@@ -94,8 +94,17 @@ impl Refined {
     }
 
     /// The boundaries of a map over refined axes `rx` and `ry`, from its points.
-    pub fn boundaries(&self, rx: usize, ry: usize, points: &[(PointId, &OutcomeCell)], level: u32) -> Vec<BoundaryView> {
-        let plane = Lattice { axes: vec![self.lattice.axes[rx].clone(), self.lattice.axes[ry].clone()], depth: self.spec.max_depth };
+    pub fn boundaries(
+        &self,
+        rx: usize,
+        ry: usize,
+        points: &[(PointId, &OutcomeCell)],
+        level: u32,
+    ) -> Vec<BoundaryView> {
+        let plane = Lattice {
+            axes: vec![self.lattice.axes[rx].clone(), self.lattice.axes[ry].clone()],
+            depth: self.spec.max_depth,
+        };
         let classes: BTreeMap<[u64; 2], Option<String>> = points
             .iter()
             .map(|(id, c)| {

@@ -113,7 +113,11 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
         .map(|(k, p)| {
             let point_key = match &plan.refine {
                 Some(r) => Some(r.initial_id(&plan.axes, &p.values).map(|id| id.key()).ok_or_else(|| {
-                    ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "grid point off the refinement lattice")
+                    ApiError::new(
+                        StatusCode::INTERNAL_SERVER_ERROR,
+                        "internal",
+                        "grid point off the refinement lattice",
+                    )
                 })?),
                 None => None,
             };

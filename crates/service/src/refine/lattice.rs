@@ -120,7 +120,10 @@ impl Cell {
         let half = self.size / 2;
         let mut out = vec![Vec::new()];
         for &c in &self.corner {
-            out = out.into_iter().flat_map(|p: Vec<u64>| [0, half, 2 * half].map(|o| [p.clone(), vec![c + o]].concat())).collect();
+            out = out
+                .into_iter()
+                .flat_map(|p: Vec<u64>| [0, half, 2 * half].map(|o| [p.clone(), vec![c + o]].concat()))
+                .collect();
         }
         out
     }
@@ -135,7 +138,8 @@ impl Cell {
         let half = self.size / 2;
         let mut out = vec![Vec::new()];
         for &c in &self.corner {
-            out = out.into_iter().flat_map(|p: Vec<u64>| [0, half].map(|o| [p.clone(), vec![c + o]].concat())).collect();
+            out =
+                out.into_iter().flat_map(|p: Vec<u64>| [0, half].map(|o| [p.clone(), vec![c + o]].concat())).collect();
         }
         out.into_iter().map(|corner| Cell { corner, size: half, level: self.level + 1 }).collect()
     }
@@ -150,7 +154,10 @@ impl Lattice {
         let mut roots = vec![Vec::new()];
         for axis in &self.axes {
             let n = axis.values.len().saturating_sub(1) as u64;
-            roots = roots.into_iter().flat_map(|p: Vec<u64>| (0..n).map(move |j| [p.clone(), vec![j * size]].concat())).collect();
+            roots = roots
+                .into_iter()
+                .flat_map(|p: Vec<u64>| (0..n).map(move |j| [p.clone(), vec![j * size]].concat()))
+                .collect();
         }
         let mut stack: Vec<Cell> = roots.into_iter().rev().map(|corner| Cell { corner, size, level: 0 }).collect();
         let mut leaves = Vec::new();

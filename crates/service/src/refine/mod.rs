@@ -87,7 +87,10 @@ impl RefineRequest {
                 return Err(ApiError::invalid(field, "the particle count is a whole number and cannot be bisected"));
             }
             if axis.values.len() < 2 {
-                return Err(ApiError::invalid(field, format!("axis `{name}` needs at least two values to refine between")));
+                return Err(ApiError::invalid(
+                    field,
+                    format!("axis `{name}` needs at least two values to refine between"),
+                ));
             }
         }
         for (name, scale) in &self.scale {
@@ -143,7 +146,11 @@ impl RefineSpec {
                 slice.push(axis.values.iter().position(|&a| a == v)? as u32);
             }
         }
-        let coord = pos.iter().zip(&lattice.axes).map(|(&k, la)| la.coord_of(values[k], self.max_depth)).collect::<Option<_>>()?;
+        let coord = pos
+            .iter()
+            .zip(&lattice.axes)
+            .map(|(&k, la)| la.coord_of(values[k], self.max_depth))
+            .collect::<Option<_>>()?;
         Some(PointId { slice, coord })
     }
 

@@ -27,7 +27,11 @@ fn distance_to_curve(p: [f64; 2]) -> f64 {
 /// A 5 × 5 grid on [0, 1]², refined to `depth` with `budget` points, the classifier
 /// answering each step's points (as the workers would). Returns the lattice, every point
 /// with its position, and the order the points were added in.
-fn refine(depth: u32, budget: u64, classify: impl Fn([f64; 2]) -> Status) -> (Lattice, BTreeMap<PointId, Status>, Vec<NewPoint>) {
+fn refine(
+    depth: u32,
+    budget: u64,
+    classify: impl Fn([f64; 2]) -> Status,
+) -> (Lattice, BTreeMap<PointId, Status>, Vec<NewPoint>) {
     let axis = LatticeAxis::new(&[0.0, 0.25, 0.5, 0.75, 1.0], false);
     let lattice = Lattice { axes: vec![axis.clone(), axis], depth };
     let at = |id: &PointId| [0, 1].map(|k| lattice.axes[k].value_at(id.coord[k] as f64, depth));
@@ -109,7 +113,12 @@ fn refined_points_gather_at_the_boundary_and_trace_it_within_one_finest_cell() {
         }
         assert_eq!(s.classes, ["bouncing".to_string(), "sticking".to_string()]);
     }
-    println!("boundary: {} segments, at most {:.4} from the curve (finest cell {h:.4}, diagonal {:.4})", segments.len(), worst, h * 2f64.sqrt());
+    println!(
+        "boundary: {} segments, at most {:.4} from the curve (finest cell {h:.4}, diagonal {:.4})",
+        segments.len(),
+        worst,
+        h * 2f64.sqrt()
+    );
     assert!(worst <= h * 2f64.sqrt(), "a segment is {worst} from the curve");
     // It goes all the way round: some segment comes near every point of the circle.
     for k in 0..64 {

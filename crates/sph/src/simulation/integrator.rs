@@ -9,10 +9,10 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::time::Instant;
 
+use super::Simulation;
 use crate::material::Material;
 use crate::particles::Particles;
 use crate::scenario::IntegratorKind;
-use super::Simulation;
 use crate::symmetry;
 use crate::terms::{evaluate_rates, force_pass, gradient_pass, plasticity, ParticleRates, StageInput};
 
@@ -77,8 +77,6 @@ impl Stage {
         out
     }
 }
-
-
 
 /// The committed material state (density, stress, pressure, ...) at the given positions
 /// and velocities.

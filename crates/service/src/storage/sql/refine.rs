@@ -56,7 +56,11 @@ where
             return Ok(RefineWrite::Stale);
         }
         if runs.is_empty() {
-            sqlx::query("UPDATE sweeps SET refined_at = $1 WHERE id = $2").bind(now).bind(sweep_id).execute(&mut *tx).await?;
+            sqlx::query("UPDATE sweeps SET refined_at = $1 WHERE id = $2")
+                .bind(now)
+                .bind(sweep_id)
+                .execute(&mut *tx)
+                .await?;
             tx.commit().await?;
             return Ok(RefineWrite::Finished);
         }

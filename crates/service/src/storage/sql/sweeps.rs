@@ -71,7 +71,8 @@ where
         };
         let mut reused = 0u64;
         for run in &sweep.runs {
-            reused += insert_run(&mut tx, sweep_id, sweep.max_attempts, sweep.created_at, run).await?.unwrap_or(false) as u64;
+            reused +=
+                insert_run(&mut tx, sweep_id, sweep.max_attempts, sweep.created_at, run).await?.unwrap_or(false) as u64;
         }
         tx.commit().await?;
         Ok(Created::New { sweep_id, runs: sweep.runs.len() as u64, reused })
