@@ -86,7 +86,7 @@ fn without_a_database_url_the_task_fails_saying_so() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_array_task_computes_and_gives_its_claim_back_on_sigterm() {
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let db_url = format!("sqlite://{}", server.dir.path().join("accrete.db").display());
     let body = tiny_sweep("slurm", 0.6, json!([{ "name": "v", "values": [15] }]));
     let (status, created) = server.post("/api/v1/sweeps", &body).await;
@@ -151,7 +151,7 @@ async fn sbatch_array_task_gives_its_claim_back_before_the_time_limit() {
         let _ = writeln!(std::io::stderr(), "deploy_slurm: skipped: {why}");
         return;
     }
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let db_url = format!("sqlite://{}", server.dir.path().join("accrete.db").display());
     // Far longer than the job may live: the run can only leave the worker by a give-back.
     let body = tiny_sweep("sbatch", 30.0, json!([{ "name": "v", "values": [15] }]));

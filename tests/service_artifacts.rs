@@ -177,7 +177,7 @@ fn plain_len_ok(xml: &str, packed: usize) -> bool {
 async fn artifacts_in_a_directory_and_the_size_cap() {
     let files = tempfile::tempdir().unwrap();
     let dir = files.path().to_path_buf();
-    let server = TestServer::start_with(|c| c.artifact_dir = Some(dir.clone())).await;
+    let server = TestServer::start_with(|c| c.work.artifact_dir = Some(dir.clone())).await;
     let (_, created) =
         server.post("/api/v1/sweeps", &tiny_sweep("in a dir", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
     let id = created["id"].as_i64().unwrap();
@@ -198,7 +198,7 @@ async fn artifacts_in_a_directory_and_the_size_cap() {
     server.service.shutdown().await;
 
     // A cap of 0 keeps no files; result.json is always there.
-    let capped = TestServer::start_with(|c| c.artifact_max_bytes = 0).await;
+    let capped = TestServer::start_with(|c| c.work.artifact_max_bytes = 0).await;
     let (_, created) =
         capped.post("/api/v1/sweeps", &tiny_sweep("capped", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
     let id = created["id"].as_i64().unwrap();
@@ -211,7 +211,7 @@ async fn artifacts_in_a_directory_and_the_size_cap() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_without_a_result_has_no_artifacts_and_the_dashboard_is_served() {
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let (_, created) =
         server.post("/api/v1/sweeps", &tiny_sweep("waiting", 0.01, json!([{ "name": "v", "values": [15] }]))).await;
     let id = created["id"].as_i64().unwrap();

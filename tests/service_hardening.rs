@@ -27,7 +27,7 @@ fn json_header() -> (&'static str, &'static str) {
 /// Item 2: values that overflow or make an estimate NaN are refused naming the field.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn absurd_physical_values_are_422_naming_the_field() {
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let scenario = |edit: &dyn Fn(&mut Value)| {
         let mut s =
             serde_json::to_value(accrete_runner::presets::resolve("study-v20-b0", Some(300), Some(0.01)).unwrap())
@@ -73,7 +73,7 @@ async fn absurd_physical_values_are_422_naming_the_field() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn browser_posts_trailing_bytes_and_aliasing_axes_are_refused() {
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.allowed_origins = vec!["https://dashboard.example".into()];
     })
     .await;
@@ -125,7 +125,7 @@ async fn browser_posts_trailing_bytes_and_aliasing_axes_are_refused() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn errors_are_json_and_the_server_agrees_with_the_document() {
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.token = Some("s3cret".into());
     })
     .await;
@@ -190,7 +190,7 @@ async fn errors_are_json_and_the_server_agrees_with_the_document() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn load_is_shed_with_a_fast_503() {
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.max_concurrent_requests = 2;
         c.request_timeout_seconds = 60.0;
     })
@@ -249,7 +249,7 @@ async fn load_is_shed_with_a_fast_503() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn slow_headers_and_bodies_time_out() {
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.header_timeout_seconds = 0.5;
         c.request_timeout_seconds = 0.5;
     })
@@ -280,7 +280,7 @@ async fn slow_headers_and_bodies_time_out() {
 /// Item 15: the metrics a Prometheus user expects.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn metrics_follow_prometheus_naming() {
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let _ = server.get("/api/v1/sweeps").await;
     let _ = server.get("/api/v1/nothing-here").await;
     let text = server.client.get(server.url("/metrics")).send().await.unwrap().text().await.unwrap();
@@ -290,7 +290,7 @@ async fn metrics_follow_prometheus_naming() {
     assert!(!text.contains("accrete_particle_steps_per_second"), "no gauge holding an average: {text}");
     server.service.shutdown().await;
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.database_metrics = false;
     })
     .await;

@@ -14,8 +14,8 @@ use service_support::*;
 async fn start_node(db: &ScratchDb, node: &str) -> TestServer {
     let dir = tempfile::tempdir().expect("temp dir");
     let mut config = test_config(dir.path());
-    config.database_url = db.url.clone();
-    config.node_id = Some(node.into());
+    config.work.database_url = db.url.clone();
+    config.work.node_id = Some(node.into());
     match accrete_service::Service::start(config).await {
         Ok(service) => {
             let base = format!("http://{}", service.addr());

@@ -98,7 +98,7 @@ async fn a_refined_sweep_adds_points_level_by_level_on_postgres() {
     let url = db.url.clone();
     let dir = tempfile::tempdir().expect("temp dir");
     let mut config = test_config(dir.path());
-    config.database_url = url.clone();
+    config.work.database_url = url.clone();
     let service = accrete_service::Service::start(config)
         .await
         .unwrap_or_else(|e| panic!("accrete serve on PostgreSQL ({url}) did not start: {e}; is the local server up?"));

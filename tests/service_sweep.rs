@@ -146,7 +146,7 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
 /// document is the file.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn openapi_matches_the_router_and_docs_are_served() {
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let spec: Value = serde_json::from_str(include_str!("../api/openapi.json")).expect("openapi.json parses");
     let (status, served) = server.get("/api/openapi.json").await;
     assert_eq!(status, 200);

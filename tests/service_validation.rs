@@ -28,7 +28,7 @@ async fn post_raw(server: &TestServer, body: &str) -> (u16, Value) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn invalid_bodies_name_the_field_and_store_nothing() {
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.max_points = 100;
         c.max_particles_per_run = 5000;
     })
@@ -157,7 +157,7 @@ async fn invalid_bodies_name_the_field_and_store_nothing() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn token_guards_mutations_and_idempotency_key_returns_the_same_sweep() {
     let server = TestServer::start_with(|c| {
-        c.workers = 0;
+        c.work.workers = 0;
         c.token = Some("s3cret".into());
     })
     .await;
@@ -213,7 +213,7 @@ async fn token_guards_mutations_and_idempotency_key_returns_the_same_sweep() {
 /// base shows them and a screening sweep's run differs in hash from the full one.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn profile_and_stop_rule_reach_every_run() {
-    let server = TestServer::start_with(|c| c.workers = 0).await;
+    let server = TestServer::start_with(|c| c.work.workers = 0).await;
     let axes = json!([{ "name": "v", "values": [10, 20] }]);
     let mut screening = tiny_sweep("screening", 0.01, axes.clone());
     screening["base"]["profile"] = json!("screening");

@@ -25,14 +25,14 @@ pub struct TestServer {
 pub fn test_config(dir: &std::path::Path) -> Config {
     let mut config = Config::from_args(["--bind", "127.0.0.1:0", "--workers", "1", "--threads-per-run", "1"])
         .expect("test flags parse");
-    config.database_url = format!("sqlite://{}", dir.join("accrete.db").display());
-    config.node_id = Some("test-node".into());
-    config.heartbeat_seconds = 0.2;
-    config.poll_seconds = 0.2;
-    config.rescue_seconds = 0.5;
-    config.lease_seconds = 10.0;
-    config.retry_base_seconds = 0.1;
-    config.retry_max_seconds = 0.5;
+    config.work.database_url = format!("sqlite://{}", dir.join("accrete.db").display());
+    config.work.node_id = Some("test-node".into());
+    config.work.heartbeat_seconds = 0.2;
+    config.work.poll_seconds = 0.2;
+    config.work.rescue_seconds = 0.5;
+    config.work.lease_seconds = 10.0;
+    config.work.retry_base_seconds = 0.1;
+    config.work.retry_max_seconds = 0.5;
     config.token = None;
     config
 }

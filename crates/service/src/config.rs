@@ -9,63 +9,24 @@ use std::time::Duration;
 /// Settings of `accrete serve`. Every flag can also be given by its environment variable.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct Config {
-    /// Database: `sqlite://PATH` (created if missing), a plain file path, or
-    /// `postgres://USER@HOST/DB`.
-    #[arg(long, env = "ACCRETE_DATABASE_URL", default_value = "sqlite://accrete.db")]
-    pub database_url: String,
+    /// The worker settings (database, workers, leases, retries, artifacts), shared with
+    /// `accrete work`.
+    #[command(flatten)]
+    pub work: WorkConfig,
 
     /// Address to listen on. Loopback by default: the service is not meant to face a network
     /// without a token and a proxy in front.
     #[arg(long, env = "ACCRETE_BIND", default_value = "127.0.0.1:8080")]
     pub bind: SocketAddr,
 
-    /// Runs executed in parallel by this process (0: API only, no workers).
-    #[arg(long, env = "ACCRETE_WORKERS", default_value_t = 1)]
-    pub workers: usize,
-
-    /// Rayon threads per run (default: the cores divided among the workers).
-    #[arg(long, env = "ACCRETE_THREADS_PER_RUN")]
-    pub threads_per_run: Option<usize>,
-
     /// Bearer token required on every mutating endpoint (none: no authentication).
     #[arg(long, env = "ACCRETE_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
-
-    /// Name of this process in worker ids; must differ between processes sharing a
-    /// database (default: the host name). At start-up, runs this node left running are
-    /// re-queued at once.
-    #[arg(long, env = "ACCRETE_NODE_ID")]
-    pub node_id: Option<String>,
-
-    /// Lease of a claimed run [s]; a run whose worker stops heartbeating this long is
-    /// re-queued by the rescuer.
-    #[arg(long, env = "ACCRETE_LEASE_SECONDS", default_value_t = 60.0)]
-    pub lease_seconds: f64,
-
-    /// Interval of heartbeats and progress writes of a running run [s].
-    #[arg(long, env = "ACCRETE_HEARTBEAT_SECONDS", default_value_t = 2.0)]
-    pub heartbeat_seconds: f64,
-
-    /// How often an idle worker looks for work [s] (new submissions wake workers at once).
-    #[arg(long, env = "ACCRETE_POLL_SECONDS", default_value_t = 2.0)]
-    pub poll_seconds: f64,
-
-    /// How often the rescuer looks for expired leases [s].
-    #[arg(long, env = "ACCRETE_RESCUE_SECONDS", default_value_t = 10.0)]
-    pub rescue_seconds: f64,
 
     /// Attempts of a run before a retryable failure (crash, panic, lost lease) is final;
     /// the default for sweeps that do not set `max_attempts`.
     #[arg(long, env = "ACCRETE_MAX_ATTEMPTS", default_value_t = 3)]
     pub max_attempts: u32,
-
-    /// First retry delay [s]; doubles with each failure up to `--retry-max-seconds`.
-    #[arg(long, env = "ACCRETE_RETRY_BASE_SECONDS", default_value_t = 5.0)]
-    pub retry_base_seconds: f64,
-
-    /// Longest retry delay [s].
-    #[arg(long, env = "ACCRETE_RETRY_MAX_SECONDS", default_value_t = 300.0)]
-    pub retry_max_seconds: f64,
 
     /// Largest number of grid points in one sweep.
     #[arg(long, env = "ACCRETE_MAX_POINTS", default_value_t = 10_000)]
@@ -74,18 +35,6 @@ pub struct Config {
     /// Largest number of particles in one run (estimated from the resolution).
     #[arg(long, env = "ACCRETE_MAX_PARTICLES", default_value_t = 200_000)]
     pub max_particles_per_run: u64,
-
-    /// Largest total size of one run's artifacts (final density PNGs, energy plot, time
-    /// series CSV, gzip-compressed final VTU) [bytes]; files past it are not kept, the
-    /// VTU first. 0 keeps no artifacts. They are stored in the database unless
-    /// `--artifact-dir` is given.
-    #[arg(long, env = "ACCRETE_ARTIFACT_MAX_BYTES", default_value_t = 32 * 1024 * 1024)]
-    pub artifact_max_bytes: u64,
-
-    /// Keep run artifacts as files under this directory instead of in the database (for
-    /// large deployments; every node serving the API must see the same directory).
-    #[arg(long, env = "ACCRETE_ARTIFACT_DIR")]
-    pub artifact_dir: Option<std::path::PathBuf>,
 
     /// Largest number of time steps in one run (a lower-bound estimate from t_end, the
     /// Courant factor, the spacing and the starting speeds).
@@ -121,10 +70,6 @@ pub struct Config {
     /// the same on every node sharing a database: keep them on one node only.
     #[arg(long, env = "ACCRETE_DATABASE_METRICS", default_value_t = true, action = clap::ArgAction::Set)]
     pub database_metrics: bool,
-
-    /// Time given to running runs to give their claims back on shutdown [s].
-    #[arg(long, env = "ACCRETE_SHUTDOWN_GRACE_SECONDS", default_value_t = 30.0)]
-    pub shutdown_grace_seconds: f64,
 }
 
 #[derive(clap::Parser)]
@@ -145,59 +90,24 @@ impl Config {
         Standalone::try_parse_from(argv).map(|s| s.config)
     }
 
-    /// The worker half of these settings (what `accrete serve` shares with `accrete work`).
-    pub fn work(&self) -> WorkConfig {
-        WorkConfig {
-            database_url: self.database_url.clone(),
-            workers: self.workers,
-            threads_per_run: self.threads_per_run,
-            node_id: self.node_id.clone(),
-            lease_seconds: self.lease_seconds,
-            heartbeat_seconds: self.heartbeat_seconds,
-            poll_seconds: self.poll_seconds,
-            rescue_seconds: self.rescue_seconds,
-            retry_base_seconds: self.retry_base_seconds,
-            retry_max_seconds: self.retry_max_seconds,
-            shutdown_grace_seconds: self.shutdown_grace_seconds,
-            artifact_max_bytes: self.artifact_max_bytes,
-            artifact_dir: self.artifact_dir.clone(),
-        }
-    }
-
     /// The database URL with a plain path turned into `sqlite://PATH`.
     pub fn database_url(&self) -> String {
-        self.work().database_url()
+        self.work.database_url()
     }
 
     /// Threads each run computes with (see [`WorkConfig::threads_per_run`]).
     pub fn threads_per_run(&self) -> usize {
-        self.work().threads_per_run()
+        self.work.threads_per_run()
     }
 
     /// This machine's name in worker ids (see [`WorkConfig::node_id`]).
     pub fn node_id(&self) -> String {
-        self.work().node_id()
+        self.work.node_id()
     }
 
-    /// How long a claim holds a run without a heartbeat.
-    pub fn lease(&self) -> Duration {
-        secs(self.lease_seconds)
-    }
-    /// How often a running run's lease is extended.
-    pub fn heartbeat(&self) -> Duration {
-        secs(self.heartbeat_seconds)
-    }
-    /// How long an idle worker waits before looking for work again.
-    pub fn poll(&self) -> Duration {
-        secs(self.poll_seconds)
-    }
-    /// How often expired leases are looked for.
-    pub fn rescue_interval(&self) -> Duration {
-        secs(self.rescue_seconds)
-    }
     /// How long a shutdown waits for running runs to stop.
     pub fn shutdown_grace(&self) -> Duration {
-        secs(self.shutdown_grace_seconds)
+        self.work.shutdown_grace()
     }
     /// How long a client may take to send its request headers.
     pub fn header_timeout(&self) -> Duration {
@@ -210,7 +120,7 @@ impl Config {
 
     /// Reject settings that cannot work, naming the flag.
     pub fn check(&self) -> Result<(), String> {
-        self.work().check()?;
+        self.work.check()?;
         for (flag, v) in [
             ("--header-timeout-seconds", self.header_timeout_seconds),
             ("--request-timeout-seconds", self.request_timeout_seconds),
@@ -238,8 +148,8 @@ impl Config {
 }
 
 /// Settings of `accrete work`: workers (and a rescuer) on the shared database without an
-/// HTTP listener, for cluster jobs and worker pods. The same flags, variables and defaults
-/// as the worker settings of [`Config`] (a test checks that they agree).
+/// HTTP listener, for cluster jobs and worker pods; `accrete serve` takes them too
+/// ([`Config::work`]).
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct WorkConfig {
     /// Database: `postgres://USER@HOST/DB` (workers on many machines), or `sqlite://PATH`
@@ -247,7 +157,7 @@ pub struct WorkConfig {
     #[arg(long, env = "ACCRETE_DATABASE_URL", default_value = "sqlite://accrete.db")]
     pub database_url: String,
 
-    /// Runs executed in parallel by this process.
+    /// Runs executed in parallel by this process (with `serve`, 0: API only, no workers).
     #[arg(long, env = "ACCRETE_WORKERS", default_value_t = 1)]
     pub workers: usize,
 
@@ -270,7 +180,7 @@ pub struct WorkConfig {
     #[arg(long, env = "ACCRETE_HEARTBEAT_SECONDS", default_value_t = 2.0)]
     pub heartbeat_seconds: f64,
 
-    /// How often an idle worker looks for work [s].
+    /// How often an idle worker looks for work [s] (new submissions wake workers at once).
     #[arg(long, env = "ACCRETE_POLL_SECONDS", default_value_t = 2.0)]
     pub poll_seconds: f64,
 
@@ -407,15 +317,15 @@ fn secs(s: f64) -> Duration {
 mod tests {
     use super::*;
 
-    /// `WorkConfig` repeats the worker flags of `Config`: their defaults must not drift.
+    /// `serve` and `work` read the worker flags the same way.
     #[test]
     fn work_settings_agree_with_serve_settings() {
         let serve = Config::from_args(["--node-id", "n"]).unwrap();
         let work = WorkConfig::from_args(["--node-id", "n"]).unwrap();
-        assert_eq!(serve.work(), work);
+        assert_eq!(serve.work, work);
         let serve = Config::from_args(["--lease-seconds", "7", "--workers", "3", "--poll-seconds", "0.5"]).unwrap();
         let work = WorkConfig::from_args(["--lease-seconds", "7", "--workers", "3", "--poll-seconds", "0.5"]).unwrap();
-        assert_eq!(serve.work(), work);
+        assert_eq!(serve.work, work);
     }
 
     #[test]

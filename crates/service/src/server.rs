@@ -61,11 +61,13 @@ impl Service {
         let wake = Arc::new(Notify::new());
         let stats = Arc::new(WorkerStats::default());
         let mut tasks = JoinSet::new();
-        let artifacts =
-            Arc::new(ArtifactSettings { max_bytes: config.artifact_max_bytes, dir: config.artifact_dir.clone() });
+        let artifacts = Arc::new(ArtifactSettings {
+            max_bytes: config.work.artifact_max_bytes,
+            dir: config.work.artifact_dir.clone(),
+        });
 
         node::spawn_workers(
-            &config.work(),
+            &config.work,
             &store,
             wake.clone(),
             stats.clone(),
@@ -83,7 +85,7 @@ impl Service {
         };
         tracing::info!(max_connections = limits.max_connections, open_files, "connection limits");
         tasks.spawn(http::serve(listener, app, limits, shutdown_rx));
-        tracing::info!(%addr, workers = config.workers, threads_per_run = config.threads_per_run(), "accrete service started");
+        tracing::info!(%addr, workers = config.work.workers, threads_per_run = config.threads_per_run(), "accrete service started");
         Ok(Service { addr, store, shutdown, tasks, grace: config.shutdown_grace() })
     }
 
@@ -126,7 +128,7 @@ pub fn router(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<Wo
             allowed_origins: config.allowed_origins.iter().map(|o| o.trim().to_string()).collect(),
         },
         database_metrics: config.database_metrics,
-        artifact_dir: config.artifact_dir.clone().map(Arc::from),
+        artifact_dir: config.work.artifact_dir.clone().map(Arc::from),
     };
     api::router(state)
 }
