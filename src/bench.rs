@@ -52,7 +52,7 @@ pub struct ProfilesArgs {
     #[arg(long, default_value_t = 1000)]
     pub particles: u64,
     /// Profiles to compare with the full settings, comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "skips,screening", value_parser = parse_profile)]
+    #[arg(long, value_delimiter = ',', default_value = "skips,screening")]
     pub profiles: Vec<Profile>,
     /// Worker threads per run [default: all cores].
     #[arg(long)]
@@ -64,10 +64,6 @@ pub struct ProfilesArgs {
     /// version (by default only runs of this code version and scenario are reused).
     #[arg(long = "reuse-runs")]
     pub reuse_runs: bool,
-}
-
-fn parse_profile(name: &str) -> Result<Profile, String> {
-    Profile::parse(name).ok_or_else(|| format!("unknown profile `{name}`; known: full, skips, screening"))
 }
 
 #[derive(clap::Args, Debug)]

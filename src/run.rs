@@ -52,7 +52,7 @@ pub struct RunArgs {
     /// Run profile: `full` (the scenario as written), `skips` (mirror symmetry where exact
     /// and stop when settled) or `screening` (the skips and Courant 0.6); see
     /// docs/benchmarks.md for what each costs in accuracy.
-    #[arg(long, value_parser = parse_profile)]
+    #[arg(long)]
     pub profile: Option<Profile>,
     /// End the run as soon as the outcome has settled (the classifier's own test, with its
     /// default tolerances) instead of at t_end; same as `stop = { when = "settled" }`.
@@ -109,13 +109,6 @@ fn apply_overrides(scenario: &mut Scenario, particles: Option<u64>, t_end: Optio
     if let Some(t) = t_end {
         scenario.t_end = t;
     }
-}
-
-fn parse_profile(name: &str) -> Result<Profile, String> {
-    Profile::parse(name).ok_or_else(|| {
-        let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
-        format!("unknown profile `{name}`; known: {}", known.join(", "))
-    })
 }
 
 /// The scenario with the profile and the stop flag applied, validated again.

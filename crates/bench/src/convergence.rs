@@ -222,14 +222,6 @@ fn sanitize(label: &str) -> String {
     label.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect()
 }
 
-/// Relative speed of a two-body collision, else 1 m/s as the velocity scale.
-pub fn impact_speed(s: &Scenario) -> f64 {
-    match &s.setup {
-        accrete_sph::scenario::Setup::Collision(c) if c.relative_speed > 0.0 => c.relative_speed,
-        _ => 1.0,
-    }
-}
-
 /// The ladder: `base` at each particle count per body (larger body).
 pub fn ladder(base: &Scenario, particles: &[u64]) -> Vec<RunSpec> {
     particles

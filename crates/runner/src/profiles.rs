@@ -2,6 +2,7 @@
 //! cheaper answer and know what it costs (measured in `docs/benchmarks.md`, "Profiles").
 //! A profile rewrites the scenario, so what ran is recorded in the result and the hash.
 
+use accrete_analysis::SettleThresholds;
 use accrete_sph::{Scenario, SettledStop, StopRule, Symmetry};
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +24,18 @@ pub enum Profile {
 /// The screening profile's Courant factor.
 pub const SCREENING_COURANT: f64 = 0.6;
 
+/// `--profile NAME` and the like: an unknown name lists the known ones.
+impl std::str::FromStr for Profile {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Profile, String> {
+        Profile::parse(name).ok_or_else(|| {
+            let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
+            format!("unknown profile `{name}`; known: {}", known.join(", "))
+        })
+    }
+}
+
 impl Profile {
     /// Every profile, for listings and error messages.
     pub const ALL: [Profile; 3] = [Profile::Full, Profile::Skips, Profile::Screening];
@@ -39,6 +52,17 @@ impl Profile {
     /// The profile called `name`, if any.
     pub fn parse(name: &str) -> Option<Profile> {
         Profile::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The tolerances of the classifier's settledness test that a stop rule sets: the run
+    /// stops, and is classified, by one test.
+    pub fn settle_thresholds(rule: &SettledStop) -> SettleThresholds {
+        SettleThresholds {
+            window_fraction: rule.window_fraction,
+            speed_change_fraction: rule.speed_change_fraction,
+            mass_change_fraction: rule.mass_change_fraction,
+            energy_change_fraction: rule.energy_change_fraction,
+        }
     }
 
     /// Apply to `scenario`. A stop rule the scenario already has is kept (its tolerances
@@ -83,5 +107,12 @@ mod tests {
             assert_eq!(Profile::parse(p.name()), Some(p));
         }
         assert_eq!(Profile::parse("fast"), None);
+    }
+
+    /// The stop rule's default tolerances are the classifier's: `SettledStop` (kernel
+    /// crate) and `SettleThresholds` (analysis crate) write them down separately.
+    #[test]
+    fn the_default_stop_rule_is_the_classifier_s_test() {
+        assert_eq!(Profile::settle_thresholds(&SettledStop::default()), SettleThresholds::default());
     }
 }

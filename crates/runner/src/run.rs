@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use accrete_analysis::{
     analyse, assess_settledness, energy_ratio, friends_of_friends, main_parts_motion, AnalysisError, AnalysisParams,
-    ClassificationThresholds, CollisionContext, ContactProbe, ParticleState, SettleThresholds,
+    ClassificationThresholds, CollisionContext, ContactProbe, ParticleState,
 };
 use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::{FailureKind as KernelFailure, Observer, Particles, Scenario, Simulation, SimulationError};
@@ -310,12 +310,7 @@ fn analysis_params(scenario: &Scenario, sim: &Simulation, options: &AnalysisOpti
     }
     if let Some(rule) = scenario.stop.settled() {
         // The run's stop rule and its classification share one settledness test.
-        params.settle = SettleThresholds {
-            window_fraction: rule.window_fraction,
-            speed_change_fraction: rule.speed_change_fraction,
-            mass_change_fraction: rule.mass_change_fraction,
-            energy_change_fraction: rule.energy_change_fraction,
-        };
+        params.settle = crate::profiles::Profile::settle_thresholds(rule);
     }
     params
 }
