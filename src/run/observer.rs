@@ -168,20 +168,7 @@ fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
 }
 
 pub use accrete_service::artifacts::particles_snapshot;
-
-fn sample(sim: &Simulation) -> TimeSample {
-    let d = sim.diagnostics();
-    TimeSample {
-        step: d.step,
-        time: d.time,
-        dt: d.dt,
-        kinetic_energy: d.kinetic_energy,
-        density_min: d.density_min,
-        density_max: d.density_max,
-        momentum: d.momentum,
-        angular_momentum: d.angular_momentum,
-    }
-}
+use accrete_service::artifacts::time_sample;
 
 impl Observer for CliObserver<'_> {
     fn on_step(&mut self, sim: &Simulation) {
@@ -214,9 +201,9 @@ impl Observer for CliObserver<'_> {
         if let Some(ts) = self.series.as_mut() {
             ts.contact_time = sim.contact_time();
             if finished {
-                ts.record_final(sample(sim));
+                ts.record_final(time_sample(sim.diagnostics()));
             } else {
-                ts.record(sample(sim));
+                ts.record(time_sample(sim.diagnostics()));
             }
         }
         // The t = 0 state is written by `write_initial` before the run; the cadence goes on

@@ -69,7 +69,7 @@ impl Collector {
         if self.series.is_none() {
             let initial = sim.initial_diagnostics();
             let mut ts = TimeSeries::new(initial.kinetic_energy, self.interval);
-            ts.record(sample(initial));
+            ts.record(time_sample(initial));
             self.series = Some(ts);
             self.spacing = sim.spacing();
         }
@@ -78,9 +78,9 @@ impl Collector {
         if let Some(ts) = self.series.as_mut() {
             ts.contact_time = sim.contact_time();
             if last {
-                ts.record_final(sample(sim.diagnostics()));
+                ts.record_final(time_sample(sim.diagnostics()));
             } else {
-                ts.record(sample(sim.diagnostics()));
+                ts.record(time_sample(sim.diagnostics()));
             }
         }
         if last {
@@ -89,7 +89,8 @@ impl Collector {
     }
 }
 
-fn sample(d: &accrete_sph::Diagnostics) -> TimeSample {
+/// One row of the time series from a step's diagnostics (`accrete run` writes the same).
+pub fn time_sample(d: &accrete_sph::Diagnostics) -> TimeSample {
     TimeSample {
         step: d.step,
         time: d.time,
