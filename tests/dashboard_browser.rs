@@ -9,9 +9,7 @@
 mod browser_support;
 mod service_support;
 
-use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
 
 use browser_support::{find_program, Browser, Guard};
 use serde_json::{json, Value};
@@ -20,21 +18,9 @@ use service_support::*;
 const TOKEN: &str = "browser-test-token";
 
 fn spawn_server(db: &std::path::Path) -> (Guard, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_accrete"))
-        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "1", "--threads-per-run", "2"])
-        .args(["--heartbeat-seconds", "0.2", "--poll-seconds", "0.2", "--node-id", "browser-node", "--token", TOKEN])
-        .arg("--database-url")
-        .arg(format!("sqlite://{}", db.display()))
-        // Half the test's points fail on purpose; their warnings would only be noise here.
-        .env("RUST_LOG", "error")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("the accrete binary starts");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("server prints its address");
-    let base = line.trim().rsplit(' ').next().expect("address on the line").to_string();
-    assert!(base.starts_with("http://127.0.0.1:"), "unexpected first line {line:?}");
+    // Half the test's points fail on purpose; their warnings would only be noise here.
+    let extra = ["--threads-per-run", "2", "--node-id", "browser-node", "--token", TOKEN];
+    let (child, base) = spawn_serve(db, &extra, "error");
     (Guard(child), base)
 }
 

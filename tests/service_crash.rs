@@ -4,9 +4,8 @@
 
 mod service_support;
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 
 use serde_json::{json, Value};
 use service_support::*;
@@ -18,20 +17,7 @@ struct Server {
 
 /// Start `accrete serve` on a free loopback port and read its address from stdout.
 fn spawn_server(db: &Path) -> Server {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_accrete"))
-        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "1", "--threads-per-run", "1"])
-        .args(["--heartbeat-seconds", "0.2", "--poll-seconds", "0.2", "--node-id", "crash-node"])
-        .arg("--database-url")
-        .arg(format!("sqlite://{}", db.display()))
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("the accrete binary starts");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("server prints its address");
-    let base = line.trim().rsplit(' ').next().expect("address on the line").to_string();
-    assert!(base.starts_with("http://127.0.0.1:"), "unexpected first line {line:?}");
+    let (child, base) = spawn_serve(db, &["--threads-per-run", "1", "--node-id", "crash-node"], "warn");
     Server { child, base }
 }
 

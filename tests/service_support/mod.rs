@@ -5,6 +5,9 @@
 
 pub mod pg;
 
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use accrete_service::{Config, Service};
@@ -118,4 +121,26 @@ pub fn tiny_sweep(name: &str, t_end: f64, axes: Value) -> Value {
 pub fn is_terminal(sweep: &Value) -> bool {
     let c = &sweep["counts"];
     c["pending"] == 0 && c["running"] == 0 && sweep["runs"].as_u64().unwrap_or(0) > 0
+}
+
+/// `accrete serve` as a child process on a random loopback port with the SQLite file `db`,
+/// fast heartbeats and polls, one worker, and `extra` flags; returns it with its base URL
+/// (the address it prints first).
+pub fn spawn_serve(db: &Path, extra: &[&str], rust_log: &str) -> (Child, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_accrete"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "1"])
+        .args(["--heartbeat-seconds", "0.2", "--poll-seconds", "0.2"])
+        .args(extra)
+        .arg("--database-url")
+        .arg(format!("sqlite://{}", db.display()))
+        .env("RUST_LOG", rust_log)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("the accrete binary starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("server prints its address");
+    let base = line.trim().rsplit(' ').next().expect("address on the line").to_string();
+    assert!(base.starts_with("http://127.0.0.1:"), "unexpected first line {line:?}");
+    (child, base)
 }
