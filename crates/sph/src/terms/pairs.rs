@@ -40,11 +40,15 @@ impl SupportPairs {
         position: &[Vector3<f64>],
         list: &[u32],
     ) {
+        // The buffers only grow (a resize down and up again would refill them for every
+        // particle); `len` says how much of them is this particle's.
         let n = list.len();
-        for buffer in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2, &mut self.r, &mut self.f] {
-            buffer.resize(n, 0.0);
+        if self.j.len() < n {
+            for buffer in [&mut self.dx, &mut self.dy, &mut self.dz, &mut self.r2, &mut self.r, &mut self.f] {
+                buffer.resize(n, 0.0);
+            }
+            self.j.resize(n, 0);
         }
-        self.j.resize(n, 0);
         // Every entry is written at slot m; only those inside the support advance m.
         let mut m = 0;
         for &j in list {
