@@ -16,6 +16,7 @@ BASE = {
 }
 COMPRESSIVE = '{ kind = "compressive" }'
 LIMITED = '{ kind = "limited_tension", tension_fraction = 0.1 }'
+MERGING = '{ kind = "merging", merge_fraction = 0.5 }'
 VARIANTS = {
     "base": {},
     "nohist": {"material": {"compaction_history": "false"}},
@@ -24,6 +25,8 @@ VARIANTS = {
     "avall": {"numerics.artificial_viscosity": {"sirono_switch": "false"}},
     "comp": {"numerics": {"body_interface": COMPRESSIVE}},
     "lt10": {"numerics": {"body_interface": LIMITED}},
+    "merge": {"numerics": {"body_interface": MERGING}},
+    "frictionless": {"numerics": {"body_interface": '{ kind = "frictionless" }'}},
     "nohist_comp": {"material": {"compaction_history": "false"}, "numerics": {"body_interface": COMPRESSIVE}},
     "nohist_lt10": {"material": {"compaction_history": "false"}, "numerics": {"body_interface": LIMITED}},
     "comp_radial": {"numerics": {"body_interface": COMPRESSIVE, "plastic_return": '"radial_return"'}},

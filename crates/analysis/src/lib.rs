@@ -11,6 +11,7 @@ mod fof;
 mod fragment;
 mod grid;
 mod outcome;
+mod shape;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -23,6 +24,7 @@ pub use fof::{friends_of_friends, friends_of_friends_brute_force, Groups};
 pub use fragment::{measure, Fragment};
 pub use grid::closest_approach;
 pub use outcome::{classify, ClassificationThresholds, Outcome, OutcomeClass, OutcomeEvidence, PairContext, SubLabel};
+pub use shape::{union_shape, UnionShape};
 
 /// One particle state as plain slices of equal length.
 #[derive(Clone, Copy, Debug)]
@@ -275,9 +277,16 @@ pub fn analyse(
     let mut groups = friends_of_friends(state.position, params.linking_length());
     let range = params.interaction_range();
     let parts = main_parts_motion(state, &groups, &ctx.body_masses, range);
+    // The shape of the union, wherever the two parts touch (kernel support h = range / 2).
+    let shape = parts
+        .as_ref()
+        .filter(|(m, _, _)| m.same_fragment || m.touching())
+        .and_then(|(_, a, b)| union_shape(state, a, b, params.spacing, 0.5 * range));
     let held = ctx.contact_probe.as_ref().map(|p| p.held(params.thresholds.probe_hold_fraction));
-    let split_by_probe = held == Some(false) && parts.as_ref().is_some_and(|(m, _, _)| m.same_fragment);
-    if split_by_probe {
+    let split = parts.as_ref().is_some_and(|(m, _, _)| {
+        m.same_fragment && !shape.as_ref().is_some_and(|s| s.one_body) && held == Some(false)
+    });
+    if split {
         if let Some((_, a, b)) = &parts {
             split_group(&mut groups, a, b);
         }
@@ -307,7 +316,8 @@ pub fn analyse(
         parent_relative_speed,
         parts: parts.map(|(m, _, _)| m),
         contact_probe: ctx.contact_probe.clone(),
-        split_by_probe,
+        shape,
+        split_by_probe: split,
         settledness: ctx.settledness.clone(),
     };
     let outcome = classify(&fragments, &pair, &params.thresholds);

@@ -1,17 +1,37 @@
 //! Outcome classification: the study's four outcomes — sticking, at rest without sticking,
 //! bouncing, fragmentation — with a finer sub-label, whether the outcome had settled, and
-//! the evidence behind it.
+//! the evidence behind it; or **unresolved** when the collision was not over.
 //!
-//! # Touching is not sticking
+//! # Touching is not sticking: what makes two bodies one
 //!
 //! Friends-of-friends joins two bodies that merely touch. Before the rule below runs, the
-//! caller's evidence decides whether such a group is one body (see [`crate::contact`]):
-//! when the main parts of the two bodies lie in one group, are at rest relative to each
-//! other and a test pull separated them (the contact did not hold), the group is split
-//! into the two parts, which then count as two remnants. Without a test pull the group
-//! stays joined and the reason says so. Two parts still approaching or separating inside
-//! one group are reported as such (`still_approaching`, `separating`), and the run is
-//! normally unsettled then.
+//! caller decides whether such a group is one body. Two kinds of evidence count, and
+//! either is enough:
+//! - **the shape** ([`crate::shape`]): the union of the two parts has no waist — its
+//!   narrowest cross-section between their centres is less than one lattice spacing
+//!   narrower (in radius) than the parts themselves. This is what the study reads from its
+//!   final states ("one disc-like structure" against "two solid half-spheres"), and it is
+//!   what "one body" means for a porous aggregate: without surface tension, a waist between
+//!   two aggregates only disappears when their material flows into a common region, after
+//!   which grains are in contact across the former interface everywhere.
+//! - **the test pull** ([`crate::contact`]): pulled apart gently, the contact holds. This
+//!   is mechanical sticking through a neck or a dent (Sirono's sticking by penetration).
+//!
+//! The group is split into the two parts, which then count as two remnants, only when a
+//! test pull separated them *and* the shape shows a waist. The shape decides against a
+//! failed pull because the pull tests the interface model, not the body: a contact that
+//! carries no tension (`body_interface = compressive`) can never hold a flat contact, even
+//! one whose two sides have flowed into one disc; the pull still decides for a body with a
+//! waist, which is one body only if its neck holds. Without a pull the group stays joined.
+//! Both kinds of evidence are reported ([`OutcomeEvidence::shape`],
+//! [`OutcomeEvidence::contact_probe`]) and the reason names the one that decided.
+//!
+//! # Not over yet
+//!
+//! Two bodies (or the two parts of one group) that still approach each other faster than
+//! f_rest · v_impact are in flight or in their compression phase: the class is
+//! **unresolved** (`still_approaching`), never a final class, whatever the masses say.
+//! Such a run is also never settled.
 //!
 //! # The rule
 //!
@@ -25,7 +45,7 @@
 //! 1. **sticking** if M₁ > m_L + f_stick · m_S (f_stick = ½): the largest fragment holds all
 //!    of the larger body's mass plus at least half of the smaller one's — the projectile
 //!    was mostly accreted. For m_L = m_S = m this is Planes' 1.5 m.
-//!    Inside it, the parts' normal speed decides the sub-label first: `still_approaching`
+//!    Inside it, the parts' normal speed decides first: **unresolved** / `still_approaching`
 //!    below −f_rest · v_impact, class **bouncing** / `separating` above +f_rest · v_impact.
 //! 2. Two separate fragments with d₁ ≠ d₂ the two bodies, M₁ ≥ f_bounce · m_{d₁} and
 //!    M₂ ≥ f_bounce · m_{d₂} (f_bounce = ¾): each keeps most of the mass of the body it came
@@ -42,8 +62,8 @@
 //!   f_perfect · m_S (5 %, Güttler's S1: the projectile sticks with no mass loss), else
 //!   `partial_sticking`;
 //! - at rest without sticking → `at_rest_without_sticking`;
-//! - bouncing → `still_approaching` when they close in along the line of centres (the run
-//!   ended before the collision did), else `bouncing_with_mass_transfer` when the two
+//! - bouncing → **unresolved** / `still_approaching` when they close in along the line of
+//!   centres (the run ended before the collision did), else `bouncing_with_mass_transfer` when the two
 //!   remnants hold, between them, at least f_transfer · m_S of each other's material
 //!   (Güttler's B2), else `bouncing`;
 //! - fragmentation, judged by the largest fragment and its parent body p (the body that
@@ -65,7 +85,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{ContactProbe, Fragment, PartsMotion, Settledness};
+use crate::{ContactProbe, Fragment, PartsMotion, Settledness, UnionShape};
 
 /// The thresholds of the rule (module documentation); defaults as given there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -114,6 +134,28 @@ pub enum OutcomeClass {
     Fragmentation,
     /// Fewer than two parent bodies: there was no collision to classify.
     NotACollision,
+    /// The collision was not over at the end: the bodies still approach each other (in
+    /// flight or in their compression phase). No final class; run longer.
+    Unresolved,
+}
+
+impl OutcomeClass {
+    /// The name the API, `result.json` and the figures use.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            OutcomeClass::Sticking => "sticking",
+            OutcomeClass::AtRestWithoutSticking => "at_rest_without_sticking",
+            OutcomeClass::Bouncing => "bouncing",
+            OutcomeClass::Fragmentation => "fragmentation",
+            OutcomeClass::NotACollision => "not_a_collision",
+            OutcomeClass::Unresolved => "unresolved",
+        }
+    }
+
+    /// Whether this is one of the final outcomes (not unresolved, not "no collision").
+    pub fn is_final(&self) -> bool {
+        !matches!(self, OutcomeClass::Unresolved | OutcomeClass::NotACollision)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -182,7 +224,10 @@ pub struct OutcomeEvidence {
     pub contact_probe: Option<ContactProbe>,
     /// Whether the pull held; `None` without a pull.
     pub contact_held: Option<bool>,
-    /// The parts' group was split because the pull did not hold.
+    /// The shape of the union of the two parts, when they touch ([`crate::shape`]).
+    #[serde(default)]
+    pub shape: Option<UnionShape>,
+    /// The parts' group was split: the pull did not hold and the union has a waist.
     pub split_by_probe: bool,
 }
 
@@ -214,6 +259,7 @@ pub struct PairContext<'a> {
     pub parent_relative_speed: Option<f64>,
     pub parts: Option<PartsMotion>,
     pub contact_probe: Option<ContactProbe>,
+    pub shape: Option<UnionShape>,
     pub split_by_probe: bool,
     pub settledness: Option<Settledness>,
 }
@@ -271,6 +317,7 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         parts: ctx.parts.clone(),
         contact_probe: ctx.contact_probe.clone(),
         contact_held: ctx.contact_probe.as_ref().map(|p| p.held(t.probe_hold_fraction)),
+        shape: ctx.shape.clone(),
         split_by_probe: ctx.split_by_probe,
     };
     let settled = ctx.settledness.as_ref().map(|s| s.settled);
@@ -307,7 +354,7 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         let normal = ctx.parts.as_ref().filter(|p| p.same_fragment).map(|p| p.normal_speed);
         let (class, sub_label, how) = match normal {
             Some(vn) if rest > 0.0 && vn < -rest => (
-                OutcomeClass::Sticking,
+                OutcomeClass::Unresolved,
                 SubLabel::StillApproaching,
                 format!("; the parts still approach at {:.3} m/s: the collision was not over", -vn),
             ),
@@ -317,16 +364,8 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
                 format!("; the parts are still in contact but separate at {vn:.3} m/s"),
             ),
             _ => {
-                let probe = match (&ctx.contact_probe, evidence.contact_held) {
-                    (Some(p), Some(true)) => format!(
-                        "; a test pull of {:.3} m/s held (mean separation speed {:.3} m/s)",
-                        p.pull_speed, p.separation_speed
-                    ),
-                    _ if normal.is_some() => "; no test pull was made, so friends-of-friends alone joins them".into(),
-                    _ => String::new(),
-                };
                 let sub = if perfect { SubLabel::PerfectSticking } else { SubLabel::PartialSticking };
-                (OutcomeClass::Sticking, sub, probe)
+                (OutcomeClass::Sticking, sub, joined_because(ctx, &evidence, normal.is_some()))
             }
         };
         let reason = format!(
@@ -348,8 +387,13 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         let (class, sub_label, why) = if relative_speed_ratio.is_some_and(|r| r <= t.rest_speed_fraction) {
             let contact = match (evidence.touching, evidence.contact_probe.as_ref()) {
                 (_, Some(p)) if ctx.split_by_probe => format!(
-                    "; they touch, but a test pull of {:.3} m/s separated them at {:.3} m/s (no bond)",
-                    p.pull_speed, p.separation_speed
+                    "; they touch, but a test pull of {:.3} m/s separated them at {:.3} m/s (no bond){}",
+                    p.pull_speed,
+                    p.separation_speed,
+                    ctx.shape.as_ref().map_or(String::new(), |s| format!(
+                        ", and their union has a waist {:.1} spacings deep (two bodies)",
+                        s.waist_depth_spacings
+                    ))
                 ),
                 (true, _) => "; they touch".to_string(),
                 (false, _) => "; they are apart".to_string(),
@@ -365,7 +409,7 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
             )
         } else if normal_speed.is_some_and(|vn| vn < 0.0) {
             (
-                OutcomeClass::Bouncing,
+                OutcomeClass::Unresolved,
                 SubLabel::StillApproaching,
                 "they still approach each other: the collision was not over at the end".to_string(),
             )
@@ -425,6 +469,34 @@ pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThr
         pct(t.bouncing_retained_fraction),
     );
     done(OutcomeClass::Fragmentation, sub_label, reason, evidence)
+}
+
+/// Why the two bodies count as one in a sticking outcome: the pull held, the shape has no
+/// waist, or (without either) only friends-of-friends joins them.
+fn joined_because(ctx: &PairContext, evidence: &OutcomeEvidence, parts_known: bool) -> String {
+    let shape = ctx.shape.as_ref().filter(|s| s.one_body).map(|s| {
+        format!(
+            "their union has no waist (neck radius {:.3} m against {:.3} m of the narrower part, \
+             {:.2} spacings: one body)",
+            s.neck_radius, s.section_radius, s.waist_depth_spacings
+        )
+    });
+    match (&ctx.contact_probe, evidence.contact_held, shape) {
+        (Some(p), Some(true), shape) => format!(
+            "; a test pull of {:.3} m/s held (mean separation speed {:.3} m/s){}",
+            p.pull_speed,
+            p.separation_speed,
+            shape.map_or(String::new(), |s| format!(", and {s}"))
+        ),
+        (Some(p), Some(false), Some(shape)) => format!(
+            "; {shape}, which decides: a test pull of {:.3} m/s separated the parts at {:.3} m/s, \
+             but a pull tests the interface, and one body has none",
+            p.pull_speed, p.separation_speed
+        ),
+        (_, _, Some(shape)) => format!("; {shape}; no test pull was made"),
+        _ if parts_known => "; no test pull was made and the shape is unknown, so friends-of-friends alone joins them".into(),
+        _ => String::new(),
+    }
 }
 
 /// Indices of the most and second most massive bodies (lowest index first on ties).

@@ -61,7 +61,30 @@ pub enum BodyInterface {
     /// A cross-body pair interacts while ½(p_i + p_j) ≥ −`tension_fraction` · T₀: the
     /// interface carries tension up to a fraction of the material's tensile strength T₀.
     LimitedTension { tension_fraction: f64 },
+    /// As `compressive` where the bodies merely touch; where their material has flowed
+    /// into a common region the interface is gone and the pair is an ordinary continuum
+    /// pair. A particle counts as merged (a history flag, never reset) once the SPH
+    /// estimate of the other body's volume fraction at it, Σ_other V_j W_ij / Σ_j V_j W_ij
+    /// (itself included, V = m/ρ), reaches `merge_fraction`; a cross-body pair of two
+    /// merged particles then interacts like a pair inside one body. The fraction is the
+    /// SPH colour field of the other body: ½ on the interface between two bodies that fill
+    /// space on either side, below ½ on each body's own side, so the default ½ marks a
+    /// particle that has crossed into the other body's material.
+    Merging {
+        #[serde(default = "default_merge_fraction")]
+        merge_fraction: f64,
+    },
+    /// As `compressive`, but the pressed contact carries no shear either: a cross-body
+    /// pair sees only the normal part of the relative velocity in the velocity gradient
+    /// and exchanges only the normal traction n̂ᵀσn̂ (a central force). The bodies slide on
+    /// each other without friction; `compressive` is the no-slip extreme.
+    Frictionless,
 }
+
+fn default_merge_fraction() -> f64 {
+    0.5
+}
+
 
 /// Monaghan–Gingold artificial viscosity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

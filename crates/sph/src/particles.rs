@@ -24,6 +24,9 @@ pub struct Particles {
     pub branch: Vec<Branch>,
     /// Last von Mises scaling factor f ≤ 1 (1 = elastic in shear).
     pub yield_factor: Vec<f64>,
+    /// The particle lies where both bodies' material has flowed together
+    /// (`numerics.body_interface = merging`; a history flag, never reset; false otherwise).
+    pub merged: Vec<bool>,
     /// Parent body index.
     pub body: Vec<u32>,
     /// Index at creation.
@@ -52,6 +55,7 @@ impl Particles {
         self.sound_speed.push(0.0);
         self.branch.push(Branch::Elastic);
         self.yield_factor.push(1.0);
+        self.merged.push(false);
         self.body.push(body);
         self.id.push(id);
     }
@@ -72,6 +76,7 @@ impl Particles {
         apply(&mut self.sound_speed, order);
         apply(&mut self.branch, order);
         apply(&mut self.yield_factor, order);
+        apply(&mut self.merged, order);
         apply(&mut self.body, order);
         apply(&mut self.id, order);
     }

@@ -374,6 +374,15 @@ impl Numerics {
                 return Err(ScenarioError::new(field, "must be at most 1 (1 is the material's full tensile strength)"));
             }
         }
+        if let BodyInterface::Merging { merge_fraction } = self.body_interface {
+            let field = format!("{n}.body_interface.merge_fraction");
+            if !(merge_fraction.is_finite() && merge_fraction > 0.0 && merge_fraction <= 1.0) {
+                return Err(ScenarioError::new(
+                    field,
+                    format!("must be in (0, 1] (the other body's share of the kernel weight), got {merge_fraction}"),
+                ));
+            }
+        }
         Ok(())
     }
 }

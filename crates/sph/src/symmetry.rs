@@ -44,6 +44,7 @@ pub(crate) struct Extended {
     pressure: Vec<f64>,
     sound_speed: Vec<f64>,
     shear_modulus: Vec<f64>,
+    merged: Vec<bool>,
     body: Vec<u32>,
 }
 
@@ -58,6 +59,7 @@ impl Extended {
             pressure: &self.pressure,
             sound_speed: &self.sound_speed,
             shear_modulus: &self.shear_modulus,
+            merged: &self.merged,
             body: &self.body,
         }
     }
@@ -94,6 +96,7 @@ impl MirrorGhosts {
             pressure: append(s.pressure, src, |p| *p),
             sound_speed: append(s.sound_speed, src, |c| *c),
             shear_modulus: append(s.shear_modulus, src, |m| *m),
+            merged: append(s.merged, src, |m| *m),
             body: append(s.body, src, |_| 1),
         }
     }
@@ -126,6 +129,7 @@ pub(crate) fn mirrored_whole(half: &Particles) -> Particles {
     full.sound_speed.extend_from_slice(&half.sound_speed);
     full.branch.extend_from_slice(&half.branch);
     full.yield_factor.extend_from_slice(&half.yield_factor);
+    full.merged.extend_from_slice(&half.merged);
     full.body.extend(half.body.iter().map(|_| 1));
     full.id.extend(half.id.iter().map(|i| i + n));
     full

@@ -66,6 +66,7 @@ impl Stage {
             pressure: &self.pressure,
             sound_speed: &self.sound_speed,
             shear_modulus: &self.shear_modulus,
+            merged: &p.merged,
             body: &p.body,
         };
         let mut out = Vec::new();
@@ -95,6 +96,7 @@ fn committed_input<'a>(
         pressure: &p.pressure,
         sound_speed: &p.sound_speed,
         shear_modulus,
+        merged: &p.merged,
         body: &p.body,
     }
 }

@@ -17,7 +17,7 @@ use crate::particles::Particles;
 use crate::scenario::{BodyInterface, Numerics, Scenario, ScenarioError};
 use crate::setup;
 use crate::symmetry::{self, MirrorGhosts};
-use crate::terms::{ParticleRates, TermsConfig};
+use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
 
 /// Why a run stopped early.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -135,7 +135,7 @@ impl Simulation {
             correction_tensor: numerics.correction_tensor,
             corrected_momentum: numerics.corrected_momentum && numerics.correction_tensor,
             artificial_viscosity: numerics.artificial_viscosity.clone(),
-            interface_tension_limit: interface_tension_limit(scenario),
+            interface: interface_rule(scenario),
         };
         let mut body_masses = vec![0.0; built.body_count];
         for (b, m) in built.particles.body.iter().zip(&built.particles.mass) {
@@ -358,6 +358,7 @@ impl Simulation {
             self.rebuild_neighbours(reorder);
         }
         self.advance(dt);
+        self.commit_merging();
         self.time += dt;
         self.step += 1;
         self.note_contact();
@@ -374,6 +375,15 @@ impl Simulation {
 
     fn skin_distance(&self) -> f64 {
         self.neighbours.radius - self.kernel.support() * self.config.smoothing_length
+    }
+
+    /// Set the merged flag of every particle whose other-body fraction (from this step's
+    /// gradient pass) reached the threshold; once set it stays (`numerics.body_interface`).
+    fn commit_merging(&mut self) {
+        let BodyInterface::Merging { merge_fraction } = self.numerics.body_interface else { return };
+        self.particles.merged.par_iter_mut().zip(&self.rates).for_each(|(merged, r)| {
+            *merged |= r.other_body_fraction >= merge_fraction;
+        });
     }
 
     fn note_contact(&mut self) {
@@ -446,16 +456,20 @@ impl Simulation {
     }
 }
 
-/// The pressure below which pairs of different bodies stop interacting, by
-/// `numerics.body_interface`: none for one continuum, 0 for a compressive-only contact,
-/// a fraction of T₀ for a limited tension (validation guarantees a Sirono material then).
-fn interface_tension_limit(scenario: &Scenario) -> Option<f64> {
+/// The pair rule between bodies of `numerics.body_interface`: one continuum; pressed
+/// contacts only (tension limit 0); a tension limit of a fraction of T₀ (validation
+/// guarantees a Sirono material then); or pressed contacts plus merged regions.
+fn interface_rule(scenario: &Scenario) -> InterfaceRule {
     match scenario.numerics.body_interface {
-        BodyInterface::Continuum => None,
-        BodyInterface::Compressive => Some(0.0),
-        BodyInterface::LimitedTension { tension_fraction } => match &scenario.material {
-            MaterialSpec::Sirono(m) => Some(tension_fraction * m.tensile_strength),
-            MaterialSpec::Elastic(_) => Some(0.0),
+        BodyInterface::Continuum => InterfaceRule::Continuum,
+        BodyInterface::Compressive => InterfaceRule::Pressure { tension_limit: 0.0 },
+        BodyInterface::LimitedTension { tension_fraction } => InterfaceRule::Pressure {
+            tension_limit: match &scenario.material {
+                MaterialSpec::Sirono(m) => tension_fraction * m.tensile_strength,
+                MaterialSpec::Elastic(_) => 0.0,
+            },
         },
+        BodyInterface::Merging { .. } => InterfaceRule::Merging,
+        BodyInterface::Frictionless => InterfaceRule::Frictionless,
     }
 }

@@ -10,4 +10,4 @@ pub mod velocity_gradient;
 mod pairs;
 mod rates;
 
-pub use rates::{evaluate_rates, force_pass, gradient_pass, ParticleRates, StageInput, TermsConfig};
+pub use rates::{evaluate_rates, force_pass, gradient_pass, InterfaceRule, ParticleRates, StageInput, TermsConfig};

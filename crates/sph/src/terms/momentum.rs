@@ -39,3 +39,21 @@ pub fn pair_acceleration(
 ) -> Vector3<f64> {
     stress_weight * ((sigma_i + sigma_j) * grad_w) - (mass_j * viscous_pressure) * grad_w
 }
+
+/// [`pair_acceleration`] with only the normal traction n̂ᵀ(σ_i + σ_j)n̂ across the pair
+/// (n̂ = x_ij/r, ∇W = f x_ij): a central force, as between two bodies that slide on each
+/// other without friction. Antisymmetric in i ↔ j and along x_ij, so it conserves linear
+/// and angular momentum exactly.
+#[inline]
+pub fn normal_pair_acceleration(
+    stress_weight: f64,
+    mass_j: f64,
+    sigma_i: &Matrix3<f64>,
+    sigma_j: &Matrix3<f64>,
+    viscous_pressure: f64,
+    x_ij: &Vector3<f64>,
+    f: f64,
+) -> Vector3<f64> {
+    let normal_traction = x_ij.dot(&((sigma_i + sigma_j) * x_ij)) / x_ij.norm_squared();
+    (f * (stress_weight * normal_traction - mass_j * viscous_pressure)) * x_ij
+}

@@ -28,20 +28,48 @@ pub struct TermsConfig {
     /// consistent adjoint of the corrected velocity gradient) instead of the study's form.
     pub corrected_momentum: bool,
     pub artificial_viscosity: ArtificialViscosity,
-    /// Pairs of particles of different bodies interact only while ½(p_i + p_j) is at least
-    /// minus this tension [Pa] (`numerics.body_interface`); `None`: always (one continuum).
-    pub interface_tension_limit: Option<f64>,
+    /// How pairs of particles of different bodies interact (`numerics.body_interface`).
+    pub interface: InterfaceRule,
+}
+
+/// The pair rule between bodies, resolved to numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InterfaceRule {
+    /// Always (one continuum).
+    Continuum,
+    /// While ½(p_i + p_j) ≥ −`tension_limit` [Pa].
+    Pressure { tension_limit: f64 },
+    /// Always when both particles are merged, otherwise while ½(p_i + p_j) ≥ 0; the
+    /// gradient pass measures the other body's share of the kernel weight for the flag.
+    Merging,
+    /// While ½(p_i + p_j) ≥ 0, and then without friction: the pair sees only the normal
+    /// part of the relative velocity (no shear across the contact) and exchanges only the
+    /// normal traction (a central force).
+    Frictionless,
 }
 
 impl TermsConfig {
     /// Whether the pair (i, j) takes part in the sums. Same bodies always do; different
-    /// bodies by the interface rule, on the pressures both passes read from the same state.
+    /// bodies by the interface rule, on the state both passes read (the rule is symmetric
+    /// in i and j, so the pair terms stay exact negatives and momentum is conserved).
     #[inline]
     fn pair_interacts(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
-        match self.interface_tension_limit {
-            None => true,
-            Some(limit) => state.body[i] == state.body[j] || 0.5 * (state.pressure[i] + state.pressure[j]) >= -limit,
+        if state.body[i] == state.body[j] {
+            return true;
         }
+        let pressed = |limit: f64| 0.5 * (state.pressure[i] + state.pressure[j]) >= -limit;
+        match self.interface {
+            InterfaceRule::Continuum => true,
+            InterfaceRule::Pressure { tension_limit } => pressed(tension_limit),
+            InterfaceRule::Merging => (state.merged[i] && state.merged[j]) || pressed(0.0),
+            InterfaceRule::Frictionless => pressed(0.0),
+        }
+    }
+
+    /// Whether an interacting pair of different bodies slides without friction.
+    #[inline]
+    fn frictionless(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
+        self.interface == InterfaceRule::Frictionless && state.body[i] != state.body[j]
     }
 }
 
@@ -55,6 +83,8 @@ pub struct StageInput<'a> {
     pub pressure: &'a [f64],
     pub sound_speed: &'a [f64],
     pub shear_modulus: &'a [f64],
+    /// See [`crate::Particles::merged`].
+    pub merged: &'a [bool],
     pub body: &'a [u32],
 }
 
@@ -74,6 +104,10 @@ pub struct ParticleRates {
     pub neighbours: u32,
     /// Whether a neighbour inside 2h belongs to another body.
     pub touches_other_body: bool,
+    /// Σ_other V_j W_ij / Σ_j V_j W_ij (i itself included) over the support: the SPH
+    /// estimate of the volume fraction of other bodies' material at i (measured only for
+    /// the merging interface, else 0).
+    pub other_body_fraction: f64,
     /// The part of `acceleration` due to particles of other bodies (stress and viscosity):
     /// m_i times it, summed over a body, is the force the interface exerts on that body.
     pub interface_acceleration: Vector3<f64>,
@@ -91,6 +125,7 @@ pub fn gradient_pass<K: SmoothingKernel>(
     let scale = kernel.scale(h);
     let support2 = (kernel.support() * h).powi(2);
     let volume: Vec<f64> = state.mass.par_iter().zip(state.density).map(|(m, rho)| m / rho).collect();
+    let measure_mixing = config.interface == InterfaceRule::Merging;
     out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
         let xi = state.position[i];
         let vi = state.velocity[i];
@@ -100,9 +135,18 @@ pub fn gradient_pass<K: SmoothingKernel>(
         let mut g = Matrix3::zeros();
         let mut count = 0u32;
         let mut touches = false;
+        let (mut w_other, mut w_all) = (0.0, volume[i] * kernel.value(0.0, h));
         for k in 0..pairs.len() {
             let j = pairs.j[k] as usize;
-            touches |= state.body[j] != state.body[i];
+            let other = state.body[j] != state.body[i];
+            touches |= other;
+            if measure_mixing {
+                let w = volume[j] * kernel.value(pairs.r[k], h);
+                w_all += w;
+                if other {
+                    w_other += w;
+                }
+            }
             if !config.pair_interacts(state, i, j) {
                 continue;
             }
@@ -110,7 +154,11 @@ pub fn gradient_pass<K: SmoothingKernel>(
             let x_ij = pairs.offset(k);
             // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W with ∇W = f x_ij.
             let u = (volume[j] * pairs.f[k]) * x_ij;
-            g -= (vi - state.velocity[j]) * u.transpose();
+            let mut v_ij = vi - state.velocity[j];
+            if config.frictionless(state, i, j) {
+                v_ij = x_ij * (v_ij.dot(&x_ij) / pairs.r2[k]);
+            }
+            g -= v_ij * u.transpose();
             bxx -= x_ij.x * u.x;
             bxy -= x_ij.x * u.y;
             bxz -= x_ij.x * u.z;
@@ -128,6 +176,7 @@ pub fn gradient_pass<K: SmoothingKernel>(
             stress_rate::jaumann_stress_rate(&grad_v, &state.deviatoric_stress[i], state.shear_modulus[i]);
         rates.neighbours = count;
         rates.touches_other_body = touches;
+        rates.other_body_fraction = if measure_mixing { w_other / w_all } else { 0.0 };
     });
 }
 
@@ -181,7 +230,11 @@ pub fn force_pass<K: SmoothingKernel>(
             );
             max_mu = max_mu.max(mu);
             let weight = if corrected { state.mass[j] / (rho_i * state.density[j]) } else { state.mass[j] };
-            let a = momentum::pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &grad_w);
+            let a = if config.frictionless(state, i, j) {
+                momentum::normal_pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &x_ij, pairs.f[k])
+            } else {
+                momentum::pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &grad_w)
+            };
             acc += a;
             if state.body[j] != state.body[i] {
                 interface += a;
