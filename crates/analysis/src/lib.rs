@@ -277,11 +277,11 @@ pub fn analyse(
     let mut groups = friends_of_friends(state.position, params.linking_length());
     let range = params.interaction_range();
     let parts = main_parts_motion(state, &groups, &ctx.body_masses, range);
-    // The shape of the union, wherever the two parts touch (kernel support h = range / 2).
+    // The shape of the union, wherever the two parts touch.
     let shape = parts
         .as_ref()
         .filter(|(m, _, _)| m.same_fragment || m.touching())
-        .and_then(|(_, a, b)| union_shape(state, a, b, params.spacing, 0.5 * range));
+        .and_then(|(_, a, b)| union_shape(state, a, b, params.spacing));
     let held = ctx.contact_probe.as_ref().map(|p| p.held(params.thresholds.probe_hold_fraction));
     let split = parts.as_ref().is_some_and(|(m, _, _)| {
         m.same_fragment && !shape.as_ref().is_some_and(|s| s.one_body) && held == Some(false)

@@ -13,25 +13,31 @@
 //! A porous aggregate has no surface tension that would round a neck off; the only way a
 //! waist between two aggregates disappears is that their material flows into a common
 //! region, and then the union *is* one body (its grains are in contact across what was the
-//! interface). So the rule reads: **one body** when the neck's equivalent radius √(A/π) is
-//! at most one lattice spacing d smaller than the equivalent radius of the narrower of the
-//! two parts' largest cross-sections. The spacing is the tolerance because a waist
+//! interface). So the rule reads: take the narrowest section of the union between the two
+//! centres (the neck) and the widest section between it and each centre; **one body** when
+//! the neck's equivalent radius √(A/π) is at most one lattice spacing d smaller than that
+//! of the narrower of the two widest sections. For a convex union the narrowest section
+//! lies at a centre and the depth is zero. The spacing is the tolerance because a waist
 //! shallower than one particle layer is below what the particle shape resolves; it shrinks
 //! with resolution, so the rule converges to "no waist".
 //!
-//! A(s) is the particles' SPH volume mᵢ/ρᵢ spread along s with the 1-D cubic spline of the
-//! run's smoothing length h, so it is smooth and exact in the mean for a uniform medium.
-//! Besides the verdict the module reports the neck's area and position, the parts' largest
-//! sections, the waist depth, and how much of each part lies beyond the neck plane on the
-//! other part's side (interpenetration: zero across a contact surface).
+//! A(s) is the particles' SPH volume mᵢ/ρᵢ spread along s with the 1-D cubic spline of
+//! smoothing length d (width at half height 1.3 d), so it is exact in the mean for a
+//! uniform medium: wide enough to average over the lattice's layers (at most 0.82 d apart
+//! on a close-packed lattice), which would otherwise ripple the profile into false waists,
+//! and no wider, because the smoothing also fills a real waist in.
+//! Besides the verdict the module reports the neck's area and position, the parts' own
+//! largest sections, the waist depth, and the **interpenetration**: how much of each part
+//! lies on the other's side of the plane (perpendicular to the line of centres) that
+//! separates them best — zero across a contact surface, large where their material mixed.
 
 use serde::{Deserialize, Serialize};
 
 use crate::{BodyPart, ParticleState};
 
-/// Samples of A(s) per smoothing length: fine enough that the minimum between the centres
-/// is found to a few per cent of h.
-const SAMPLES_PER_H: f64 = 8.0;
+/// Samples of A(s) per spacing: fine enough that the minimum between the centres is found
+/// to a few per cent of d.
+const SAMPLES_PER_SPACING: f64 = 8.0;
 
 /// The shape of the union of two parts along their line of centres.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,7 +50,8 @@ pub struct UnionShape {
     pub neck_position: f64,
     /// Largest cross-section of each part on its own [m²] (first part first).
     pub largest_sections: [f64; 2],
-    /// √(A/π) of the neck and of the narrower part's largest section [m].
+    /// √(A/π) of the neck and of the narrower of the union's widest sections between the
+    /// neck and each centre [m].
     pub neck_radius: f64,
     pub section_radius: f64,
     /// section_radius − neck_radius [m] (≤ 0: no waist) and the same over the spacing d.
@@ -52,7 +59,7 @@ pub struct UnionShape {
     pub waist_depth_spacings: f64,
     /// neck_area over the smaller of `largest_sections`.
     pub neck_ratio: f64,
-    /// Mass fraction of each part that lies beyond the neck plane, on the other's side.
+    /// Mass fraction of each part on the other's side of the plane that separates them best.
     pub interpenetration: [f64; 2],
     /// The union is one body: its waist is less than one spacing deep.
     pub one_body: bool,
@@ -86,53 +93,44 @@ fn section_profile(s: &[f64], v: &[f64], h: f64, origin: f64, step: f64, len: us
 }
 
 /// The shape of the union of parts `a` and `b` (both non-empty) of `state`, for a lattice
-/// of spacing `spacing` and smoothing length `h`.
-pub fn union_shape(state: &ParticleState, a: &BodyPart, b: &BodyPart, spacing: f64, h: f64) -> Option<UnionShape> {
+/// of spacing `spacing`.
+pub fn union_shape(state: &ParticleState, a: &BodyPart, b: &BodyPart, spacing: f64) -> Option<UnionShape> {
     let axis = b.centre - a.centre;
     let separation = axis.norm();
     let n = axis.try_normalize(0.0)?;
-    if a.members.is_empty() || b.members.is_empty() || !(h > 0.0) || !(spacing > 0.0) {
+    if a.members.is_empty() || b.members.is_empty() || !(spacing > 0.0) {
         return None;
     }
+    let h = spacing;
     let coordinate = |i: u32| (state.position[i as usize] - a.centre).dot(&n);
     let volume = |i: u32| state.mass[i as usize] / state.density[i as usize];
     let (sa, va): (Vec<f64>, Vec<f64>) = a.members.iter().map(|&i| (coordinate(i), volume(i))).unzip();
     let (sb, vb): (Vec<f64>, Vec<f64>) = b.members.iter().map(|&i| (coordinate(i), volume(i))).unzip();
     let lo = sa.iter().chain(&sb).copied().fold(f64::INFINITY, f64::min) - 2.0 * h;
     let hi = sa.iter().chain(&sb).copied().fold(f64::NEG_INFINITY, f64::max) + 2.0 * h;
-    let step = h / SAMPLES_PER_H;
+    let step = h / SAMPLES_PER_SPACING;
     let len = ((hi - lo) / step).ceil() as usize + 1;
     let area_a = section_profile(&sa, &va, h, lo, step, len);
     let area_b = section_profile(&sb, &vb, h, lo, step, len);
     let at = |k: usize| lo + k as f64 * step;
-    let (neck_k, neck_area) = (0..len)
-        .filter(|&k| at(k) >= 0.0 && at(k) <= separation)
-        .map(|k| (k, area_a[k] + area_b[k]))
-        .min_by(|x, y| x.1.total_cmp(&y.1))?;
-    let neck_position = at(neck_k);
+    let union = |k: usize| area_a[k] + area_b[k];
+    let between: Vec<usize> = (0..len).filter(|&k| at(k) >= 0.0 && at(k) <= separation).collect();
+    let &neck_k = between.iter().min_by(|x, y| union(**x).total_cmp(&union(**y)))?;
+    let neck_area = union(neck_k);
+    let widest = |ks: &mut dyn Iterator<Item = &usize>| ks.map(|&k| union(k)).fold(0.0, f64::max);
+    let widest_sides = widest(&mut between.iter().filter(|&&k| k <= neck_k))
+        .min(widest(&mut between.iter().filter(|&&k| k >= neck_k)));
     let largest = |area: &[f64]| area.iter().copied().fold(0.0, f64::max);
     let largest_sections = [largest(&area_a), largest(&area_b)];
-    let narrower = largest_sections[0].min(largest_sections[1]);
     let radius = |area: f64| (area.max(0.0) / std::f64::consts::PI).sqrt();
-    let (neck_radius, section_radius) = (radius(neck_area), radius(narrower));
+    let (neck_radius, section_radius) = (radius(neck_area), radius(widest_sides));
     let waist_depth = section_radius - neck_radius;
-    // Mass fraction of a part whose particles satisfy `past` (lie beyond the neck plane).
-    let beyond = |s: &[f64], members: &[u32], past: &dyn Fn(f64) -> bool| {
-        let mass = |i: &u32| state.mass[*i as usize];
-        let total: f64 = members.iter().map(mass).sum();
-        let crossed: f64 = s.iter().zip(members).filter(|(si, _)| past(**si)).map(|(_, i)| mass(i)).sum();
-        if total > 0.0 {
-            crossed / total
-        } else {
-            0.0
-        }
-    };
-    let interpenetration =
-        [beyond(&sa, &a.members, &|s| s > neck_position), beyond(&sb, &b.members, &|s| s < neck_position)];
+    let narrower = largest_sections[0].min(largest_sections[1]);
+    let interpenetration = crossed_fractions(state, &sa, &a.members, &sb, &b.members);
     Some(UnionShape {
         separation,
         neck_area,
-        neck_position,
+        neck_position: at(neck_k),
         largest_sections,
         neck_radius,
         section_radius,
@@ -142,4 +140,30 @@ pub fn union_shape(state: &ParticleState, a: &BodyPart, b: &BodyPart, spacing: f
         interpenetration,
         one_body: waist_depth < spacing,
     })
+}
+
+/// The plane s = s_c that leaves the least mass on the wrong side (part a's particles with
+/// s > s_c, part b's with s < s_c), and the fraction of each part's mass on the wrong side.
+fn crossed_fractions(state: &ParticleState, sa: &[f64], a: &[u32], sb: &[f64], b: &[u32]) -> [f64; 2] {
+    let mass = |i: u32| state.mass[i as usize];
+    // Sweep the plane through every particle position: events sorted by s.
+    let mut events: Vec<(f64, f64, bool)> = sa.iter().zip(a).map(|(s, &i)| (*s, mass(i), true)).collect();
+    events.extend(sb.iter().zip(b).map(|(s, &i)| (*s, mass(i), false)));
+    events.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let (total_a, total_b): (f64, f64) = (a.iter().map(|&i| mass(i)).sum(), b.iter().map(|&i| mass(i)).sum());
+    // Plane below everything: all of a is on the wrong side, none of b.
+    let (mut wrong_a, mut wrong_b) = (total_a, 0.0);
+    let mut best = (wrong_a + wrong_b, wrong_a, wrong_b);
+    for (_, m, of_a) in events {
+        if of_a {
+            wrong_a -= m;
+        } else {
+            wrong_b += m;
+        }
+        if wrong_a + wrong_b < best.0 {
+            best = (wrong_a + wrong_b, wrong_a, wrong_b);
+        }
+    }
+    let frac = |m: f64, total: f64| if total > 0.0 { (m / total).max(0.0) } else { 0.0 };
+    [frac(best.1, total_a), frac(best.2, total_b)]
 }

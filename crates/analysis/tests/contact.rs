@@ -12,15 +12,33 @@ use nalgebra::Vector3;
 
 const IMPACT_SPEED: f64 = 20.0;
 
-/// Two lattice half-spheres of radius 0.6 m pressed flat against each other at x = 0 (one
-/// lattice spacing across the plane, so friends-of-friends joins them), body 0 at x < 0 and
-/// body 1 at x > 0, moving apart along x at `speed`. With unequal halves when `offset` ≠ 0.
+/// One lattice sphere of radius 0.6 m cut by the plane x = `offset`: body 0 at x < offset,
+/// body 1 beyond, moving apart along x at `speed`. Its union is a sphere, so by shape it
+/// is one body whatever the pull says.
 fn pressed_discs(speed: f64, offset: f64) -> Cloud {
     let mut cloud = Cloud::default();
     for p in fcc_points(|p| p.norm() <= 0.6, 0.6) {
         let body = u32::from(p.x > offset);
         let v = if body == 0 { -0.5 * speed } else { 0.5 * speed };
         cloud.push(p, Vector3::new(v, 0.0, 0.0), body);
+    }
+    cloud
+}
+
+/// Two lattice spheres of radius `r0` and `r1` whose surfaces overlap by `overlap` along
+/// x (one spacing is enough for friends-of-friends to join them), the lens they share
+/// filled once: a waist at the contact.
+fn touching_spheres(r0: f64, r1: f64, overlap: f64) -> Cloud {
+    let mut cloud = Cloud::default();
+    let c0 = Vector3::new(-r0 + 0.5 * overlap, 0.0, 0.0);
+    let c1 = Vector3::new(r1 - 0.5 * overlap, 0.0, 0.0);
+    for p in fcc_points(|p| p.norm() <= r0, r0) {
+        cloud.push(c0 + p, Vector3::zeros(), 0);
+    }
+    for p in fcc_points(|p| p.norm() <= r1, r1) {
+        if (c1 + p - c0).norm() > r0 {
+            cloud.push(c1 + p, Vector3::zeros(), 1);
+        }
     }
     cloud
 }
@@ -46,34 +64,54 @@ fn pull(separation_speed: f64) -> ContactProbe {
 
 #[test]
 fn touching_bodies_whose_contact_does_not_hold_are_at_rest_without_sticking() {
-    // The pull drifted them apart at 95 % of the pull speed: nothing binds them.
-    let a = analyse_with(&pressed_discs(0.0, 0.0), Some(pull(0.38)));
+    // Two spheres touching through a narrow neck; the pull drifted them apart at 95 % of
+    // the pull speed: nothing binds them, and the shape shows two bodies.
+    let cloud = touching_spheres(0.5, 0.5, SPACING);
+    let a = analyse_with(&cloud, Some(pull(0.38)));
     let o = &a.outcome;
     assert_eq!(o.class, OutcomeClass::AtRestWithoutSticking, "{}", o.reason);
     assert!(o.evidence.split_by_probe && o.evidence.contact_held == Some(false));
+    let shape = o.evidence.shape.as_ref().expect("the parts touch, so the shape is measured");
+    assert!(!shape.one_body && shape.waist_depth_spacings > 1.5, "{shape:?}");
     // The one group was split into the two bodies: two remnants of exactly their masses.
-    let m = masses(&pressed_discs(0.0, 0.0));
+    let m = masses(&cloud);
     let total = m[0] + m[1];
     assert!((o.evidence.largest_fraction - m[0].max(m[1]) / total).abs() < 1e-12);
     assert!((o.evidence.largest_fraction + o.evidence.second_fraction - 1.0).abs() < 1e-12);
     assert!(o.evidence.touching, "still within the kernel support of each other");
-    assert!(o.reason.contains("test pull"), "{}", o.reason);
+    assert!(o.reason.contains("test pull") && o.reason.contains("waist"), "{}", o.reason);
+}
+
+#[test]
+fn a_union_without_a_waist_is_one_body_even_when_the_pull_separates_it() {
+    // A sphere cut in two: a contact without tension lets the pull part it, but its shape
+    // is one body's, which decides (docs of the outcome module).
+    let a = analyse_with(&pressed_discs(0.0, 0.0), Some(pull(0.38)));
+    let o = &a.outcome;
+    assert_eq!((o.class, o.sub_label), (OutcomeClass::Sticking, SubLabel::PerfectSticking), "{}", o.reason);
+    assert_eq!(o.evidence.contact_held, Some(false));
+    assert!(!o.evidence.split_by_probe);
+    assert!(o.evidence.shape.as_ref().is_some_and(|s| s.one_body));
+    assert!(o.reason.contains("no waist") && o.reason.contains("which decides"), "{}", o.reason);
 }
 
 #[test]
 fn touching_bodies_whose_contact_holds_stick() {
-    // Mean separation speed 2 % of the pull: the bond turned the pull into oscillation.
-    let a = analyse_with(&pressed_discs(0.0, 0.0), Some(pull(0.008)));
+    // Mean separation speed 2 % of the pull: the bond turned the pull into oscillation,
+    // and it decides even though the union has a waist.
+    let a = analyse_with(&touching_spheres(0.5, 0.5, SPACING), Some(pull(0.008)));
     let o = &a.outcome;
     assert_eq!((o.class, o.sub_label), (OutcomeClass::Sticking, SubLabel::PerfectSticking), "{}", o.reason);
     assert_eq!(o.evidence.contact_held, Some(true));
     assert!(!o.evidence.split_by_probe);
+    assert!(o.evidence.shape.as_ref().is_some_and(|s| !s.one_body));
     assert_eq!(a.fragments.len(), 1);
+    assert!(o.reason.contains("held"), "{}", o.reason);
 }
 
 #[test]
 fn without_a_pull_the_joined_group_sticks_and_says_so() {
-    let a = analyse_with(&pressed_discs(0.0, 0.0), None);
+    let a = analyse_with(&touching_spheres(0.5, 0.5, SPACING), None);
     assert_eq!(a.outcome.class, OutcomeClass::Sticking);
     assert!(a.outcome.reason.contains("no test pull"), "{}", a.outcome.reason);
 }
@@ -89,18 +127,47 @@ fn bodies_in_contact_moving_apart_are_separating_not_stuck() {
 }
 
 #[test]
+fn bodies_still_approaching_in_one_group_are_unresolved_not_stuck() {
+    // 4 m/s towards each other in one group: the compression phase, no final class.
+    let a = analyse_with(&pressed_discs(-4.0, 0.0), None);
+    let o = &a.outcome;
+    assert_eq!((o.class, o.sub_label), (OutcomeClass::Unresolved, SubLabel::StillApproaching), "{}", o.reason);
+    assert!(!o.class.is_final());
+}
+
+#[test]
 fn unequal_bodies_split_by_the_pull_keep_their_own_masses() {
-    // The plane at x = 0.25 m: body 1 is the smaller cap. After a failed pull each remnant
-    // is exactly one body; with vanishing relative speed that is at rest without sticking.
-    let cloud = pressed_discs(0.0, 0.25);
+    // A 0.4 m sphere touching a 0.7 m one: after a failed pull each remnant is exactly one
+    // body; with vanishing relative speed that is at rest without sticking.
+    let cloud = touching_spheres(0.7, 0.4, SPACING);
     let (m0, m1) = (cloud.body_mass(0), cloud.body_mass(1));
-    assert!(m1 < 0.3 * m0, "a cap of the sphere: {m1} vs {m0}");
+    assert!(m1 < 0.25 * m0, "{m1} vs {m0}");
     let a = analyse_with(&cloud, Some(pull(0.4)));
     let o = &a.outcome;
     assert_eq!(o.class, OutcomeClass::AtRestWithoutSticking, "{}", o.reason);
     assert_eq!(o.evidence.largest_parent, Some(0));
     assert_eq!(o.evidence.second_parent, Some(1));
     assert!((o.evidence.second_fraction - m1 / (m0 + m1)).abs() < 1e-12);
+}
+
+#[test]
+fn a_small_body_pressed_into_a_large_one_is_one_body_by_shape() {
+    // Sirono's sticking by penetration: the 0.3 m sphere sits 0.3 m deep in the 0.6 m one
+    // (particles of the large one inside the small one removed), so no waist is left.
+    let mut cloud = Cloud::default();
+    let small_centre = Vector3::new(0.45, 0.0, 0.0);
+    for p in fcc_points(|p| p.norm() <= 0.6, 0.6) {
+        if (p - small_centre).norm() > 0.3 {
+            cloud.push(p, Vector3::zeros(), 0);
+        }
+    }
+    for p in fcc_points(|p| p.norm() <= 0.3, 0.3) {
+        cloud.push(small_centre + p + Vector3::new(0.01, 0.0, 0.0), Vector3::zeros(), 1);
+    }
+    let a = analyse_with(&cloud, Some(pull(0.4)));
+    let o = &a.outcome;
+    assert_eq!(o.class, OutcomeClass::Sticking, "{}", o.reason);
+    assert!(o.evidence.shape.as_ref().is_some_and(|s| s.one_body), "{:?}", o.evidence.shape);
 }
 
 fn sample(t: f64, energy: f64, normal_speed: f64, largest: f64, same: bool) -> MotionSample {

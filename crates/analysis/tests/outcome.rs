@@ -65,8 +65,10 @@ fn separate_spheres_closing_in_have_not_finished_colliding() {
     // Negative speed: moving towards each other at half the impact speed.
     let cloud = two_spheres(5.0 * SPACING, -0.5 * IMPACT_SPEED);
     let a = run(&cloud, masses(&cloud));
-    assert_eq!(a.outcome.class, OutcomeClass::Bouncing, "{}", a.outcome.reason);
+    // In flight towards each other: no final class.
+    assert_eq!(a.outcome.class, OutcomeClass::Unresolved, "{}", a.outcome.reason);
     assert_eq!(a.outcome.sub_label, SubLabel::StillApproaching);
+    assert!(!a.outcome.class.is_final());
     assert!(a.restitution.unwrap().normal < 0.0);
 }
 
