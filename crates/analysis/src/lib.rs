@@ -283,9 +283,9 @@ pub fn analyse(
         .filter(|(m, _, _)| m.same_fragment || m.touching())
         .and_then(|(_, a, b)| union_shape(state, a, b, params.spacing));
     let held = ctx.contact_probe.as_ref().map(|p| p.held(params.thresholds.probe_hold_fraction));
-    let split = parts.as_ref().is_some_and(|(m, _, _)| {
-        m.same_fragment && !shape.as_ref().is_some_and(|s| s.one_body) && held == Some(false)
-    });
+    let split = parts
+        .as_ref()
+        .is_some_and(|(m, _, _)| m.same_fragment && !shape.as_ref().is_some_and(|s| s.one_body) && held == Some(false));
     if split {
         if let Some((_, a, b)) = &parts {
             split_group(&mut groups, a, b);

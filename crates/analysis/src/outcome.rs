@@ -494,7 +494,9 @@ fn joined_because(ctx: &PairContext, evidence: &OutcomeEvidence, parts_known: bo
             p.pull_speed, p.separation_speed
         ),
         (_, _, Some(shape)) => format!("; {shape}; no test pull was made"),
-        _ if parts_known => "; no test pull was made and the shape is unknown, so friends-of-friends alone joins them".into(),
+        _ if parts_known => {
+            "; no test pull was made and the shape is unknown, so friends-of-friends alone joins them".into()
+        }
         _ => String::new(),
     }
 }

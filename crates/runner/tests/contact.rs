@@ -102,12 +102,42 @@ fn an_unfinished_collision_is_reported_as_unsettled() {
     let o = &result.outcome;
     eprintln!("{:?}/{:?} settled {:?}: {}", o.class, o.sub_label, o.settled, o.reason);
     assert_eq!(o.settled, Some(false), "{:?}", o.settledness);
-    assert_eq!(o.sub_label, SubLabel::StillApproaching);
+    // No final class for a collision in its compression phase.
+    assert_eq!((o.class, o.sub_label), (OutcomeClass::Unresolved, SubLabel::StillApproaching), "{}", o.reason);
     let s = o.settledness.as_ref().unwrap();
     assert!(!s.unsettled_by.is_empty() && s.samples >= 2);
     // 21 samples from contact to t_end, in time order.
     assert_eq!(result.motion_history.len(), 21);
     assert!(result.motion_history.windows(2).all(|w| w[0].time_after_contact < w[1].time_after_contact));
+}
+
+#[test]
+fn every_interface_runs_an_oblique_collision_conserving_mass_and_momentum() {
+    // Series 1 at b = 0.8 m, 300 per body, to 0.3 s after contact (through the contact and
+    // the break-up) with each contact rule: no typed failure, mass exact, momentum to
+    // rounding, angular momentum to the level the deviatoric stress's non-central pair
+    // forces allow at this resolution (measured: one continuum 1.1 %, compressive 0.6 %,
+    // frictionless 0.7 %, merging 1.7 %; bound 3 %).
+    for interface in [
+        BodyInterface::Continuum,
+        BodyInterface::Compressive,
+        BodyInterface::Frictionless,
+        BodyInterface::Merging { merge_fraction: 0.5 },
+    ] {
+        let mut scenario = presets::resolve("study-v20-b0.8", Some(300), Some(0.3)).unwrap();
+        scenario.numerics.body_interface = interface;
+        let result = run(&scenario, &RunOptions { threads: Some(2) }, &mut (), &AtomicBool::new(false))
+            .unwrap_or_else(|e| panic!("{interface:?}: {e:?}"));
+        let d = &result.diagnostics;
+        eprintln!(
+            "{interface:?}: Q {:.3e} {:?}, drifts P {:.1e} L {:.1e}",
+            result.q, result.outcome.class, d.momentum_drift_relative, d.angular_momentum_drift_relative
+        );
+        assert!(d.mass_drift.abs() < 1e-12, "{interface:?}");
+        assert!(d.momentum_drift_relative < 1e-8, "{interface:?}: {}", d.momentum_drift_relative);
+        assert!(d.angular_momentum_drift_relative < 0.03, "{interface:?}: {}", d.angular_momentum_drift_relative);
+        assert!(result.q > 0.0 && result.q < 1.0, "{interface:?}: kinetic energy cannot grow: {}", result.q);
+    }
 }
 
 #[test]

@@ -85,7 +85,6 @@ fn default_merge_fraction() -> f64 {
     0.5
 }
 
-
 /// Monaghan–Gingold artificial viscosity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

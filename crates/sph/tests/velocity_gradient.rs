@@ -8,7 +8,7 @@ use accrete_sph::kernel::{CubicSpline, SmoothingKernel};
 use accrete_sph::neighbours::NeighbourList;
 use accrete_sph::scenario::{ArtificialViscosity, Lattice};
 use accrete_sph::setup::{lattice_cell_volume, lattice_sphere};
-use accrete_sph::terms::{evaluate_rates, ParticleRates, StageInput, TermsConfig};
+use accrete_sph::terms::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};
 
 const RADIUS: f64 = 0.6;
 const SPACING: f64 = 0.1;
@@ -28,7 +28,7 @@ fn gradients(a: &Matrix3<f64>, corrected: bool) -> (Vec<Vector3<f64>>, Vec<Parti
         correction_tensor: corrected,
         corrected_momentum: false,
         artificial_viscosity: ArtificialViscosity::default(),
-        interface_tension_limit: None,
+        interface: InterfaceRule::Continuum,
     };
     let input = StageInput {
         position: &x,
@@ -39,6 +39,7 @@ fn gradients(a: &Matrix3<f64>, corrected: bool) -> (Vec<Vector3<f64>>, Vec<Parti
         pressure: &zeros,
         sound_speed: &zeros,
         shear_modulus: &zeros,
+        merged: &vec![false; n],
         body: &body,
     };
     let list = NeighbourList::build(&x, CubicSpline.support() * h);
