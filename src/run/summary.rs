@@ -86,6 +86,25 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
         t.row("  relative speed", format!("{} m/s{ratio}", fmt_num(v)));
     }
     t.row("  debris", format!("{:.3} % of the mass", 100.0 * e.debris_fraction));
+    if let Some(s) = &e.shape {
+        t.row(
+            "  shape of the union",
+            format!(
+                "waist {:.2} spacings deep (neck radius {:.3} m, section {:.3} m): {}",
+                s.waist_depth_spacings,
+                s.neck_radius,
+                s.section_radius,
+                if s.one_body { "one body" } else { "two bodies" }
+            ),
+        );
+    }
+    if let Some(p) = &e.contact_probe {
+        let held = if e.contact_held == Some(true) { "held" } else { "did not hold" };
+        t.row("  test pull", format!("{:.3} m/s, separated at {:.3} m/s: {held}", p.pull_speed, p.separation_speed));
+    }
+    if o.class == accrete_analysis::OutcomeClass::Unresolved || o.settled == Some(false) {
+        t.row("  provisional", "the outcome was still changing at the end (see settledness in result.json)");
+    }
     if let Some(c) = r.restitution {
         t.row("restitution", fmt_num(c));
     }

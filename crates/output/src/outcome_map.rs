@@ -34,6 +34,7 @@ pub const PALETTE: &[ClassStyle] = &[
     ClassStyle { key: "fragmentation", label: "fragmentation", rgb: [213, 94, 0] },
     ClassStyle { key: "erosion", label: "erosion", rgb: [204, 121, 167] },
     ClassStyle { key: "not_a_collision", label: "not a collision", rgb: [153, 153, 153] },
+    ClassStyle { key: "unresolved", label: "collision not over", rgb: [196, 196, 196] },
     ClassStyle { key: "unsettled", label: "unsettled", rgb: [240, 228, 66] },
     ClassStyle { key: "failed", label: "failed", rgb: [0, 0, 0] },
     ClassStyle { key: "pending", label: "not computed (yet)", rgb: [235, 235, 235] },

@@ -445,6 +445,28 @@ function dl(rows) {
   return el("dl", { class: "grid2" }, rows.filter(Boolean).flatMap(([k, v]) => [el("dt", {}, k), el("dd", {}, v)]));
 }
 
+// Whether the two bodies are one: the two kinds of evidence side by side (the shape of
+// their union and the test pull), and which the classifier followed.
+function oneBodyView(e) {
+  const sh = e.shape, pr = e.contact_probe;
+  if (!sh && !pr) return null;
+  const verdict = ok => ok === undefined || ok === null ? "–" : ok ? "one body" : "two bodies";
+  const rows = [];
+  if (sh) rows.push(el("tr", { dataset: { evidence: "shape" } }, el("th", {}, "shape of the union"),
+    el("td", {}, "neck radius " + fmt(sh.neck_radius, 3) + " m against " + fmt(sh.section_radius, 3) + " m: waist " + fmt(sh.waist_depth_spacings, 2) +
+      " lattice spacings deep (one body below 1); neck area " + fmt(100 * sh.neck_ratio, 3) + " % of the narrower part's largest section; interpenetration " +
+      fmt(100 * Math.max(...sh.interpenetration), 3) + " %"),
+    el("td", {}, verdict(sh.one_body))));
+  if (pr) rows.push(el("tr", { dataset: { evidence: "pull" } }, el("th", {}, "test pull"),
+    el("td", {}, "pulled apart at " + fmt(pr.pull_speed, 3) + " m/s, separated at " + fmt(pr.separation_speed, 3) + " m/s (held below half the pull)"),
+    el("td", {}, e.contact_held ? "held" : "did not hold")));
+  const decided = e.split_by_probe ? "split into two bodies: the pull did not hold and the union has a waist"
+    : (sh && sh.one_body) || e.contact_held ? "kept as one body (either kind of evidence is enough)" : "the bodies are apart or moving: no split needed";
+  return el("div", { id: "one-body" }, el("h2", {}, "One body or two?"),
+    el("table", {}, el("thead", {}, el("tr", {}, ["evidence", "measured", "says"].map(h => el("th", {}, h)))), el("tbody", {}, rows)),
+    el("p", { class: "muted" }, decided));
+}
+
 function runView(run, artifacts) {
   const msg = el("div");
   const out = [];
@@ -472,8 +494,13 @@ function runView(run, artifacts) {
   if (res) {
     const outcome = res.outcome || {};
     const d = res.diagnostics || {};
+    const settled = res.settled ?? outcome.settled;
+    const provisional = res.class === "unresolved" || settled === false;
     out.push(el("h2", {}, "Result"), el("div", { class: "card", id: "result-summary" }, dl([
-      ["class", el("strong", { style: "color:" + classColour(res.class) }, res.class)],
+      ["class", el("span", {}, el("strong", { style: "color:" + classColour(res.class) }, res.class),
+        provisional ? el("span", { class: "badge provisional", id: "provisional", title: res.class === "unresolved"
+          ? "The collision was not over at the end: no final class." : "The outcome was still changing at the end: this class may not be final." },
+          res.class === "unresolved" ? " collision not over" : " provisional") : null)],
       outcome.sub_label ? ["sub-label", outcome.sub_label] : null,
       (res.settled ?? outcome.settled) !== undefined ? ["settled", String(res.settled ?? outcome.settled)] : null,
       ["Q = E_kin(end)/E_kin(start)", fmt(res.q)],
@@ -486,6 +513,7 @@ function runView(run, artifacts) {
       ["wall time", fmt(res.wall_seconds) + " s (" + fmt(res.particle_steps_per_second) + " particle-steps/s)"],
       ["code version", res.code_version],
     ])));
+    if (outcome.evidence) out.push(oneBodyView(outcome.evidence));
     if (outcome.evidence) {
       out.push(el("h2", {}, "Evidence"), el("table", { id: "evidence" }, el("tbody", {},
         Object.entries(outcome.evidence).map(([k, v]) => el("tr", {}, el("th", {}, k.replace(/_/g, " ")), el("td", { class: "num" }, typeof v === "object" && v !== null ? JSON.stringify(v) : fmt(v, 6)))))));
