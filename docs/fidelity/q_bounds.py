@@ -1,4 +1,4 @@
-"""The series-1 Q bounds (physics-model.md §6) per variant: one markdown row per run folder.
+"""The series-1 Q bounds (docs/model.md §6) per variant: one markdown row per run folder.
 
 usage: python3 docs/fidelity/q_bounds.py LABEL:RUNS_DIR ...   (RUNS_DIR/study-v20-b*/result.json)
 """

@@ -3,7 +3,7 @@
 //! holds, and whether the outcome had settled by the end of the run.
 //!
 //! Friends-of-friends puts two bodies that merely touch into one group, so it cannot tell
-//! sticking from "no sticking but vanishing relative velocity" (physics-model.md §5, §7).
+//! sticking from "no sticking but vanishing relative velocity" (docs/model.md §5, §7).
 //! The evidence used instead is physical:
 //! - **relative motion** of the two parent parts (their centres of mass), along the line of
 //!   centres: approaching, separating, or at rest;

@@ -22,7 +22,7 @@ pub fn centre_of_mass_kinetic_energy(velocity: &[Vector3<f64>], mass: &[f64]) ->
     velocity.iter().zip(mass).map(|(v, m)| 0.5 * m * (v - v_cm).norm_squared()).sum()
 }
 
-/// Q = E_kin(end) / E_kin(start) (physics-model.md §5); `None` when the start energy is not
+/// Q = E_kin(end) / E_kin(start) (docs/model.md §5); `None` when the start energy is not
 /// positive (nothing moved, so nothing can be dissipated).
 pub fn energy_ratio(start: f64, end: f64) -> Option<f64> {
     (start > 0.0 && start.is_finite() && end.is_finite()).then(|| end / start)

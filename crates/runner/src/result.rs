@@ -146,7 +146,7 @@ pub struct RunDiagnostics {
 }
 
 /// Centre-of-mass kinetic energy at the start and the end [J]. The model has no energy
-/// equation (physics-model.md §1), so what is missing went into plastic work and
+/// equation (docs/model.md §1), so what is missing went into plastic work and
 /// artificial viscosity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnergyBudget {

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 use crate::evidence::{self, Sampler, SettleCheck};
 use crate::result::{EndReason, EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunEnd, RunFailure, RunResult};
 
-/// The support of the kernel's cubic spline in units of h (physics-model.md §3).
+/// The support of the kernel's cubic spline in units of h (docs/model.md §3).
 const KERNEL_SUPPORT: f64 = 2.0;
 /// A fragment whose spin period exceeds this many times the simulated time has not turned
 /// measurably: round-off leaves |ω| ~ 1e-16 rad/s (a "period" of ~1e16 s) on a body that

@@ -55,7 +55,7 @@ fn every_preset_matches_its_name() {
         assert_eq!((c.relative_speed, c.impact_parameter, c.radii), (v, b, radii), "{name}");
         let MaterialSpec::Sirono(m) = &s.material else { panic!("{name}: not the Sirono material") };
         assert_eq!((m.compressive_strength, m.tensile_strength), (sigma0, t0), "{name}");
-        // Everything else is the study's material (physics-model.md §2).
+        // Everything else is the study's material (docs/model.md §2).
         let study = SironoPorous { compressive_strength: sigma0, tensile_strength: t0, ..SironoPorous::default() };
         assert_eq!(m, &study, "{name}");
         // Production numerics with the interface chosen on series 1 (the next test).

@@ -7,7 +7,7 @@
 //! sphere setup, per-step diagnostics, and the [`Scenario`] that defines a run. It does no
 //! I/O and has no async: a service or CLI drives it through [`Simulation::run`] with an
 //! [`Observer`] for progress and an `AtomicBool` for cancellation. The physics follows
-//! `shared/docs/physics-model.md`.
+//! `docs/model.md`.
 
 pub mod builders;
 pub mod diagnostics;

@@ -44,7 +44,7 @@ pub enum PlasticReturn {
     RadialReturn,
 }
 
-/// How particles of *different* bodies interact (physics-model.md §7: in the ordinary sums
+/// How particles of *different* bodies interact (docs/model.md §7: in the ordinary sums
 /// the interface carries the material's full tension and welds). The rule is a pair rule
 /// applied identically in both pair passes (velocity gradient and force), so a pair either
 /// is part of one continuum or is not there at all; a dropped pair leaves each side with a

@@ -1,6 +1,6 @@
 //! Sirono (2004) porous ice: power laws in the filling factor ϕ = ρ/ρ₀ and an equation of
 //! state with permanent compaction and dilation through the reference density ρ′₀
-//! (physics-model.md §2).
+//! (docs/model.md §2).
 
 use serde::{Deserialize, Serialize};
 
@@ -52,7 +52,7 @@ pub struct SironoPorous {
     pub shear_strength_law: ShearStrengthLaw,
 }
 
-/// Y(ϕ) from the compressive and tensile strengths (physics-model.md §2 and §7).
+/// Y(ϕ) from the compressive and tensile strengths (docs/model.md §2 and §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ShearStrengthLaw {

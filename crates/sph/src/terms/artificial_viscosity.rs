@@ -1,4 +1,4 @@
-//! Monaghan & Gingold (1983) artificial viscosity with Sirono's switch (physics-model.md §3).
+//! Monaghan & Gingold (1983) artificial viscosity with Sirono's switch (docs/model.md §3).
 
 use nalgebra::Vector3;
 

@@ -1,4 +1,4 @@
-//! Continuity equation dρ/dt = −ρ ∂v^α/∂x^α (physics-model.md §1).
+//! Continuity equation dρ/dt = −ρ ∂v^α/∂x^α (docs/model.md §1).
 //!
 //! The divergence is the trace of the corrected velocity gradient, so a surface particle
 //! in a uniformly expanding body sees the right density rate (kernel summation of the

@@ -1,4 +1,4 @@
-//! Momentum equation in the symmetric form (physics-model.md §3):
+//! Momentum equation in the symmetric form (docs/model.md §3):
 //! dv_i/dt = Σ_j m_j (σ_i/ρ_i² + σ_j/ρ_j² − Π_ij 𝟙) · ∇_i W_ij.
 //! The pair term is antisymmetric in i ↔ j, so linear momentum is conserved exactly.
 //!

@@ -1,4 +1,4 @@
-//! Von Mises plasticity in the Benz & Asphaug (1994) form (physics-model.md §2).
+//! Von Mises plasticity in the Benz & Asphaug (1994) form (docs/model.md §2).
 
 use nalgebra::Matrix3;
 

@@ -1,4 +1,4 @@
-//! Hooke's law in rate form with the Jaumann rate (physics-model.md §1).
+//! Hooke's law in rate form with the Jaumann rate (docs/model.md §1).
 
 use nalgebra::Matrix3;
 

@@ -1,5 +1,5 @@
 //! Velocity gradient with the first-order correction tensor C = B⁻¹ (Randles & Libersky
-//! 1996; physics-model.md §3). With C the gradient of any linear velocity field is exact,
+//! 1996; docs/model.md §3). With C the gradient of any linear velocity field is exact,
 //! also at free surfaces where the kernel support is cut off.
 
 use nalgebra::Matrix3;
