@@ -45,7 +45,7 @@ fn result_json_has_a_schema_units_and_no_fake_spin_and_figures_are_vector_too() 
     let o = tiny_run(&out, &["--density-range", "0.1,0.3"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v = read_json(out.join("result.json"));
-    assert_eq!(v["schema_version"], 2, "schema version in {v}");
+    assert_eq!(v["schema_version"], 3, "schema version in {v}");
     assert_eq!(v["units"]["largest_remnant_density"], "kg/m^3");
     assert_eq!(v["units"]["fragments[].spin_period"], "s");
     assert!(v["stopped_early"].is_null());

@@ -12,7 +12,10 @@ use super::CliError;
 /// Version of the `result.json` layout; raised when a field changes meaning or moves.
 /// 2: `schema_version`, `units` and `stopped_early` added; `spin_period` is null for a
 /// fragment that does not spin.
-pub const RESULT_SCHEMA_VERSION: u32 = 2;
+/// 3: `outcome.evidence.shape` (the union's waist and interpenetration) added, the class
+/// `unresolved` for collisions still approaching, and a group is split only when the pull
+/// failed *and* the union has a waist.
+pub const RESULT_SCHEMA_VERSION: u32 = 3;
 
 /// Whether `name` is a file that `accrete run` writes.
 fn is_run_output(name: &str) -> bool {
@@ -117,6 +120,15 @@ fn units() -> Value {
         "diagnostics.density_min": "kg/m^3",
         "diagnostics.density_max": "kg/m^3",
         "diagnostics.stage_timings": "s",
+        "outcome.evidence.shape.separation": "m",
+        "outcome.evidence.shape.neck_area": "m^2",
+        "outcome.evidence.shape.neck_position": "m",
+        "outcome.evidence.shape.largest_sections": "m^2",
+        "outcome.evidence.shape.neck_radius": "m",
+        "outcome.evidence.shape.section_radius": "m",
+        "outcome.evidence.shape.waist_depth": "m",
+        "outcome.evidence.shape.waist_depth_spacings": "1 (lattice spacings)",
+        "outcome.evidence.shape.interpenetration": "1 (mass fraction)",
         "stopped_early.time": "s",
         "stopped_early.planned_time": "s",
     })
