@@ -211,9 +211,13 @@ async fn dashboard_in_headless_chromium() {
     assert!(energy.as_u64().unwrap() > 0);
     let page = browser.eval("return document.querySelector('main').textContent;", json!([])).await;
     let page = page.as_str().unwrap();
-    for expected in ["result.json", "final.vtu", "Evidence", "Q = E_kin(end)/E_kin(start)"] {
+    // 0.01 s after contact the bodies still press into each other: no final class, and
+    // the page says so; the union's shape is measured while they touch.
+    for expected in ["result.json", "final.vtu", "Evidence", "Q = E_kin(end)/E_kin(start)", "One body or two?", "shape of the union"] {
         assert!(page.contains(expected), "run page lacks {expected:?}");
     }
+    let badge = browser.eval("const b = document.querySelector('#provisional'); return b && b.textContent;", json!([])).await;
+    assert!(badge.as_str().is_some_and(|t| t.contains("not over") || t.contains("provisional")), "{badge}");
     browser.eval("document.querySelector('.images').scrollIntoView();", json!([])).await;
     browser.screenshot(&out.join("run.png")).await;
 
