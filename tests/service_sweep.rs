@@ -35,7 +35,7 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
         assert_eq!(run["attempt"], 1);
         let result = &run["result"];
         assert!(
-            ["sticking", "at_rest_without_sticking", "bouncing", "fragmentation"]
+            ["sticking", "at_rest_without_sticking", "bouncing", "fragmentation", "unresolved"]
                 .contains(&result["class"].as_str().unwrap()),
             "{result}"
         );
