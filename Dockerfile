@@ -6,7 +6,8 @@
 #   docker run --rm -e ACCRETE_DATABASE_URL=postgres://... accrete work             # a worker only
 #
 # The entry point is the `accrete` binary; the default command is `serve` (HTTP API and
-# workers). `work` runs workers only (no HTTP listener, so no health check: see compose.yaml).
+# workers). `work` runs workers only (no HTTP listener: the health check then only asks
+# whether the process is `work`).
 
 FROM rust:1-slim-bookworm AS build
 WORKDIR /src
@@ -14,6 +15,9 @@ WORKDIR /src
 ARG GIT_COMMIT=unknown
 ENV ACCRETE_GIT_COMMIT=${GIT_COMMIT}
 COPY . .
+# No debug info in the image's binary (the release profile keeps line tables for local
+# profiling).
+ENV CARGO_PROFILE_RELEASE_DEBUG=false CARGO_PROFILE_RELEASE_STRIP=debuginfo
 RUN --mount=type=cache,target=/usr/local/cargo/registry \
     --mount=type=cache,target=/src/target \
     cargo build --release --locked --bin accrete \
@@ -33,8 +37,9 @@ VOLUME ["/var/lib/accrete"]
 ENV ACCRETE_BIND=0.0.0.0:8080 \
     ACCRETE_DATABASE_URL=sqlite:///var/lib/accrete/accrete.db
 EXPOSE 8080
+# `accrete work` listens on nothing: it is healthy while it runs (PID 1 is the binary).
 HEALTHCHECK --interval=15s --timeout=3s --start-period=10s --retries=3 \
-  CMD ["curl", "--fail", "--silent", "--show-error", "--max-time", "2", "http://127.0.0.1:8080/healthz"]
+  CMD ["sh", "-c", "tr '\\0' ' ' < /proc/1/cmdline | grep -q ' work' || exec curl --fail --silent --show-error --max-time 2 http://127.0.0.1:8080/healthz"]
 # SIGTERM (docker stop) gives running claims back; allow it the grace period
 # (`docker stop -t 40`, stop_grace_period in compose).
 STOPSIGNAL SIGTERM

@@ -23,18 +23,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from accrete_client import Client  # noqa: E402
+from accrete_client import Client, class_colour  # noqa: E402
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
-# Colours of the outcome classes; a class this table does not know gets a grey.
-CLASS_COLOURS = {
-    "sticking": "#2c7fb8",
-    "at_rest_without_sticking": "#9ecae1",
-    "bouncing": "#fdae61",
-    "fragmentation": "#d7191c",
-    "not_a_collision": "#bdbdbd",
-}
+# Colours of the outcome classes: the service's palette (accrete_client.class_colour).
 # Axis labels with units (the sweep's short axis names; dotted scenario paths as they are).
 AXIS_LABELS = {
     "v": "impact speed v [m/s]",
@@ -51,7 +44,7 @@ def plot_outcome_map(df, x, y, title, path=None):
     xs = sorted(df[x].unique())
     ys = sorted(df[y].unique())
     classes = sorted(c for c in df["class"].dropna().unique())
-    colours = [CLASS_COLOURS.get(c, "#969696") for c in classes]
+    colours = [class_colour(c) for c in classes]  # the service's palette
     index = {c: k for k, c in enumerate(classes)}
     grid = [[float("nan")] * len(xs) for _ in ys]
     fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)

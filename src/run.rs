@@ -12,12 +12,12 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::sync::Arc;
 
-use accrete_output::{ImageOptions, PlotOptions, View};
+use accrete_output::View;
+use accrete_runner::files::{result_document, FigureOptions, StoppedEarly};
 use accrete_runner::profiles::Profile;
-use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::{Scenario, SettledStop, StopRule};
 
-use files::{prepare_out, result_document, StoppedEarly};
+use files::prepare_out;
 use observer::CliObserver;
 
 /// Arguments of `accrete run`.
@@ -168,10 +168,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
         Some(t) => Some(t),
         None => Some(scenario.t_end / 20.0),
     };
-    let solid_density = match &scenario.material {
-        MaterialSpec::Sirono(m) => Some(m.solid_density),
-        MaterialSpec::Elastic(_) => None,
-    };
+    let solid_density = accrete_runner::files::solid_density(&scenario);
 
     if !args.quiet {
         eprintln!(
@@ -183,8 +180,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     }
     let cancel = AtomicBool::new(false);
     let stop_signal = stop_on_signals()?;
-    let mut obs =
-        CliObserver::new(out.clone(), scenario.t_end, snapshot_every, solid_density, &cancel).stop_on(stop_signal);
+    let mut obs = CliObserver::new(out.clone(), &scenario, snapshot_every, &cancel).stop_on(stop_signal);
     if args.quiet {
         obs = obs.quiet();
     }
@@ -197,8 +193,8 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     let options = accrete_runner::RunOptions { threads: args.threads };
     let outcome = accrete_runner::run(&scenario, &options, &mut obs, &cancel);
     obs.finish();
-    if let (Ok(result), Some(state)) = (&outcome, &obs.final_state) {
-        obs.label_final_fragments(fragment_ids(state, result.analysis.linking_length()));
+    if let Ok(result) = &outcome {
+        obs.label_final_fragments(result);
     }
 
     let figures = write_figures(&out, &name, &obs, args, &scenario);
@@ -254,25 +250,6 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
     Ok(if figures_ok { code } else { ExitCode::FAILURE })
 }
 
-/// The fragment of every particle of the final state, numbered as `result.json` lists
-/// them (most massive first; ties in the analysis's canonical group order).
-fn fragment_ids(state: &accrete_output::OwnedSnapshot, linking_length: f64) -> Vec<u32> {
-    if !(linking_length > 0.0 && linking_length.is_finite()) {
-        return Vec::new();
-    }
-    let positions: Vec<nalgebra::Vector3<f64>> = state.position.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
-    let groups = accrete_analysis::friends_of_friends(&positions, linking_length);
-    let mass =
-        |members: &[u32]| members.iter().map(|&i| state.mass.get(i as usize).copied().unwrap_or(1.0)).sum::<f64>();
-    let mut order: Vec<usize> = (0..groups.members.len()).collect();
-    order.sort_by(|&a, &b| mass(&groups.members[b]).total_cmp(&mass(&groups.members[a])));
-    let mut rank = vec![0u32; groups.members.len()];
-    for (r, &g) in order.iter().enumerate() {
-        rank[g] = r as u32;
-    }
-    groups.label.iter().map(|&g| rank[g as usize]).collect()
-}
-
 /// Exit status of a run stopped by SIGTERM or SIGINT (the shell's 128 + SIGTERM).
 const STOPPED_EXIT: u8 = 143;
 
@@ -322,66 +299,13 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), CliError
 }
 
 /// The time series (CSV and plot) and the final-state images; returns the file names.
-fn write_figures(
-    out: &Path,
-    name: &str,
-    obs: &CliObserver,
-    args: &RunArgs,
-    scenario: &Scenario,
-) -> Result<Vec<String>, CliError> {
-    let view = args.view;
-    let mut files = vec![];
-    if let Some(ts) = &obs.series {
-        ts.write_csv(&out.join("timeseries.csv"))?;
-        files.push("timeseries.csv".to_string());
-        if ts.samples.len() >= 2 {
-            let opts = PlotOptions { title: format!("{name}: kinetic energy and Q(t)"), ..Default::default() };
-            accrete_output::render_energy_png(&out.join("energy.png"), ts, &opts)?;
-            accrete_output::render_energy_svg(&out.join("energy.svg"), ts, &opts)?;
-            files.push("energy.png".to_string());
-            files.push("energy.svg".to_string());
-        }
-    }
-    let Some(state) = &obs.final_state else { return Ok(files) };
-    let rho0 = scenario.material.initial_density();
-    // Colour scale from the initial density up: the 0.5 % and 99.5 % quantiles, so a few
-    // extreme particles at the contact do not wash out the remnants' compaction.
-    let mut sorted = state.density.clone();
-    sorted.sort_by(f64::total_cmp);
-    let quantile = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
-    // A fixed range (--density-range, in g/cm³) makes figures of several runs comparable.
-    let (lo, hi) = match args.density_range {
-        Some((lo, hi)) => (lo * 1000.0, hi * 1000.0),
-        None => (quantile(0.005).min(rho0), quantile(0.995).max(rho0 * 1.1)),
+fn write_figures(out: &Path, name: &str, obs: &CliObserver, args: &RunArgs, scenario: &Scenario) -> Result<Vec<String>, CliError> {
+    let opts = FigureOptions {
+        name: name.to_string(),
+        view: args.view,
+        // A fixed range (--density-range, in g/cm³) makes figures of several runs comparable.
+        density_range: args.density_range.map(|(lo, hi)| (lo * 1000.0, hi * 1000.0)),
+        initial_density: scenario.material.initial_density(),
     };
-    let contact = obs.series.as_ref().and_then(|s| s.contact_time);
-    let subtitle = match contact {
-        Some(tc) => format!("t − t_contact = {:.3} s", state.time - tc),
-        None => format!("t = {:.3} s (no contact)", state.time),
-    };
-    // The chosen view as final_density.png; the other axis views beside it.
-    let mut views = vec![(view, "final_density.png".to_string())];
-    for (v, axis) in [(View::Z, "z"), (View::Y, "y"), (View::X, "x")] {
-        if v != view {
-            views.push((v, format!("final_density_{axis}.png")));
-        }
-    }
-    for (v, file) in views {
-        let opts = ImageOptions {
-            title: format!("{name}: density"),
-            subtitle: subtitle.clone(),
-            view: v,
-            particle_radius: 0.5 * obs.spacing,
-            density_range: Some((lo, hi)),
-            ..Default::default()
-        };
-        accrete_output::render_density_png(&out.join(&file), &state.view(), &opts)?;
-        // The vector version of the chosen view, for papers.
-        if file == "final_density.png" {
-            accrete_output::render_density_svg(&out.join("final_density.svg"), &state.view(), &opts)?;
-            files.push("final_density.svg".to_string());
-        }
-        files.push(file);
-    }
-    Ok(files)
+    Ok(accrete_runner::files::write_figures(out, &obs.collected, &opts)?)
 }

@@ -59,6 +59,8 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
             "final_density_y.png",
             "final_density_x.png",
             "timeseries.csv",
+            "energy.svg",
+            "final_density.svg",
             "final.vtu"
         ]
     );
@@ -83,6 +85,10 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     assert!(headers["content-disposition"].to_str().unwrap().contains(&format!("run-{run_id}-result.json")));
     let result: Value = serde_json::from_slice(&json_bytes).unwrap();
     assert_eq!(result["scenario_hash"], run["scenario_hash"]);
+    // The file `accrete run` writes (issue 19, item 4): schema version, units, early stop.
+    assert_eq!(result["schema_version"], 2, "{result}");
+    assert_eq!(result["units"]["largest_remnant_density"], "kg/m^3");
+    assert!(result.get("stopped_early").is_some_and(Value::is_null), "{result}");
     let (_, headers, csv) = bytes(&server, &format!("/api/v1/runs/{run_id}/artifacts/timeseries.csv"), false).await;
     assert!(headers["content-type"].to_str().unwrap().starts_with("text/csv"));
     assert!(String::from_utf8(csv).unwrap().starts_with("step,time_s,"));
@@ -99,6 +105,7 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     assert!(plain_len_ok(&xml, packed.len()));
     let particles = result["diagnostics"]["particles"].as_u64().unwrap();
     assert!(xml.contains(&format!("NumberOfPoints=\"{particles}\"")), "VTU has one point per particle");
+    assert!(xml.contains("Name=\"fragment\""), "the final VTU has every particle's fragment, as accrete run's");
 
     // Unknown or unsafe names are not found.
     for bad in ["nothing.png", "..", "Final.PNG", "%2e%2e%2fetc"] {

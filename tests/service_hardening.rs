@@ -185,64 +185,8 @@ async fn errors_are_json_and_the_server_agrees_with_the_document() {
     server.service.shutdown().await;
 }
 
-/// Item 3: at the concurrency limit, requests are answered 503 with Retry-After at once
-/// (not after queueing), while /healthz still answers.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn load_is_shed_with_a_fast_503() {
-    let server = TestServer::start_with(|c| {
-        c.work.workers = 0;
-        c.max_concurrent_requests = 2;
-        c.request_timeout_seconds = 60.0;
-    })
-    .await;
-    let addr = server.service.addr();
-    // Two requests that hold their permits: bodies announced but not sent.
-    let hold = || {
-        let mut s = TcpStream::connect(addr).unwrap();
-        write!(
-            s,
-            "POST /api/v1/sweeps HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n{{"
-        )
-        .unwrap();
-        s.set_nonblocking(true).unwrap();
-        s
-    };
-    let mut holders: Vec<TcpStream> = (0..2).map(|_| hold()).collect();
-    let mut shed = None;
-    // The holders are in flight once the server has read their headers; poll (bounded).
-    // A holder that arrived while a poll held a permit was itself shed (it has an answer
-    // waiting): replace it, so that both permits end up held by silent clients.
-    for _ in 0..100 {
-        for h in holders.iter_mut() {
-            if h.peek(&mut [0u8; 1]).is_ok() {
-                *h = hold();
-            }
-        }
-        let r = server.client.get(server.url("/api/v1/sweeps")).send().await.unwrap();
-        if r.status().as_u16() == 503 {
-            shed = Some(r);
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    let r = shed.expect("a third request is shed");
-    assert_eq!(r.headers()["retry-after"], "1");
-    let err: Value = r.json().await.unwrap();
-    assert_eq!(err["error"], "overloaded");
-    let (status, _) = server.get("/healthz").await;
-    assert_eq!(status, 200, "liveness is never shed");
-    drop(holders);
-    let mut served = false;
-    for _ in 0..100 {
-        if server.get("/api/v1/sweeps").await.0 == 200 {
-            served = true;
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    assert!(served, "permits come back when the slow clients leave");
-    server.service.shutdown().await;
-}
+// Item 3 (load shedding) is checked in process, with the pools held directly:
+// `crates/service/src/api/shed_tests.rs`.
 
 /// Item 1: half-sent headers are dropped after the header timeout; a half-sent body is
 /// answered 408 after the request timeout.
@@ -252,6 +196,7 @@ async fn slow_headers_and_bodies_time_out() {
         c.work.workers = 0;
         c.header_timeout_seconds = 0.5;
         c.request_timeout_seconds = 0.5;
+        c.body_timeout_seconds = 0.5;
     })
     .await;
     let addr = server.service.addr();

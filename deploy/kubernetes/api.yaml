@@ -35,11 +35,15 @@ spec:
               valueFrom:
                 fieldRef:
                   fieldPath: metadata.name
-            - name: ACCRETE_DATABASE_URL
+            # The one copy of the password is the Secret's; for a managed database, put
+            # its URL here instead (percent-encode special characters of the password).
+            - name: POSTGRES_PASSWORD
               valueFrom:
                 secretKeyRef:
                   name: accrete
-                  key: database-url
+                  key: postgres-password
+            - name: ACCRETE_DATABASE_URL
+              value: postgres://accrete:$(POSTGRES_PASSWORD)@accrete-postgres:5432/accrete
             - name: ACCRETE_TOKEN
               valueFrom:
                 secretKeyRef:

@@ -1,5 +1,5 @@
 # A single-pod PostgreSQL to try the manifests out (not highly available, no backups):
-# for real use, point the Secret's database-url at a managed database or an operator's
+# for real use, set ACCRETE_DATABASE_URL in api.yaml and worker.yaml to a managed database or an operator's
 # cluster and drop this file from kustomization.yaml.
 apiVersion: apps/v1
 kind: StatefulSet

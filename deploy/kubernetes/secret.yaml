@@ -1,5 +1,6 @@
-# The API token and the database URL. Replace the values (or create the Secret yourself:
-#   kubectl create secret generic accrete --from-literal=token=... --from-literal=database-url=...
+# The API token and the database password (the API and worker pods build the database URL
+# from it, so it is kept once). Replace the values (or create the Secret yourself:
+#   kubectl create secret generic accrete --from-literal=token=... --from-literal=postgres-password=...
 # and drop this file from kustomization.yaml).
 apiVersion: v1
 kind: Secret
@@ -8,5 +9,4 @@ metadata:
 type: Opaque
 stringData:
   token: change-me
-  database-url: postgres://accrete:change-me@accrete-postgres:5432/accrete
   postgres-password: change-me

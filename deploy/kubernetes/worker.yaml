@@ -36,6 +36,8 @@ spec:
                   fieldPath: metadata.name
             - name: ACCRETE_WORKERS
               value: "1"
+            - name: ACCRETE_SCRATCH_DIR
+              value: /tmp
             # One rayon thread per requested core (rounded up to whole cores).
             - name: ACCRETE_THREADS_PER_RUN
               valueFrom:
@@ -43,11 +45,15 @@ spec:
                   containerName: worker
                   resource: requests.cpu
                   divisor: "1"
-            - name: ACCRETE_DATABASE_URL
+            # The one copy of the password is the Secret's; for a managed database, put
+            # its URL here instead (percent-encode special characters of the password).
+            - name: POSTGRES_PASSWORD
               valueFrom:
                 secretKeyRef:
                   name: accrete
-                  key: database-url
+                  key: postgres-password
+            - name: ACCRETE_DATABASE_URL
+              value: postgres://accrete:$(POSTGRES_PASSWORD)@accrete-postgres:5432/accrete
           # No HTTP probes: `accrete work` listens on nothing. It exits (and is restarted)
           # when the database cannot be reached at start; later database trouble is
           # retried, and the runs it held are protected by their leases.
@@ -62,3 +68,12 @@ spec:
             readOnlyRootFilesystem: true
             capabilities:
               drop: ["ALL"]
+          # The root file system is read-only: figures are drawn in this emptyDir (the
+          # worker refuses to start when it cannot write its scratch directory).
+          volumeMounts:
+            - name: scratch
+              mountPath: /tmp
+      volumes:
+        - name: scratch
+          emptyDir:
+            sizeLimit: 1Gi

@@ -1,18 +1,9 @@
-//! The output directory of `accrete run`: refusing to mix two runs' files, and the
-//! `result.json` document (schema version, units, early stop).
+//! The output directory of `accrete run`: refusing to mix two runs' files. What goes in
+//! it is written by `accrete_runner::files`, as the service's workers write it.
 
 use std::path::Path;
 
-use accrete_runner::RunResult;
-use serde::Serialize;
-use serde_json::{json, Value};
-
 use super::CliError;
-
-/// Version of the `result.json` layout; raised when a field changes meaning or moves.
-/// 2: `schema_version`, `units` and `stopped_early` added; `spin_period` is null for a
-/// fragment that does not spin.
-pub const RESULT_SCHEMA_VERSION: u32 = 2;
 
 /// Whether `name` is a file that `accrete run` writes.
 fn is_run_output(name: &str) -> bool {
@@ -52,74 +43,6 @@ pub fn prepare_out(out: &Path, overwrite: bool) -> Result<(), CliError> {
         )));
     }
     Ok(())
-}
-
-/// Why a run ended before its end time.
-#[derive(Clone, Debug, Serialize)]
-pub struct StoppedEarly {
-    /// The signal that asked for the stop (`SIGTERM`, `SIGINT`).
-    pub signal: String,
-    /// Simulated time reached [s], against the time the run was meant to reach.
-    pub time: f64,
-    pub planned_time: Option<f64>,
-}
-
-/// `result.json`: the run result with its schema version, the units of its fields, and
-/// whether it stopped early (then it describes the state reached, not the planned end).
-pub fn result_document(result: &RunResult, stopped: Option<&StoppedEarly>) -> Result<Value, CliError> {
-    let mut body = serde_json::to_value(result)?;
-    let Value::Object(fields) = &mut body else { return Err(CliError("a result is a JSON object".into())) };
-    let mut doc = serde_json::Map::new();
-    doc.insert("schema_version".into(), json!(RESULT_SCHEMA_VERSION));
-    doc.insert("units".into(), units());
-    doc.insert("stopped_early".into(), serde_json::to_value(stopped)?);
-    doc.append(fields);
-    Ok(Value::Object(doc))
-}
-
-/// Units of the result's fields, by JSON path (`[]`: every element). SI throughout.
-fn units() -> Value {
-    json!({
-        "scenario": "SI: m, s, kg, Pa, kg/m^3",
-        "q": "1 (ratio of kinetic energies)",
-        "largest_remnant_mass_fraction": "1",
-        "largest_remnant_density": "kg/m^3",
-        "restitution": "1",
-        "impact_speed": "m/s",
-        "fragments[].mass": "kg",
-        "fragments[].mass_by_body": "kg",
-        "fragments[].mean_density": "kg/m^3",
-        "fragments[].bulk_density": "kg/m^3",
-        "fragments[].min_density": "kg/m^3",
-        "fragments[].max_density": "kg/m^3",
-        "fragments[].mean_porosity": "1",
-        "fragments[].position": "m",
-        "fragments[].velocity": "m/s",
-        "fragments[].angular_momentum": "kg m^2/s",
-        "fragments[].angular_velocity": "rad/s",
-        "fragments[].spin_period": "s",
-        "fragments[].semi_axes": "m",
-        "remnants[].mass": "kg",
-        "remnants[].mass_by_body": "kg",
-        "remnants[].mean_density": "kg/m^3",
-        "remnants[].bulk_density": "kg/m^3",
-        "remnants[].min_density": "kg/m^3",
-        "remnants[].max_density": "kg/m^3",
-        "remnants[].compaction": "1 (bulk density / initial density)",
-        "diagnostics.wall_seconds": "s",
-        "diagnostics.particle_steps_per_second": "1/s",
-        "diagnostics.contact_time": "s",
-        "diagnostics.final_time": "s",
-        "diagnostics.mass_drift": "1",
-        "diagnostics.momentum_drift": "kg m/s",
-        "diagnostics.angular_momentum_drift": "kg m^2/s",
-        "diagnostics.energy": "J",
-        "diagnostics.density_min": "kg/m^3",
-        "diagnostics.density_max": "kg/m^3",
-        "diagnostics.stage_timings": "s",
-        "stopped_early.time": "s",
-        "stopped_early.planned_time": "s",
-    })
 }
 
 #[cfg(test)]

@@ -7,7 +7,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use accrete_output::{OutputError, OwnedSnapshot, SnapshotSeries, TimeSample, TimeSeries};
+use accrete_output::{OutputError, OwnedSnapshot, SnapshotSeries};
+use accrete_runner::files::{self, snapshot_of, Collector};
+use accrete_runner::RunResult;
 use accrete_sph::{Observer, Progress, Simulation};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -32,11 +34,8 @@ pub struct CliObserver<'a> {
     snapshots: Option<SnapshotSeries>,
     snapshot_every: f64,
     next_snapshot: f64,
-    pub series: Option<TimeSeries>,
-    series_interval: f64,
-    /// The state after the last step (kept when the kernel says the run is finished).
-    pub final_state: Option<OwnedSnapshot>,
-    pub spacing: f64,
+    /// The time series and the final state, for the run's files.
+    pub collected: Collector,
     t_end: f64,
     /// First output failure; the run is cancelled through `cancel` when one happens.
     pub error: Option<OutputError>,
@@ -49,13 +48,7 @@ pub struct CliObserver<'a> {
 
 impl<'a> CliObserver<'a> {
     /// `snapshot_every`: simulated seconds between `.vtu` snapshots, `None` for none.
-    pub fn new(
-        out: PathBuf,
-        t_end: f64,
-        snapshot_every: Option<f64>,
-        solid_density: Option<f64>,
-        cancel: &'a AtomicBool,
-    ) -> Self {
+    pub fn new(out: PathBuf, scenario: &accrete_sph::Scenario, snapshot_every: Option<f64>, cancel: &'a AtomicBool) -> Self {
         let reporter = if std::io::stderr().is_terminal() {
             let bar = ProgressBar::with_draw_target(Some(BAR_LENGTH), ProgressDrawTarget::stderr_with_hz(4));
             bar.set_style(
@@ -73,16 +66,12 @@ impl<'a> CliObserver<'a> {
             particles: 0,
             started: Instant::now(),
             reporter,
-            solid_density,
+            solid_density: files::solid_density(scenario),
             snapshots: snapshot_every.map(|_| SnapshotSeries::new(out, "snapshot", accrete_output::Encoding::Binary)),
             snapshot_every: snapshot_every.unwrap_or(f64::INFINITY),
             next_snapshot: 0.0,
-            series: None,
-            // About 2000 rows for the whole run; short runs keep every step.
-            series_interval: t_end / 2000.0,
-            final_state: None,
-            spacing: 0.0,
-            t_end,
+            collected: Collector::new(scenario),
+            t_end: scenario.t_end,
             error: None,
             cancel,
             stop_signal: Arc::new(AtomicUsize::new(0)),
@@ -113,14 +102,11 @@ impl<'a> CliObserver<'a> {
         }
     }
 
-    /// Give the final snapshot its particles' fragment ids (found by the analysis after
-    /// the run) and write it again.
-    pub fn label_final_fragments(&mut self, fragment: Vec<u32>) {
-        let Some(state) = self.final_state.as_mut() else { return };
-        if fragment.len() != state.position.len() {
-            return;
-        }
-        state.fragment = fragment;
+    /// Give the final state its particles' fragments (found by the analysis after the
+    /// run) and write the last snapshot again with them.
+    pub fn label_final_fragments(&mut self, result: &RunResult) {
+        let Some(state) = self.collected.final_state.as_mut() else { return };
+        files::label_fragments(state, result);
         if let Some(series) = self.snapshots.as_mut() {
             if let Err(e) = series.rewrite_last(&state.view()) {
                 if self.error.is_none() {
@@ -161,32 +147,11 @@ impl<'a> CliObserver<'a> {
     }
 }
 
-/// The kernel's particle arrays as an output snapshot (copies: the kernel re-sorts its
-/// arrays, and the final state must outlive the simulation).
-fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
-    particles_snapshot(sim.particles(), sim.time(), sim.smoothing_length(), solid_density)
-}
-
-pub use accrete_service::artifacts::particles_snapshot;
-use accrete_service::artifacts::time_sample;
+pub use accrete_runner::files::particles_snapshot;
 
 impl Observer for CliObserver<'_> {
     fn on_step(&mut self, sim: &Simulation) {
-        if self.series.is_none() {
-            let initial = sim.initial_diagnostics();
-            let mut ts = TimeSeries::new(initial.kinetic_energy, self.series_interval);
-            ts.record(TimeSample {
-                step: initial.step,
-                time: initial.time,
-                dt: initial.dt,
-                kinetic_energy: initial.kinetic_energy,
-                density_min: initial.density_min,
-                density_max: initial.density_max,
-                momentum: initial.momentum,
-                angular_momentum: initial.angular_momentum,
-            });
-            self.series = Some(ts);
-            self.spacing = sim.spacing();
+        if self.particles == 0 {
             self.particles = sim.particles().len();
         }
         let signal = self.stop_signal.load(Ordering::Relaxed);
@@ -198,19 +163,15 @@ impl Observer for CliObserver<'_> {
             self.stopped = Some((signal, sim.time(), planned));
         }
         let finished = sim.is_finished() || self.stopped.is_some();
-        if let Some(ts) = self.series.as_mut() {
-            ts.contact_time = sim.contact_time();
-            if finished {
-                ts.record_final(time_sample(sim.diagnostics()));
-            } else {
-                ts.record(time_sample(sim.diagnostics()));
-            }
-        }
+        self.collected.on_step(sim, finished);
         // The t = 0 state is written by `write_initial` before the run; the cadence goes on
         // from there.
         let due = (sim.time() >= self.next_snapshot || finished) && self.error.is_none();
         if let (true, Some(series)) = (due, self.snapshots.as_mut()) {
-            let snap = snapshot_of(sim, self.solid_density);
+            let snap = match (finished, &self.collected.final_state) {
+                (true, Some(state)) => state.clone(),
+                _ => snapshot_of(sim, self.solid_density),
+            };
             if let Err(e) = series.write(&snap.view()) {
                 self.fail(e);
             }
@@ -218,11 +179,6 @@ impl Observer for CliObserver<'_> {
             while self.next_snapshot <= sim.time() {
                 self.next_snapshot += self.snapshot_every;
             }
-            if finished {
-                self.final_state = Some(snap);
-            }
-        } else if finished {
-            self.final_state = Some(snapshot_of(sim, self.solid_density));
         }
     }
 

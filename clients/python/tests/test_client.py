@@ -35,6 +35,16 @@ def test_submit_wait_outcomes_and_run(client, capsys, tmp_path):
     assert {"run_id", "state", "class", "sub_label", "settled", "q", "fragment_count"} <= set(df.columns)
     assert (df["state"] == "succeeded").all()
     assert df["q"].notna().all()
+    # dtypes do not depend on the data: every M1/M here is 1, still a float column.
+    assert df["largest_remnant_mass_fraction"].dtype == "float64"
+    assert df["v"].dtype == "float64" and df["run_id"].dtype == "int64"
+
+    # The map as a figure, SVG or PNG.
+    svg = client.figure(sub["id"], x="v", y="b", path=str(tmp_path / "map.svg"))
+    assert svg.lstrip().startswith(b"<") and b"<svg" in svg
+    png = client.figure(sub["id"], x="v", y="b", format="png", width=640, height=480)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "map.svg").read_bytes() == svg
 
     # Each row agrees with the run it names; the run carries its full result.
     for row in df.to_dict("records"):
@@ -200,3 +210,26 @@ def test_presets_and_readiness(client):
     names = [p["name"] for p in client.presets()]
     assert "study-v20-b0" in names
     assert client.ready()
+
+
+def test_submit_takes_profile_stop_and_refine(client):
+    sub = client.submit(
+        preset="study-v20-b0", particles=300, t_end=0.01, axes={"v": [10, 20], "b": [0, 0.5]},
+        profile="screening", stop={"when": "settled"}, refine={"axes": ["v", "b"], "budget": 1, "max_depth": 1},
+    )
+    sweep = client.sweep(sub["id"])
+    assert sweep["base"]["numerics"]["courant"] == 0.6, sweep["base"]
+    assert sweep["base"]["stop"]["when"] == "settled"
+    client.cancel(sub["id"])
+
+
+def test_palette_is_the_services(server):
+    """The colours the client (and the example) use are the ones the service draws."""
+    import re
+
+    from accrete_client import PALETTE, class_colour
+
+    js = httpx.get(server + "/ui/palette.js").text
+    served = dict(re.findall(r'key: "([a-z_]+)", label: "[^"]*", colour: "(#[0-9a-f]{6})"', js))
+    assert served == PALETTE
+    assert class_colour("at_rest_without_sticking") == served["at_rest"]

@@ -366,17 +366,48 @@ fn draw_colour_bar<DB: DrawingBackend>(
     let tick_values = ticks(glo, ghi, 6);
     let dec = if tick_values.len() > 1 { decimals_for(tick_values[1] - tick_values[0]) } else { 3 };
     let font = (FAMILY, 16).into_font();
-    for t in tick_values {
+    let (labels, note) = colour_bar_labels((lo, hi), (data_min, data_max), &tick_values, dec);
+    for (t, text) in labels {
         let y = y_bot - (((t - glo) / (ghi - glo)) * (y_bot - y_top) as f64).round() as i32;
         area.draw(&PathElement::new(vec![(x1, y), (x1 + 6, y)], BLACK.stroke_width(1)))?;
-        area.draw(&Text::new(format!("{t:.dec$}"), (x1 + 10, y - 8), font.clone()))?;
+        area.draw(&Text::new(text, (x1 + 10, y - 8), font.clone()))?;
     }
     area.draw(&Text::new("ρ [g/cm³]", (8, y_top - 30), (FAMILY, 19).into_font()))?;
-    // Say so when the scale clips the data (colours at the ends then stand for "or beyond").
     let small = (FAMILY, 14).into_font().color(&RGBColor(70, 70, 70));
-    if data_min < lo * (1.0 - 1e-9) || data_max > hi * (1.0 + 1e-9) {
-        area.draw(&Text::new("data range:", (8, y_bot + 14), small.clone()))?;
-        area.draw(&Text::new(format!("{:.3} – {:.3}", data_min / 1000.0, data_max / 1000.0), (8, y_bot + 32), small))?;
+    if let Some((first, second)) = note {
+        area.draw(&Text::new(first, (8, y_bot + 14), small.clone()))?;
+        area.draw(&Text::new(second, (8, y_bot + 32), small))?;
     }
     Ok(())
+}
+
+/// The colour bar's labels (value in g/cm³, text) and its note. When the scale clips the
+/// data, its ends are labelled with their values as "≥"/"≤" (a tick near an end gives way),
+/// so the bar's top reads as what the note's maximum is clipped to, and the note gives the
+/// data's range in g/cm³.
+pub fn colour_bar_labels(
+    (lo, hi): (f64, f64),
+    (data_min, data_max): (f64, f64),
+    ticks: &[f64],
+    dec: usize,
+) -> (Vec<(f64, String)>, Option<(String, String)>) {
+    let (glo, ghi) = (lo / 1000.0, hi / 1000.0);
+    let clipped_low = data_min < lo * (1.0 - 1e-9);
+    let clipped_high = data_max > hi * (1.0 + 1e-9);
+    let near = |t: f64, end: f64| (t - end).abs() < 0.06 * (ghi - glo);
+    let mut labels: Vec<(f64, String)> = ticks
+        .iter()
+        .filter(|&&t| !(clipped_high && near(t, ghi)) && !(clipped_low && near(t, glo)))
+        .map(|&t| (t, format!("{t:.dec$}")))
+        .collect();
+    if clipped_high {
+        labels.push((ghi, format!("≥ {ghi:.3}")));
+    }
+    if clipped_low {
+        labels.insert(0, (glo, format!("≤ {glo:.3}")));
+    }
+    let note = (clipped_low || clipped_high).then(|| {
+        ("data reach (g/cm³):".to_string(), format!("{:.3} – {:.3}", data_min / 1000.0, data_max / 1000.0))
+    });
+    (labels, note)
 }

@@ -120,8 +120,10 @@ pub struct OutcomeMapFigure {
 
 impl OutcomeMapFigure {
     fn check(&self) -> Result<()> {
-        if !(400..=4000).contains(&self.width) || !(300..=4000).contains(&self.height) {
-            return Err(OutputError::Invalid("figure must be 400 to 4000 × 300 to 4000 pixels".into()));
+        if !(MIN_WIDTH..=4000).contains(&self.width) || !(MIN_HEIGHT..=4000).contains(&self.height) {
+            return Err(OutputError::Invalid(format!(
+                "figure must be {MIN_WIDTH} to 4000 × {MIN_HEIGHT} to 4000 pixels"
+            )));
         }
         let ny = self.y.as_ref().map_or(1, |y| y.values.len());
         if self.x.values.is_empty() || ny == 0 {
@@ -166,6 +168,11 @@ pub fn render_outcome_map_png(fig: &OutcomeMapFigure) -> Result<Vec<u8>> {
     Ok(png)
 }
 
+/// The smallest figure whose map, labels and legend all fit (at 400 × 300 the legend band
+/// left the map no room).
+pub const MIN_WIDTH: u32 = 640;
+/// See [`MIN_WIDTH`].
+pub const MIN_HEIGHT: u32 = 480;
 const TITLE_BAND: u32 = 86;
 const LEGEND_BAND: u32 = 250;
 
@@ -222,6 +229,24 @@ fn legend(cells: &[MapCell]) -> (Vec<(String, [u8; 3])>, bool) {
     (keys.into_iter().map(|(_, l, c)| (l, c)).collect(), unsettled)
 }
 
+/// The largest font size up to `size` at which `text` is at most `room` pixels wide.
+fn fitting_size<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, text: &str, size: u32, room: u32) -> u32 {
+    (10..=size)
+        .rev()
+        .find(|&s| root.estimate_text_size(text, &TextStyle::from((FAMILY, s).into_font())).is_ok_and(|(w, _)| w <= room))
+        .unwrap_or(10)
+}
+
+/// Every how many of `n` values to label, with labels `label` pixels long on an axis of
+/// `span` pixels: a multiple of the axis's own stride (refined axes label their coarse
+/// values), so that labels are at least `label` apart.
+pub fn tick_stride(n: usize, label: u32, span: u32, axis_stride: usize) -> usize {
+    let base = axis_stride.max(1);
+    let per_value = span as f64 / n.max(1) as f64;
+    let needed = (label as f64 / per_value).ceil().max(1.0) as usize;
+    needed.div_ceil(base) * base
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &OutcomeMapFigure,
@@ -234,11 +259,15 @@ fn draw<DB: DrawingBackend>(
     // font still centre the lines.
     let centred = |font: FontDesc<'static>| TextStyle::from(font).pos(Pos::new(HPos::Center, VPos::Top));
     let mid = fig.width as i32 / 2;
-    top.draw(&Text::new(fig.title.clone(), (mid, 16), centred((FAMILY, 26).into_font())))?;
+    // Titles shrink to fit the width (a long sweep name was clipped at 640 px).
+    let room = fig.width.saturating_sub(24);
+    let title_size = fitting_size(root, &fig.title, 26, room);
+    top.draw(&Text::new(fig.title.clone(), (mid, 16), centred((FAMILY, title_size).into_font())))?;
+    let subtitle_size = fitting_size(root, &fig.subtitle, 17, room);
     top.draw(&Text::new(
         fig.subtitle.clone(),
         (mid, 54),
-        centred((FAMILY, 17).into_font()).color(&RGBColor(70, 70, 70)),
+        centred((FAMILY, subtitle_size).into_font()).color(&RGBColor(70, 70, 70)),
     ))?;
 
     // Cells are unit squares in index space, [ix, ix + 1] × [iy, iy + 1]; the axis values
@@ -275,16 +304,25 @@ fn draw<DB: DrawingBackend>(
         .y_label_formatter(&|_| String::new())
         .draw()?;
     let tick_font = (FAMILY, 16).into_font();
-    let every =
-        |axis: &MapAxis| if axis.tick_stride > 0 { axis.tick_stride } else { axis.values.len().div_ceil(16).max(1) };
-    for (i, v) in fig.x.values.iter().enumerate().step_by(every(&fig.x)) {
+    // Labels every `stride` values, so that they never run together: at least the widest
+    // label (plus a gap) apart along x, and a line apart along y.
+    let widest = |axis: &MapAxis| {
+        axis.values.iter().map(|v| root.estimate_text_size(&format_value(*v), &TextStyle::from(tick_font.clone())).map_or(40, |(w, _)| w)).max()
+    };
+    let (x0, _) = chart.backend_coord(&(0.0, 0.0));
+    let (x1, y1) = chart.backend_coord(&(nx as f64, ny as f64));
+    let (_, y0) = chart.backend_coord(&(0.0, 0.0));
+    let x_span = x1.abs_diff(x0).max(1);
+    let y_span = y0.abs_diff(y1).max(1);
+    let x_stride = tick_stride(nx, widest(&fig.x).unwrap_or(0) + 12, x_span, fig.x.tick_stride);
+    for (i, v) in fig.x.values.iter().enumerate().step_by(x_stride) {
         let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
         root.draw(&PathElement::new(vec![(px, py), (px, py + 4)], BLACK.stroke_width(1)))?;
         let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Center, VPos::Top));
         root.draw(&Text::new(format_value(*v), (px, py + 12), style))?;
     }
     if let Some(y) = &fig.y {
-        for (j, v) in y.values.iter().enumerate().step_by(every(y)) {
+        for (j, v) in y.values.iter().enumerate().step_by(tick_stride(ny, 22, y_span, y.tick_stride)) {
             let (px, py) = chart.backend_coord(&(0.0, j as f64 + 0.5));
             root.draw(&PathElement::new(vec![(px - 4, py), (px, py)], BLACK.stroke_width(1)))?;
             let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Right, VPos::Center));
@@ -416,6 +454,27 @@ mod tests {
     fn columns_of(img: &image::RgbImage, c: [u8; 3]) -> Vec<u32> {
         let plot_right = img.width() - LEGEND_BAND;
         (0..plot_right).filter(|&x| (0..img.height()).any(|y| img.get_pixel(x, y).0 == c)).collect()
+    }
+
+    /// Issue 19, item 6: at the smallest size a long title shrinks to fit (it was clipped at
+    /// both edges), and labels of many values are spaced so that they do not run together.
+    #[test]
+    fn the_smallest_figure_fits_its_title_and_labels() {
+        let mut fig = figure((0..20).map(|i| done(i, 0, "sticking", true)).collect(), 20, Some(1));
+        fig.title = "study series 1 at low resolution: speed × impact parameter, 1000 particles".into();
+        (fig.width, fig.height) = (MIN_WIDTH, MIN_HEIGHT);
+        let png = render_outcome_map_png(&fig).unwrap();
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        let inked = |x: u32| (0..50).any(|y| img.get_pixel(x, y).0 != [255, 255, 255]);
+        let columns: Vec<u32> = (0..img.width()).filter(|&x| inked(x)).collect();
+        assert!(!columns.is_empty(), "a title is drawn");
+        assert!(columns[0] > 4 && *columns.last().unwrap() < img.width() - 5, "title within the figure: {columns:?}");
+        // 20 labels 50 px wide on 300 px: every 4th, 60 px apart.
+        assert_eq!(tick_stride(20, 50, 300, 0), 4);
+        assert_eq!(tick_stride(20, 50, 300, 3), 6, "a multiple of a refined axis's stride");
+        assert_eq!(tick_stride(3, 50, 900, 0), 1);
+        fig.width = 400;
+        assert!(render_outcome_map_png(&fig).is_err(), "below the smallest size that works");
     }
 
     /// Opened as an image: two cells side by side fill the plot's width in equal halves, in

@@ -61,6 +61,7 @@ fn draw_energy<DB: DrawingBackend>(
 
     let (t0, t1) = (pts[0].0, pts[pts.len() - 1].0);
     let t1 = if t1 > t0 { t1 } else { t0 + 1e-9 };
+    let t0 = time_axis_start(t0, t1, series.contact_time);
     let e_max = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-30) * 1.08;
     let qs: Vec<f64> = pts.iter().map(|p| p.2).filter(|q| q.is_finite() && *q > 0.0).collect();
     let q_min = qs.iter().copied().fold(1.0, f64::min);
@@ -232,8 +233,28 @@ fn format_q_value(q: f64) -> String {
     }
 }
 
+/// Where the time axis starts: at the first sample, or a little before it when first
+/// contact is at (or within 3 % of) the start, so that its line is not drawn on the axis.
+pub fn time_axis_start(t0: f64, t1: f64, contact: Option<f64>) -> f64 {
+    let pad = 0.03 * (t1 - t0);
+    match contact {
+        Some(tc) if (t0..t0 + pad).contains(&tc) => tc - pad,
+        _ => t0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
+
+    /// Issue 19, item 7: first contact at the first sample was drawn on the y axis.
+    #[test]
+    fn first_contact_at_the_start_is_off_the_axis() {
+        assert!(super::time_axis_start(0.0, 0.1, Some(0.0)) < 0.0);
+        assert!(super::time_axis_start(0.0, 0.1, Some(0.001)) < 0.0);
+        assert_eq!(super::time_axis_start(0.0, 0.1, Some(0.05)), 0.0, "a contact well inside leaves the axis alone");
+        assert_eq!(super::time_axis_start(0.0, 0.1, None), 0.0);
+    }
+
     use super::log_ticks;
 
     /// The Q axis of the study's runs (Q from ~1 down to 0.5, 0.1, 0.003 or 1e-5, padded as

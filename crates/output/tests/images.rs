@@ -165,3 +165,18 @@ fn a_few_escaped_particles_do_not_shrink_the_bodies() {
     let tiny = count_near(&image::open(&path).unwrap().to_rgb8(), viridis(1.0));
     assert!((tiny as f64) < 0.5 * before as f64, "{tiny} vs {before}");
 }
+
+/// Issue 19, item 7: the bar topped out at 0.207 while its note said the data reach
+/// 0.246: a clipped end is now labelled with its value as "≥", and the note names its unit.
+#[test]
+fn a_clipped_colour_bar_says_where_it_clips() {
+    let ticks = [0.10, 0.12, 0.14, 0.16, 0.18, 0.20];
+    let (labels, note) = accrete_output::image::colour_bar_labels((100.0, 207.0), (100.0, 246.0), &ticks, 2);
+    let texts: Vec<&str> = labels.iter().map(|(_, t)| t.as_str()).collect();
+    assert_eq!(texts.last(), Some(&"≥ 0.207"), "{texts:?}");
+    assert!(!texts.contains(&"0.20"), "a tick that would crowd the end gives way: {texts:?}");
+    let (first, second) = note.expect("a note when clipped");
+    assert!(first.contains("g/cm³") && second.contains("0.246"), "{first} {second}");
+    let (labels, note) = accrete_output::image::colour_bar_labels((100.0, 250.0), (100.0, 246.0), &ticks, 2);
+    assert!(note.is_none() && labels.len() == ticks.len(), "nothing clipped: plain ticks");
+}

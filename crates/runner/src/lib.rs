@@ -7,6 +7,7 @@
 
 pub mod axes;
 pub mod evidence;
+pub mod files;
 mod identity;
 pub mod presets;
 pub mod profiles;

@@ -197,11 +197,14 @@ pub enum FailureKind {
     LeaseExpired,
     /// The service at start-up: the previous process of this node left the attempt running.
     WorkerLost,
+    /// The run finished, but its result cannot be stored (a value the database refuses,
+    /// such as an undefined Q): deterministic, so not retried.
+    InvalidResult,
 }
 
 impl FailureKind {
     /// Every kind.
-    pub const ALL: [FailureKind; 8] = [
+    pub const ALL: [FailureKind; 9] = [
         FailureKind::InvalidScenario,
         FailureKind::NonFinite,
         FailureKind::TimeStepCollapse,
@@ -210,6 +213,7 @@ impl FailureKind {
         FailureKind::Panic,
         FailureKind::LeaseExpired,
         FailureKind::WorkerLost,
+        FailureKind::InvalidResult,
     ];
 
     /// The snake_case name.
@@ -223,6 +227,7 @@ impl FailureKind {
             FailureKind::Panic => "panic",
             FailureKind::LeaseExpired => "lease_expired",
             FailureKind::WorkerLost => "worker_lost",
+            FailureKind::InvalidResult => "invalid_result",
         }
     }
 

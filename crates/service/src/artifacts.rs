@@ -1,16 +1,16 @@
 //! Run artifacts: the files a worker renders at the end of a computed run — the final
-//! density images (views along z, y and x), the energy/Q(t) plot, the time series as CSV
-//! and the final snapshot as a gzip-compressed VTU — the same figures `accrete run` writes.
+//! density images (views along z, y and x, and an SVG), the energy/Q(t) plot (PNG and
+//! SVG), the time series as CSV and the final snapshot as a gzip-compressed VTU — drawn by
+//! the code that writes `accrete run`'s files (`accrete_runner::files`).
 //! They are kept with the result (in the database by default, or as files under
 //! `--artifact-dir`), at most `--artifact-max-bytes` per run.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use accrete_output::{ImageOptions, OwnedSnapshot, PlasticState, PlotOptions, TimeSample, TimeSeries, View};
-use accrete_runner::Scenario;
-use accrete_sph::scenario::MaterialSpec;
-use accrete_sph::{Branch, Particles, Simulation};
+use accrete_output::View;
+use accrete_runner::files::{self, Collector, FigureOptions};
+use accrete_runner::{RunResult, Scenario};
 
 use crate::storage::{ArtifactBody, NewArtifact};
 
@@ -21,10 +21,43 @@ pub struct ArtifactSettings {
     pub max_bytes: u64,
     /// Files under this directory instead of the database.
     pub dir: Option<PathBuf>,
+    /// Where figures are drawn before they are kept.
+    pub scratch: PathBuf,
+}
+
+impl ArtifactSettings {
+    /// The settings of a worker process.
+    pub fn of(config: &crate::config::WorkConfig) -> Self {
+        ArtifactSettings {
+            max_bytes: config.artifact_max_bytes,
+            dir: config.artifact_dir.clone(),
+            scratch: config.scratch_dir(),
+        }
+    }
+
+    /// Fail unless figures can be drawn in the scratch directory (a read-only root file
+    /// system without a writable temporary directory would lose every run's figures).
+    pub fn check_writable(&self) -> Result<(), String> {
+        if self.max_bytes == 0 {
+            return Ok(());
+        }
+        let probe = self.scratch.join(format!("accrete-probe-{}", std::process::id()));
+        let written = std::fs::create_dir_all(&probe).and_then(|_| std::fs::write(probe.join("probe"), b"ok"));
+        let _ = std::fs::remove_dir_all(&probe);
+        written.map_err(|e| {
+            format!(
+                "workers cannot draw figures in {}: {e}; give a writable --scratch-dir (ACCRETE_SCRATCH_DIR), \
+                 mount one (an emptyDir on /tmp in Kubernetes), or keep no files with --artifact-max-bytes 0",
+                self.scratch.display()
+            )
+        })
+    }
 }
 
 /// Media type of the figures.
 pub const PNG: &str = "image/png";
+/// Media type of the vector figures.
+pub const SVG: &str = "image/svg+xml";
 /// Media type of the time series.
 pub const CSV: &str = "text/csv; charset=utf-8";
 /// VTK XML files are XML; there is no registered type of their own.
@@ -39,124 +72,30 @@ pub fn valid_name(name: &str) -> bool {
         && name.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b"_.-".contains(&b))
 }
 
-/// Collects what the artifacts are drawn from while the run steps: the energy series
-/// (thinned to about 2000 samples) and a copy of the final state.
-pub struct Collector {
-    series: Option<TimeSeries>,
-    interval: f64,
-    solid_density: Option<f64>,
-    final_state: Option<OwnedSnapshot>,
-    spacing: f64,
-}
-
-impl Collector {
-    /// A collector for a run of `scenario`.
-    pub fn new(scenario: &Scenario) -> Self {
-        Collector {
-            series: None,
-            interval: scenario.t_end / 2000.0,
-            solid_density: match &scenario.material {
-                MaterialSpec::Sirono(m) => Some(m.solid_density),
-                MaterialSpec::Elastic(_) => None,
-            },
-            final_state: None,
-            spacing: 0.0,
-        }
-    }
-
-    /// Called after every step (from the engine's observer).
-    pub fn on_step(&mut self, sim: &Simulation) {
-        if self.series.is_none() {
-            let initial = sim.initial_diagnostics();
-            let mut ts = TimeSeries::new(initial.kinetic_energy, self.interval);
-            ts.record(time_sample(initial));
-            self.series = Some(ts);
-            self.spacing = sim.spacing();
-        }
-        // A run ends when it reaches t_end or when a stop is requested (settled).
-        let last = sim.is_finished() || sim.stop_was_requested();
-        if let Some(ts) = self.series.as_mut() {
-            ts.contact_time = sim.contact_time();
-            if last {
-                ts.record_final(time_sample(sim.diagnostics()));
-            } else {
-                ts.record(time_sample(sim.diagnostics()));
-            }
-        }
-        if last {
-            self.final_state = Some(snapshot_of(sim, self.solid_density));
-        }
-    }
-}
-
-/// One row of the time series from a step's diagnostics (`accrete run` writes the same).
-pub fn time_sample(d: &accrete_sph::Diagnostics) -> TimeSample {
-    TimeSample {
-        step: d.step,
-        time: d.time,
-        dt: d.dt,
-        kinetic_energy: d.kinetic_energy,
-        density_min: d.density_min,
-        density_max: d.density_max,
-        momentum: d.momentum,
-        angular_momentum: d.angular_momentum,
-    }
-}
-
-/// The kernel's arrays now as an output snapshot.
-fn snapshot_of(sim: &Simulation, solid_density: Option<f64>) -> OwnedSnapshot {
-    particles_snapshot(sim.particles(), sim.time(), sim.smoothing_length(), solid_density)
-}
-
-/// `p` at `time` with smoothing length `h` as an output snapshot: the one conversion of the
-/// kernel's arrays for files, shared by the worker's artifacts and `accrete run`.
-pub fn particles_snapshot(p: &Particles, time: f64, h: f64, solid_density: Option<f64>) -> OwnedSnapshot {
-    OwnedSnapshot {
-        time,
-        position: p.position.iter().map(|v| [v.x, v.y, v.z]).collect(),
-        velocity: p.velocity.iter().map(|v| [v.x, v.y, v.z]).collect(),
-        density: p.density.clone(),
-        porosity: match solid_density {
-            Some(rs) => p.density.iter().map(|d| 1.0 - d / rs).collect(),
-            None => vec![0.0; p.len()],
-        },
-        pressure: p.pressure.clone(),
-        stress_norm: p.deviatoric_stress.iter().map(|s| s.norm()).collect(),
-        plastic_state: p
-            .branch
-            .iter()
-            .map(|b| match b {
-                Branch::Elastic => PlasticState::Elastic,
-                Branch::Compaction => PlasticState::Compaction,
-                Branch::Tension => PlasticState::Tension,
-            })
-            .collect(),
-        body: p.body.clone(),
-        id: p.id.clone(),
-        mass: p.mass.clone(),
-        smoothing_length: vec![h; p.len()],
-        fragment: Vec::new(),
-    }
-}
-
 /// Render the artifacts of a finished run, most useful first, keeping those that fit in
-/// `settings.max_bytes` together. `key` names the run (the scenario hash) for temporary
-/// files and the artifact directory. A figure that cannot be drawn is logged and left out:
-/// the result itself is what matters.
-pub fn render(scenario: &Scenario, collected: &Collector, key: &str, settings: &ArtifactSettings) -> Vec<NewArtifact> {
+/// `settings.max_bytes` together: the files `accrete run` writes (drawn by the same code,
+/// `accrete_runner::files`) and the final snapshot as a gzip-compressed `final.vtu` with
+/// every particle's fragment. `key` names the run (the scenario hash) for scratch files and
+/// the artifact directory. A figure that cannot be drawn is logged and left out: the result
+/// itself is what matters.
+pub fn render(scenario: &Scenario, collected: &mut Collector, result: &RunResult, settings: &ArtifactSettings) -> Vec<NewArtifact> {
     if settings.max_bytes == 0 {
         return Vec::new();
     }
-    let scratch = std::env::temp_dir().join(format!("accrete-artifacts-{}-{key}", std::process::id()));
+    let key = &result.scenario_hash;
+    if let Some(state) = collected.final_state.as_mut() {
+        files::label_fragments(state, result);
+    }
+    let scratch = settings.scratch.join(format!("accrete-artifacts-{}-{key}", std::process::id()));
     if let Err(e) = std::fs::create_dir_all(&scratch) {
         tracing::warn!("artifacts: cannot create {}: {e}", scratch.display());
         return Vec::new();
     }
-    let files = draw_files(scenario, collected, &scratch);
+    let drawn = draw_files(scenario, collected, &scratch);
     let _ = std::fs::remove_dir_all(&scratch);
     let mut kept = Vec::new();
     let mut budget = settings.max_bytes;
-    for (name, content_type, encoding, bytes) in files {
+    for (name, content_type, encoding, bytes) in drawn {
         let size = bytes.len() as u64;
         if size > budget {
             tracing::warn!(name = %name, size, budget, "artifact left out: over --artifact-max-bytes");
@@ -180,62 +119,57 @@ pub fn render(scenario: &Scenario, collected: &Collector, key: &str, settings: &
 
 type File = (String, &'static str, Option<String>, Vec<u8>);
 
+/// The order in which files are kept within the budget; `final.vtu` comes last.
+const KEEP_ORDER: [&str; 8] = [
+    "final_density.png",
+    "energy.png",
+    "final_density_y.png",
+    "final_density_x.png",
+    "final_density_z.png",
+    "timeseries.csv",
+    "energy.svg",
+    "final_density.svg",
+];
+
+fn content_type(name: &str) -> &'static str {
+    match name.rsplit('.').next() {
+        Some("png") => PNG,
+        Some("svg") => SVG,
+        Some("csv") => CSV,
+        _ => "application/octet-stream",
+    }
+}
+
 fn draw_files(scenario: &Scenario, c: &Collector, scratch: &Path) -> Vec<File> {
-    let mut files: Vec<File> = Vec::new();
-    let name = if scenario.name.is_empty() { "scenario" } else { scenario.name.as_str() };
-    let mut png = |file: &str, drawn: accrete_output::Result<()>| match drawn
-        .map_err(|e| e.to_string())
-        .and_then(|_| std::fs::read(scratch.join(file)).map_err(|e| e.to_string()))
-    {
-        Ok(bytes) => files.push((file.to_string(), PNG, None, bytes)),
-        Err(e) => tracing::warn!("artifact {file} not drawn: {e}"),
+    let opts = FigureOptions {
+        name: if scenario.name.is_empty() { "scenario".into() } else { scenario.name.clone() },
+        view: View::Z,
+        density_range: None,
+        initial_density: scenario.material.initial_density(),
     };
-    if let Some(state) = &c.final_state {
-        let rho0 = scenario.material.initial_density();
-        // As `accrete run`: from the initial density up, 0.5 % and 99.5 % quantiles, so a few
-        // extreme particles at the contact do not wash out the remnants' compaction.
-        let mut sorted = state.density.clone();
-        sorted.sort_by(f64::total_cmp);
-        let quantile = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
-        let (lo, hi) = (quantile(0.005).min(rho0), quantile(0.995).max(rho0 * 1.1));
-        let contact = c.series.as_ref().and_then(|s| s.contact_time);
-        let subtitle = match contact {
-            Some(tc) => format!("t − t_contact = {:.3} s", state.time - tc),
-            None => format!("t = {:.3} s (no contact)", state.time),
-        };
-        for (view, file) in
-            [(View::Z, "final_density.png"), (View::Y, "final_density_y.png"), (View::X, "final_density_x.png")]
-        {
-            let opts = ImageOptions {
-                title: format!("{name}: density"),
-                subtitle: subtitle.clone(),
-                view,
-                particle_radius: 0.5 * c.spacing,
-                density_range: Some((lo, hi)),
-                ..Default::default()
-            };
-            png(file, accrete_output::render_density_png(&scratch.join(file), &state.view(), &opts));
-            if file == "final_density.png" {
-                if let Some(ts) = c.series.as_ref().filter(|ts| ts.samples.len() >= 2) {
-                    let opts = PlotOptions { title: format!("{name}: kinetic energy and Q(t)"), ..Default::default() };
-                    png("energy.png", accrete_output::render_energy_png(&scratch.join("energy.png"), ts, &opts));
+    let mut out: Vec<File> = Vec::new();
+    match files::write_figures(scratch, c, &opts) {
+        Ok(mut names) => {
+            // Most useful first: the budget leaves out what comes last.
+            names.sort_by_key(|n| KEEP_ORDER.iter().position(|k| k == n).unwrap_or(KEEP_ORDER.len()));
+            for name in names {
+                match std::fs::read(scratch.join(&name)) {
+                    Ok(bytes) => out.push((name.clone(), content_type(&name), None, bytes)),
+                    Err(e) => tracing::warn!("artifact {name} not read back: {e}"),
                 }
             }
         }
+        Err(e) => tracing::warn!("artifacts not drawn: {e}"),
     }
-    if let Some(ts) = &c.series {
-        files.push(("timeseries.csv".into(), CSV, None, ts.to_csv().into_bytes()));
+    match files::final_vtu(c) {
+        Some(Ok(xml)) => match gzip(xml.as_bytes()) {
+            Ok(bytes) => out.push(("final.vtu".into(), VTU, Some("gzip".into()), bytes)),
+            Err(e) => tracing::warn!("artifact final.vtu not compressed: {e}"),
+        },
+        Some(Err(e)) => tracing::warn!("artifact final.vtu not written: {e}"),
+        None => {}
     }
-    if let Some(state) = &c.final_state {
-        match accrete_output::vtu::vtu_string(&state.view(), accrete_output::Encoding::Binary) {
-            Ok(xml) => match gzip(xml.as_bytes()) {
-                Ok(bytes) => files.push(("final.vtu".into(), VTU, Some("gzip".into()), bytes)),
-                Err(e) => tracing::warn!("artifact final.vtu not compressed: {e}"),
-            },
-            Err(e) => tracing::warn!("artifact final.vtu not written: {e}"),
-        }
-    }
-    files
+    out
 }
 
 fn gzip(bytes: &[u8]) -> std::io::Result<Vec<u8>> {

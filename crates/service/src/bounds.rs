@@ -1,23 +1,26 @@
 //! What one grid point would cost, and values no real run can have. `Scenario::validate`
-//! checks signs and ranges; this adds the checks that protect the service: every estimate
-//! must be a finite number (`inf / inf` is NaN, and `NaN > limit` is false, so a plain
-//! comparison lets it through), and the estimated particle and step counts must be within
-//! the server's limits. Errors name the field to change.
+//! checks signs and consistency; this adds the checks that protect the service: every
+//! numeric field within its physical range (`ranges`), a result that can be defined (Q
+//! needs relative motion), every body resolved by enough particles, every estimate a
+//! finite number (`inf / inf` is NaN, and `NaN > limit` is false, so a plain comparison
+//! lets it through), and the estimated particles, steps and particle-steps within the
+//! server's limits. Errors name the field to change.
 
 use std::f64::consts::{PI, SQRT_2};
 
 use accrete_runner::Scenario;
 use accrete_sph::scenario::{MaterialSpec, Setup};
 
-/// Fewest particles a run can be built with (as `resolution.particles` requires).
-const MIN_PARTICLES: f64 = 10.0;
+use crate::numbers::show;
+
+/// Fewest particles a body may have: fewer cannot make a resolved fragment (the analysis
+/// counts fragments from 10 particles), so its outcome would mean nothing.
+const MIN_PARTICLES_PER_BODY: f64 = 10.0;
 /// Largest speed of a body [m/s]: this code models low-velocity collisions of porous ice
 /// (the study's are 1–20 m/s); at kilometres per second the material model means nothing.
 const MAX_SPEED: f64 = 1.0e4;
 /// Largest body size [m]; beyond it self-gravity (not modelled) dominates.
 const MAX_SIZE: f64 = 1.0e4;
-/// Smallest Courant factor: below it the step count explodes for no accuracy gain.
-const MIN_COURANT: f64 = 1.0e-3;
 
 /// Limits of one run.
 #[derive(Clone, Copy, Debug)]
@@ -26,6 +29,8 @@ pub struct RunLimits {
     pub max_particles: u64,
     /// Time steps a run may take (estimated before it starts).
     pub max_steps: u64,
+    /// Particles × time steps a run may take (its work, so its time; estimated).
+    pub max_particle_steps: f64,
 }
 
 /// A problem with one field of the scenario.
@@ -43,42 +48,109 @@ fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
 
 /// Check a validated scenario against the physical bounds and the run limits.
 pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
+    let json = serde_json::to_value(s).map_err(|e| problem("scenario", format!("cannot be read back: {e}")))?;
+    crate::ranges::check(&json)?;
     check_sizes_and_speeds(s)?;
-    if s.numerics.courant < MIN_COURANT {
-        return Err(problem("numerics.courant", format!("must be at least {MIN_COURANT}, got {}", s.numerics.courant)));
-    }
+    check_motion(s)?;
     let particles = s.particle_count_estimate();
     let resolution_field = if s.resolution.spacing.is_some() { "resolution.spacing" } else { "resolution.particles" };
     if !particles.is_finite() || particles > limits.max_particles as f64 {
         return Err(problem(
             resolution_field,
-            format!(
-                "would create about {particles:.3e} particles, more than the limit of {} per run",
-                limits.max_particles
-            ),
+            format!("would create about {} particles, more than the limit of {} per run", show(particles), limits.max_particles),
         ));
     }
-    if particles < MIN_PARTICLES {
-        return Err(problem(
-            resolution_field,
-            format!("would create about {particles:.0} particles; a run needs at least {MIN_PARTICLES}"),
-        ));
+    for (k, n) in particles_per_body(s, particles).into_iter().enumerate() {
+        if !(n >= MIN_PARTICLES_PER_BODY) {
+            let field = match &s.setup {
+                Setup::Collision(_) => format!("setup.radii[{k}]"),
+                Setup::Bodies { .. } => format!("setup.bodies[{k}].radius"),
+                Setup::Bar(_) => resolution_field.to_string(),
+            };
+            return Err(problem(
+                field,
+                format!(
+                    "body {k} would have about {} particles at this resolution; every body needs at least \
+                     {MIN_PARTICLES_PER_BODY} (raise the resolution or the body's size)",
+                    show(n.round())
+                ),
+            ));
+        }
     }
     let steps = estimated_steps(s, particles);
     if !steps.is_finite() || steps > limits.max_steps as f64 {
         return Err(problem(
             "t_end",
             format!(
-                "would take at least about {steps:.3e} time steps (t_end = {} s, Courant factor {}, \
-                 speed {} m/s), more than the limit of {} per run",
-                s.t_end,
-                s.numerics.courant,
-                max_speed(s),
+                "would take at least about {} time steps (t_end = {} s, Courant factor {}, speed {} m/s), \
+                 more than the limit of {} per run",
+                show(steps),
+                show(s.t_end),
+                show(s.numerics.courant),
+                show(max_speed(s)),
                 limits.max_steps
             ),
         ));
     }
+    let work = steps * particles;
+    if !(work <= limits.max_particle_steps) {
+        return Err(problem(
+            "t_end",
+            format!(
+                "would take at least about {} particle-steps ({} particles × {} steps, t_end = {} s), more than \
+                 the limit of {} per run (--max-particle-steps-per-run)",
+                show(work),
+                show(particles.round()),
+                show(steps.round()),
+                show(s.t_end),
+                show(limits.max_particle_steps)
+            ),
+        ));
+    }
     Ok(())
+}
+
+/// Q is the ratio of kinetic energies in the centre-of-mass frame: without relative
+/// motion at the start it is 0/0, and the run's result cannot be stored.
+fn check_motion(s: &Scenario) -> Result<(), Problem> {
+    let still = match &s.setup {
+        Setup::Collision(c) => (!(c.relative_speed > 0.0)).then(|| "setup.relative_speed".to_string()),
+        Setup::Bodies { bodies } => {
+            let mass: Vec<f64> = bodies.iter().map(|b| b.radius.powi(3)).collect();
+            let total: f64 = mass.iter().sum();
+            let centre: Vec<f64> =
+                (0..3).map(|i| bodies.iter().zip(&mass).map(|(b, m)| m * b.velocity[i]).sum::<f64>() / total).collect();
+            let energy: f64 = bodies
+                .iter()
+                .zip(&mass)
+                .map(|(b, m)| {
+                    let v: f64 = (0..3).map(|i| (b.velocity[i] - centre[i]).powi(2)).sum();
+                    let w: f64 = b.angular_velocity.iter().map(|x| x * x).sum();
+                    m * (v + 0.4 * b.radius * b.radius * w)
+                })
+                .sum();
+            (!(energy > 0.0)).then(|| "setup.bodies[0].velocity".to_string())
+        }
+        Setup::Bar(b) => (!(b.pulse_velocity != 0.0 && b.pulse_length > 0.0)).then(|| "setup.pulse_velocity".to_string()),
+    };
+    match still {
+        None => Ok(()),
+        Some(field) => Err(problem(
+            field,
+            "nothing moves in the centre-of-mass frame at the start, so Q (the ratio of kinetic energies) \
+             is undefined: give the bodies a relative speed",
+        )),
+    }
+}
+
+/// Estimated particles of each body (a bar is one body).
+fn particles_per_body(s: &Scenario, total: f64) -> Vec<f64> {
+    let radii = s.body_radii();
+    if matches!(s.setup, Setup::Bar(_)) {
+        return vec![total];
+    }
+    let volume: f64 = radii.iter().map(|r| r.powi(3)).sum();
+    radii.iter().map(|r| total * r.powi(3) / volume).collect()
 }
 
 fn check_sizes_and_speeds(s: &Scenario) -> Result<(), Problem> {
@@ -161,7 +233,7 @@ mod tests {
         accrete_runner::presets::resolve("study-v20-b0", Some(300), Some(0.01)).unwrap()
     }
 
-    const LIMITS: RunLimits = RunLimits { max_particles: 200_000, max_steps: 10_000_000 };
+    const LIMITS: RunLimits = RunLimits { max_particles: 200_000, max_steps: 10_000_000, max_particle_steps: 1e10 };
 
     #[test]
     fn the_study_preset_passes() {
@@ -180,6 +252,8 @@ mod tests {
         };
         assert_eq!(field(&|s| s.t_end = 1e308), "t_end");
         assert_eq!(field(&|s| s.numerics.courant = 1e-300), "numerics.courant");
+        assert_eq!(field(&|s| s.numerics.artificial_viscosity.alpha = 1e300), "numerics.artificial_viscosity.alpha");
+        assert_eq!(field(&|s| s.numerics.dt_max = 1e300), "numerics.dt_max");
         assert_eq!(
             field(&|s| {
                 s.resolution.spacing = Some(1e103);

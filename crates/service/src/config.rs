@@ -41,6 +41,11 @@ pub struct Config {
     #[arg(long, env = "ACCRETE_MAX_STEPS", default_value_t = 10_000_000)]
     pub max_steps_per_run: u64,
 
+    /// Largest work of one run: estimated particles × time steps. About 4.5 hours at the
+    /// 600 000 particle-steps/s of two cores (`accrete bench throughput` measures a machine).
+    #[arg(long, env = "ACCRETE_MAX_PARTICLE_STEPS", default_value_t = 10_000_000_000)]
+    pub max_particle_steps_per_run: u64,
+
     /// Open HTTP connections at most; further clients wait in the listen queue. Also kept
     /// below the process's open-file limit (which the service raises to its hard limit).
     #[arg(long, env = "ACCRETE_MAX_CONNECTIONS", default_value_t = 4096)]
@@ -55,10 +60,20 @@ pub struct Config {
     #[arg(long, env = "ACCRETE_REQUEST_TIMEOUT_SECONDS", default_value_t = 30.0)]
     pub request_timeout_seconds: f64,
 
-    /// API requests served at once; more are answered 503 with `Retry-After` at once
-    /// instead of queueing for the database.
+    /// Time a client has to send a request's body once its headers are in, before it is
+    /// answered 408 [s]. Bodies are read before a request slot is taken.
+    #[arg(long, env = "ACCRETE_BODY_TIMEOUT_SECONDS", default_value_t = 5.0)]
+    pub body_timeout_seconds: f64,
+
+    /// Writes and small reads served at once; more are answered 503 with `Retry-After` at
+    /// once instead of queueing for the database.
     #[arg(long, env = "ACCRETE_MAX_CONCURRENT_REQUESTS", default_value_t = 64)]
     pub max_concurrent_requests: usize,
+
+    /// Heavy reads (outcome maps in every format, artifact downloads) served at once, apart
+    /// from the other requests so that a flood of them leaves writes and small reads served.
+    #[arg(long, env = "ACCRETE_MAX_CONCURRENT_HEAVY_REQUESTS", default_value_t = 8)]
+    pub max_concurrent_heavy_requests: usize,
 
     /// Web origins (`https://host:port`, comma-separated) allowed to send mutating
     /// requests from a browser. Requests with another `Origin` header are refused (403);
@@ -117,6 +132,10 @@ impl Config {
     pub fn request_timeout(&self) -> Duration {
         secs(self.request_timeout_seconds)
     }
+    /// How long a client may take to send a request's body.
+    pub fn body_timeout(&self) -> Duration {
+        secs(self.body_timeout_seconds)
+    }
 
     /// Reject settings that cannot work, naming the flag.
     pub fn check(&self) -> Result<(), String> {
@@ -124,13 +143,20 @@ impl Config {
         for (flag, v) in [
             ("--header-timeout-seconds", self.header_timeout_seconds),
             ("--request-timeout-seconds", self.request_timeout_seconds),
+            ("--body-timeout-seconds", self.body_timeout_seconds),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{flag} must be a positive number of seconds, got {v}"));
             }
         }
-        if self.max_connections == 0 || self.max_concurrent_requests == 0 {
-            return Err("--max-connections and --max-concurrent-requests must be at least 1".into());
+        if self.max_connections == 0 || self.max_concurrent_requests == 0 || self.max_concurrent_heavy_requests == 0 {
+            return Err(
+                "--max-connections, --max-concurrent-requests and --max-concurrent-heavy-requests must be at least 1"
+                    .into(),
+            );
+        }
+        if self.body_timeout_seconds > self.request_timeout_seconds {
+            return Err("--body-timeout-seconds must be at most --request-timeout-seconds".into());
         }
         if let Some(bad) =
             self.allowed_origins.iter().find(|o| !(o.starts_with("http://") || o.starts_with("https://")))
@@ -208,6 +234,11 @@ pub struct WorkConfig {
     /// nodes must see the same directory).
     #[arg(long, env = "ACCRETE_ARTIFACT_DIR")]
     pub artifact_dir: Option<std::path::PathBuf>,
+
+    /// Where workers draw a run's figures before keeping them (default: the system's
+    /// temporary directory). Workers refuse to start when they cannot write there.
+    #[arg(long, env = "ACCRETE_SCRATCH_DIR")]
+    pub scratch_dir: Option<std::path::PathBuf>,
 }
 
 #[derive(clap::Parser)]
@@ -257,6 +288,11 @@ impl WorkConfig {
                 .or_else(|| std::env::var("HOSTNAME").ok())
                 .unwrap_or_else(|| "local".to_string())
         })
+    }
+
+    /// Where workers draw figures: `--scratch-dir` or the temporary directory.
+    pub fn scratch_dir(&self) -> std::path::PathBuf {
+        self.scratch_dir.clone().unwrap_or_else(std::env::temp_dir)
     }
 
     /// How long a claim holds a run without a heartbeat.

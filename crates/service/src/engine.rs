@@ -6,7 +6,9 @@ use std::sync::Arc;
 
 use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scenario};
 
-use crate::artifacts::{self, ArtifactSettings, Collector};
+use accrete_runner::files::Collector;
+
+use crate::artifacts::{self, ArtifactSettings};
 use crate::storage::{FailureKind, FailureRecord, NewArtifact, ResultRecord};
 
 /// Latest progress fraction of a run, written by the simulation thread every step and read
@@ -39,7 +41,8 @@ impl Observer for RunObserver {
     }
     fn on_step(&mut self, sim: &accrete_sph::Simulation) {
         if let Some(c) = self.collector.as_mut() {
-            c.on_step(sim);
+            // A run ends when it reaches t_end or when a stop is requested (settled).
+            c.on_step(sim, sim.is_finished() || sim.stop_was_requested());
         }
     }
 }
@@ -66,19 +69,23 @@ pub fn execute(
     let options = RunOptions { threads: Some(threads) };
     match accrete_runner::run(scenario, &options, &mut observer, cancel) {
         Ok(result) => {
-            let artifacts = observer
-                .collector
-                .as_ref()
-                .map(|c| artifacts::render(scenario, c, &result.scenario_hash, settings))
-                .unwrap_or_default();
-            Executed { outcome: to_record(&result), artifacts }
+            let outcome = to_record(&result);
+            let artifacts = match (&outcome, observer.collector.as_mut()) {
+                (Ok(_), Some(c)) => artifacts::render(scenario, c, &result, settings),
+                _ => Vec::new(),
+            };
+            Executed { outcome, artifacts }
         }
         Err(failure) => Executed { outcome: Err(failure_record(&failure)), artifacts: Vec::new() },
     }
 }
 
 fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
-    let json = serde_json::to_string(result).map_err(|e| FailureRecord {
+    check_storable(result)?;
+    // `result.json` as `accrete run` writes it (schema version, units); a worker's run is
+    // never stopped early by a signal (a shutdown gives its claim back instead).
+    let document = accrete_runner::files::result_document(result, None);
+    let json = document.and_then(|d| serde_json::to_string(&d)).map_err(|e| FailureRecord {
         kind: FailureKind::Panic,
         message: format!("result does not serialise: {e}"),
         diagnostics_json: None,
@@ -104,6 +111,26 @@ fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
         sub_label,
         settled: result.outcome.settled,
     })
+}
+
+/// The typed result columns hold numbers; an undefined one (Q of bodies that never moved
+/// is 0/0) would fail every attempt to store the result, so the run fails at once instead.
+fn check_storable(result: &RunResult) -> Result<(), FailureRecord> {
+    let values = [
+        ("q", result.q, "Q = E_kin(end) / E_kin(start) is undefined: the bodies start with no kinetic energy in the centre-of-mass frame"),
+        ("largest_remnant_mass_fraction", result.largest_remnant_mass_fraction, "no remnant was found"),
+        ("largest_remnant_density", result.largest_remnant_density, "no remnant was found"),
+        ("diagnostics.wall_seconds", result.diagnostics.wall_seconds, "the run's clock failed"),
+        ("diagnostics.particle_steps_per_second", result.diagnostics.particle_steps_per_second, "the run's clock failed"),
+    ];
+    match values.iter().find(|(_, v, _)| !v.is_finite()) {
+        None => Ok(()),
+        Some((name, v, why)) => Err(FailureRecord {
+            kind: FailureKind::InvalidResult,
+            message: format!("the run finished but its result cannot be stored: {name} is {v} ({why})"),
+            diagnostics_json: None,
+        }),
+    }
 }
 
 /// A runner failure as the queue records it.

@@ -7,7 +7,8 @@
 //! [`storage`] (all SQL, behind the [`storage::Store`] trait), [`queue`] (claim, heartbeat,
 //! rescue, retry), [`worker`], [`node`] (a process's workers and rescuer, also alone for
 //! `accrete work`), [`engine`] (the only caller of the runner), [`spec`] (sweep requests),
-//! [`bounds`] (what a run may cost), `api` (one module per resource), [`http`] (connection
+//! [`bounds`] and [`ranges`] (what a run may cost, and
+//! the physical range of every field), `api` (one module per resource), [`http`] (connection
 //! limits and timeouts) and [`server`] (start-up and shutdown).
 
 mod api;
@@ -19,13 +20,16 @@ pub mod error;
 pub mod http;
 pub mod metrics;
 pub mod node;
+pub mod numbers;
 pub mod queue;
+pub mod ranges;
 pub mod refine;
 pub mod refiner;
 pub mod server;
 pub mod spec;
 pub mod storage;
 pub mod worker;
+mod words;
 
 pub use config::{Config, WorkConfig};
 pub use node::{work, WorkerNode};

@@ -15,7 +15,7 @@ use crate::config::WorkConfig;
 use crate::metrics::WorkerStats;
 use crate::queue::{self, Rescuer, RetryPolicy};
 use crate::server::StartError;
-use crate::storage::{self, DynStore, StoreResult};
+use crate::storage::{self, DynStore};
 use crate::worker::{self, WorkerContext};
 
 /// Re-queue the runs a previous process of this node left running, then spawn
@@ -29,7 +29,10 @@ pub(crate) async fn spawn_workers(
     artifacts: Arc<ArtifactSettings>,
     shutdown: watch::Receiver<bool>,
     tasks: &mut JoinSet<()>,
-) -> StoreResult<()> {
+) -> Result<(), StartError> {
+    if config.workers > 0 {
+        artifacts.check_writable().map_err(StartError::Config)?;
+    }
     let policy = RetryPolicy {
         base: Duration::from_secs_f64(config.retry_base_seconds),
         cap: Duration::from_secs_f64(config.retry_max_seconds),
@@ -96,8 +99,7 @@ impl WorkerNode {
         // the rescuer's wake-ups reach them through `wake`.
         let wake = Arc::new(Notify::new());
         let stats = Arc::new(WorkerStats::default());
-        let artifacts =
-            Arc::new(ArtifactSettings { max_bytes: config.artifact_max_bytes, dir: config.artifact_dir.clone() });
+        let artifacts = Arc::new(ArtifactSettings::of(&config));
         spawn_workers(&config, &store, wake, stats, artifacts, shutdown_rx, &mut tasks).await?;
         let node_id = config.node_id();
         tracing::info!(node = %node_id, workers = config.workers, threads_per_run = config.threads_per_run(), "accrete worker node started");

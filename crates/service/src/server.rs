@@ -61,10 +61,7 @@ impl Service {
         let wake = Arc::new(Notify::new());
         let stats = Arc::new(WorkerStats::default());
         let mut tasks = JoinSet::new();
-        let artifacts = Arc::new(ArtifactSettings {
-            max_bytes: config.work.artifact_max_bytes,
-            dir: config.work.artifact_dir.clone(),
-        });
+        let artifacts = Arc::new(ArtifactSettings::of(&config.work));
 
         node::spawn_workers(
             &config.work,
@@ -111,12 +108,18 @@ impl Service {
 /// The HTTP API on `store` with the configuration's limits, without workers or a listener:
 /// what [`Service::start`] serves, and what in-process tests call with `oneshot`.
 pub fn router(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<WorkerStats>) -> axum::Router {
-    let state = AppState {
+    api::router(app_state(config, store, wake, stats))
+}
+
+/// What every handler of [`router`] can reach.
+pub(crate) fn app_state(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<WorkerStats>) -> AppState {
+    AppState {
         store,
         limits: Limits {
             max_points: config.max_points,
             max_particles_per_run: config.max_particles_per_run,
             max_steps_per_run: config.max_steps_per_run,
+            max_particle_steps_per_run: config.max_particle_steps_per_run,
             default_max_attempts: config.max_attempts,
         },
         token: config.token.as_deref().map(Arc::from),
@@ -124,13 +127,14 @@ pub fn router(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<Wo
         stats,
         api: ApiLimits {
             request_timeout: config.request_timeout(),
+            body_timeout: config.body_timeout(),
             in_flight: Arc::new(Semaphore::new(config.max_concurrent_requests)),
+            heavy: Arc::new(Semaphore::new(config.max_concurrent_heavy_requests)),
             allowed_origins: config.allowed_origins.iter().map(|o| o.trim().to_string()).collect(),
         },
         database_metrics: config.database_metrics,
         artifact_dir: config.work.artifact_dir.clone().map(Arc::from),
-    };
-    api::router(state)
+    }
 }
 
 /// `accrete serve`: run until SIGINT or SIGTERM, then shut down gracefully.

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::bounds::{self, RunLimits};
 use crate::engine;
 use crate::error::ApiError;
+use crate::numbers::show;
 
 /// The body of `POST /api/v1/sweeps`.
 #[derive(Clone, Debug, Deserialize)]
@@ -151,6 +152,8 @@ pub struct Limits {
     pub max_particles_per_run: u64,
     /// Time steps a run may take (estimated).
     pub max_steps_per_run: u64,
+    /// Particles × time steps a run may take (estimated).
+    pub max_particle_steps_per_run: u64,
     /// Attempts per run when the request gives none.
     pub default_max_attempts: u32,
 }
@@ -167,13 +170,14 @@ pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
         let inner = e.inner();
         let field = if path == "." || path.is_empty() { "body".to_string() } else { path };
         if inner.is_syntax() || inner.is_eof() {
-            ApiError::bad_json(field, format!("malformed JSON: {inner}"))
+            let place = format!("line {}, column {}", inner.line(), inner.column());
+            ApiError::bad_json(field, format!("the body is not valid JSON ({place})"))
         } else {
-            ApiError::invalid(field, inner.to_string())
+            ApiError::invalid(field, crate::words::plain(&inner.to_string()))
         }
     })?;
     // One JSON document: `{...}{}` or `{...} x` is not a request.
-    de.end().map_err(|e| ApiError::bad_json("body", format!("malformed JSON: {e} after the request object")))?;
+    de.end().map_err(|_| ApiError::bad_json("body", "the body has more after the request object"))?;
     Ok(request)
 }
 
@@ -207,12 +211,15 @@ impl SweepRequest {
                 engine::apply_axis(&mut scenario, &axis.name, value).map_err(|e| {
                     ApiError::invalid(
                         self.value_field(k, &axes[k], value),
-                        format!("{} = {value}: {}: {}", axis.name, e.field, e.problem),
+                        format!("{} = {}: {}: {}", axis.name, show(value), e.field, e.problem),
                     )
                 })?;
             }
-            let run_limits =
-                RunLimits { max_particles: limits.max_particles_per_run, max_steps: limits.max_steps_per_run };
+            let run_limits = RunLimits {
+                max_particles: limits.max_particles_per_run,
+                max_steps: limits.max_steps_per_run,
+                max_particle_steps: limits.max_particle_steps_per_run as f64,
+            };
             if let Err(p) = bounds::check(&scenario, &run_limits) {
                 // Name the axis that set the field, or where the base sets it.
                 let field = axes
@@ -343,7 +350,7 @@ impl AxisSpec {
                     return Err(ApiError::invalid(format!("{f}[{i}]"), "must be a finite number"));
                 }
                 if values[..i].contains(v) {
-                    return Err(ApiError::invalid(format!("{f}[{i}]"), format!("value {v} is listed twice")));
+                    return Err(ApiError::invalid(format!("{f}[{i}]"), format!("value {} is listed twice", show(*v))));
                 }
             }
             values.clone()
@@ -426,7 +433,7 @@ fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
 }
 
 fn describe(axes: &[Axis], values: &[f64]) -> String {
-    let parts: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.name)).collect();
+    let parts: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={}", a.name, show(*v))).collect();
     parts.join(", ")
 }
 

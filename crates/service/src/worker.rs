@@ -12,7 +12,7 @@ use crate::artifacts::ArtifactSettings;
 use crate::engine::{self, Executed, ProgressCell};
 use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
 use crate::refiner;
-use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, StoreResult};
+use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, StoreError, StoreResult};
 
 /// What every worker of this process shares.
 #[derive(Clone)]
@@ -135,7 +135,23 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
         Ok(result) => {
             let seconds = result.wall_seconds;
             let (class, rate) = (result.class.clone(), result.particle_steps_per_second);
-            if ctx.store.complete(lease, now, Completion::Computed(result)).await? {
+            let stored = match ctx.store.complete(lease, now, Completion::Computed(result)).await {
+                Err(StoreError::Database(sqlx::Error::Database(refused))) => {
+                    // The database refused the result itself: every attempt would, so fail
+                    // now with the real reason instead of holding the run until its lease ends.
+                    let failure = FailureRecord {
+                        kind: FailureKind::InvalidResult,
+                        message: format!("the database refused the run's result: {refused}"),
+                        diagnostics_json: None,
+                    };
+                    ctx.store.fail(lease, now_millis(), &failure, None).await?;
+                    ctx.stats.run_failed(failure.kind);
+                    tracing::warn!("failed: {}", failure.message);
+                    return Ok(());
+                }
+                other => other?,
+            };
+            if stored {
                 ctx.stats.run_finished(&class, seconds, rate);
                 tracing::info!(seconds, "succeeded");
                 // After the result, not with it: a result never waits on (or is lost with)

@@ -29,6 +29,13 @@ async fn known_hashes_are_reused_and_idempotency_keys_dedupe() {
 }
 
 #[tokio::test]
+async fn a_cancelled_run_is_never_claimed_again() {
+    let db = ScratchDb::new();
+    let s = db.store().await;
+    queue_checks::a_cancelled_run_is_never_claimed_again(&s).await;
+}
+
+#[tokio::test]
 async fn artifacts_are_kept_per_result() {
     let db = ScratchDb::new();
     let s = db.store().await;

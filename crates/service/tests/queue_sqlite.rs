@@ -34,6 +34,12 @@ async fn known_hashes_are_reused_and_idempotency_keys_dedupe() {
 }
 
 #[tokio::test]
+async fn a_cancelled_run_is_never_claimed_again() {
+    let (_dir, s) = store().await;
+    queue_checks::a_cancelled_run_is_never_claimed_again(&s).await;
+}
+
+#[tokio::test]
 async fn artifacts_are_kept_per_result() {
     let (_dir, s) = store().await;
     queue_checks::artifacts_are_kept_per_result(&s).await;

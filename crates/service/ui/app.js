@@ -84,9 +84,33 @@ function progressBar(fraction) {
 
 function badge(status) { return el("span", { class: "badge " + status }, status); }
 
-function counts(c) {
-  return el("span", { class: "counts" },
-    ["pending", "running", "succeeded", "failed", "cancelled"].filter(k => c[k] > 0).map(k => el("span", {}, k + " " + c[k])));
+// Units of the evidence's fields (SI, as in result.json); fractions and counts have none.
+const EVIDENCE_UNITS = {
+  total_mass: "kg", relative_speed: "m/s", normal_speed: "m/s", impact_speed: "m/s", gap: "m",
+  interaction_range: "m", parent_gap: "m", parent_relative_speed: "m/s", separation: "m",
+  relative_velocity: "m/s", pull_speed: "m/s", duration: "s", separation_speed: "m/s",
+};
+
+// An evidence value in words: numbers with their unit, yes/no, vectors as a list, nested
+// objects (the parts, the test pull) as a small table rather than raw JSON.
+function evidenceValue(key, v) {
+  const unit = EVIDENCE_UNITS[key] ? " " + EVIDENCE_UNITS[key] : "";
+  if (v === null || v === undefined) return "–";
+  if (typeof v === "boolean") return v ? "yes" : "no";
+  if (Array.isArray(v)) return "(" + v.map(x => (typeof x === "number" ? fmt(x, 4) : String(x))).join(", ") + ")" + unit;
+  if (typeof v === "object") {
+    return el("table", { class: "nested" }, el("tbody", {}, Object.entries(v).map(([k, x]) =>
+      el("tr", {}, el("th", {}, k.replace(/_/g, " ")), el("td", { class: "num" }, evidenceValue(k, x))))));
+  }
+  return (typeof v === "number" ? fmt(v, 6) : String(v)) + unit;
+}
+
+function plural(n, word) { return n + " " + word + (n === 1 ? "" : "s"); }
+
+// "9 runs: 8 succeeded, 1 failed".
+function counts(total, c) {
+  return el("span", { class: "counts" }, plural(total, "run") + ": ",
+    ["pending", "running", "succeeded", "failed", "cancelled"].filter(k => c[k] > 0).map(k => el("span", {}, c[k] + " " + k)));
 }
 
 function message(box, ok, text) {
@@ -181,7 +205,7 @@ function sweepsPage(main, p) {
       el("td", {}, badge(s.status)),
       el("td", {}, progressBar(s.progress)),
       el("td", {}, s.status === "running" || s.status === "queued" ? duration(s.eta_seconds) : "–"),
-      el("td", {}, s.runs + " ", counts(s.counts)),
+      el("td", {}, counts(s.runs, s.counts)),
       el("td", {}, localTime(s.created_at)))));
   });
 }
@@ -248,10 +272,13 @@ function sweepPage(main, id, p) {
     if (s.status !== 200) { head.replaceChildren(errorText(s)); return; }
     const sw = s.body;
     document.getElementById("sweep-title").textContent = "Sweep " + id + ": " + sw.name;
+    // Only the actions that can do something: cancel while runs are left, retry failed runs.
+    document.getElementById("cancel-sweep").hidden = sw.counts.pending + sw.counts.running === 0 || !!sw.cancelled_at;
+    document.getElementById("retry-failed").hidden = sw.counts.failed === 0;
     head.replaceChildren(
       el("div", {}, badge(sw.status), " ", progressBar(sw.progress), " ",
         el("span", { class: "muted" }, sw.status === "running" || sw.status === "queued" ? "ETA " + duration(sw.eta_seconds) : "elapsed " + duration(sw.elapsed_seconds))),
-      el("div", {}, sw.runs + " runs: ", counts(sw.counts)),
+      el("div", {}, counts(sw.runs, sw.counts)),
       el("div", { class: "muted" }, "created " + localTime(sw.created_at) + (sw.base && sw.base.name ? " · base scenario " + sw.base.name : "")));
     if (!view.axes) {
       view.axes = sw.axes;
@@ -488,7 +515,7 @@ function runView(run, artifacts) {
     ])));
     if (outcome.evidence) {
       out.push(el("h2", {}, "Evidence"), el("table", { id: "evidence" }, el("tbody", {},
-        Object.entries(outcome.evidence).map(([k, v]) => el("tr", {}, el("th", {}, k.replace(/_/g, " ")), el("td", { class: "num" }, typeof v === "object" && v !== null ? JSON.stringify(v) : fmt(v, 6)))))));
+        Object.entries(outcome.evidence).map(([k, v]) => el("tr", {}, el("th", {}, k.replace(/_/g, " ")), el("td", { class: "num" }, evidenceValue(k, v)))))));
     }
     const images = artifacts.filter(x => x.content_type === "image/png");
     if (images.length) {

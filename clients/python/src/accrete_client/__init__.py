@@ -10,6 +10,7 @@
 
 from .client import Client
 from .errors import AccreteError
+from .palette import CLASS_COLOURS, PALETTE, class_colour
 
-__all__ = ["Client", "AccreteError"]
+__all__ = ["Client", "AccreteError", "CLASS_COLOURS", "PALETTE", "class_colour"]
 __version__ = "0.1.0"

@@ -46,6 +46,22 @@ def _axes(axes: Union[Mapping[str, Any], Sequence[Mapping[str, Any]]]) -> List[D
     return [dict(a) for a in axes]
 
 
+# The outcome CSV's columns of the server, with dtypes that do not depend on the data
+# (axis columns are floats; `level` exists for refined sweeps).
+_CSV_DTYPES = {
+    "run_id": "int64",
+    "state": "string",
+    "class": "string",
+    "sub_label": "string",
+    "settled": "boolean",
+    "q": "float64",
+    "fragment_count": "Int64",
+    "largest_remnant_mass_fraction": "float64",
+    "largest_remnant_density": "float64",
+    "level": "int64",
+}
+
+
 class Client:
     """A connection to one accrete service.
 
@@ -101,6 +117,9 @@ class Client:
         t_end: Optional[float] = None,
         scenario: Optional[Mapping[str, Any]] = None,
         max_attempts: Optional[int] = None,
+        profile: Optional[str] = None,
+        stop: Optional[Mapping[str, Any]] = None,
+        refine: Optional[Mapping[str, Any]] = None,
         idempotency_key: Optional[str] = None,
     ) -> Dict[str, Any]:
         """Submit a sweep; returns ``{"id", "runs", "reused", "replayed"}``.
@@ -108,10 +127,13 @@ class Client:
         Either a whole request body (``sweep``, as in ``api/examples/sweep.json``), or its
         parts: ``preset`` (or a full ``scenario``) with optional ``particles`` and ``t_end``,
         and ``axes`` as ``{"v": [10, 20], "b": {"linear": {"start": 0, "stop": 0.8, "count":
-        3}}}`` or the server's list of axis objects. With ``idempotency_key``, submitting the
-        same request again returns the same sweep (``replayed``: true) instead of a new one.
+        3}}}`` or the server's list of axis objects; ``profile`` (``"full"``, ``"skips"``,
+        ``"screening"``) and ``stop`` (``{"when": "settled"}``) apply to every run, and
+        ``refine`` asks for adaptive refinement (``{"axes": ["v", "b"], "budget": 40,
+        "max_depth": 3}``). With ``idempotency_key``, submitting the same request again returns
+        the same sweep (``replayed``: true, without ``reused``) instead of a new one.
         """
-        parts = (preset, axes, name, particles, t_end, scenario, max_attempts)
+        parts = (preset, axes, name, particles, t_end, scenario, max_attempts, profile, stop, refine)
         if sweep is not None:
             if any(p is not None for p in parts):
                 raise ValueError("give either a whole sweep or preset/scenario + axes, not both")
@@ -126,6 +148,10 @@ class Client:
                 base["particles"] = particles
             if t_end is not None:
                 base["t_end"] = t_end
+            if profile is not None:
+                base["profile"] = profile
+            if stop is not None:
+                base["stop"] = dict(stop)
             axis_list = _axes(axes)
             if name is None:
                 names = ", ".join(str(a.get("name")) for a in axis_list)
@@ -133,6 +159,8 @@ class Client:
             body = {"name": name, "base": base, "axes": axis_list}
             if max_attempts is not None:
                 body["max_attempts"] = max_attempts
+            if refine is not None:
+                body["refine"] = dict(refine)
         headers = {"Idempotency-Key": idempotency_key} if idempotency_key is not None else {}
         return self._json("POST", "/api/v1/sweeps", json=body, headers=headers)
 
@@ -212,9 +240,41 @@ class Client:
         if y is not None:
             params["y"] = y
         text = self._request("GET", f"/api/v1/sweeps/{_sweep_id(sweep_id)}/outcomes", params=params).text
-        df = pd.read_csv(io.StringIO(text))
+        # Fixed dtypes, whatever the data: a column of 1s is still a float fraction, and a
+        # column with no results yet is still a float column (NaN), not object.
+        df = pd.read_csv(io.StringIO(text), dtype=_CSV_DTYPES)
+        for column in df.columns:
+            if column not in _CSV_DTYPES and pd.api.types.is_numeric_dtype(df[column]):
+                df[column] = df[column].astype("float64")
         df.attrs.update({"sweep_id": _sweep_id(sweep_id), "x": x, "y": y})
         return df
+
+    def figure(
+        self,
+        sweep_id: SweepRef,
+        x: Optional[str] = None,
+        y: Optional[str] = None,
+        format: str = "svg",
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        path: Optional[str] = None,
+        **fixed: float,
+    ) -> bytes:
+        """The outcome map as a paper-ready figure: ``format`` ``"svg"`` or ``"png"``, the same
+        axes and fixed values as :meth:`outcomes`, ``width``/``height`` in pixels (at least
+        640 × 480). Returns the bytes; also written to ``path`` when given."""
+        if format not in ("svg", "png"):
+            raise ValueError('format must be "svg" or "png"')
+        params: Dict[str, Any] = dict(fixed)
+        for key, value in (("x", x), ("y", y), ("width", width), ("height", height)):
+            if value is not None:
+                params[key] = value
+        url = f"/api/v1/sweeps/{_sweep_id(sweep_id)}/outcomes.{format}"
+        data = self._request("GET", url, params=params).content
+        if path is not None:
+            with open(path, "wb") as f:
+                f.write(data)
+        return data
 
     def runs(self, sweep_id: SweepRef, state: Optional[str] = None) -> List[Dict[str, Any]]:
         """Every run of the sweep (all pages), optionally only those in ``state``."""

@@ -81,8 +81,8 @@ async fn figure(
     format: Format,
 ) -> ApiResult<Response> {
     let id = parse_id(&raw_id, "sweep")?;
-    let width = size_param(q.width, "width", 1100, 4000, 400)?;
-    let height = size_param(q.height, "height", 760, 4000, 300)?;
+    let width = size_param(q.width, "width", 1100, 4000, outcome_map::MIN_WIDTH)?;
+    let height = size_param(q.height, "height", 760, 4000, outcome_map::MIN_HEIGHT)?;
     let mut map_query = q.map;
     if map_query.format.is_some() {
         return Err(ApiError::invalid("format", "is given by the path (.svg or .png)"));

@@ -11,6 +11,8 @@ mod outcomes;
 mod query;
 mod refined;
 mod runs;
+#[cfg(test)]
+mod shed_tests;
 mod sweeps;
 mod ui;
 mod views;
@@ -71,12 +73,14 @@ pub fn router(state: AppState) -> Router {
         .route("/ui/{asset}", get(ui::asset))
         .fallback(no_route)
         .method_not_allowed_fallback(wrong_method)
-        // Innermost first: the token, the browser checks, the time limit, load shedding,
-        // and outermost JSON bodies for every error.
+        // Innermost first: load shedding (a request slot is only taken once the body is
+        // in), the body deadline, the token (no body is read without it), the browser
+        // checks, the time limit, and outermost JSON bodies for every error.
+        .layer(middleware::from_fn_with_state(state.clone(), limits::shed_load))
+        .layer(middleware::from_fn_with_state(state.clone(), limits::read_body))
         .layer(middleware::from_fn_with_state(state.clone(), require_token))
         .layer(middleware::from_fn_with_state(state.clone(), limits::browser_checks))
         .layer(middleware::from_fn_with_state(state.clone(), limits::time_limit))
-        .layer(middleware::from_fn_with_state(state.clone(), limits::shed_load))
         .layer(middleware::from_fn(limits::json_errors))
         .layer(middleware::from_fn_with_state(state.clone(), limits::count_responses))
         .with_state(state)

@@ -27,7 +27,7 @@ pub fn parse<T: DeserializeOwned>(query: &str) -> ApiResult<T> {
         let field = e.path().to_string();
         // A parameter absent from the path is the query as a whole (e.g. bad percent-encoding).
         let field = if field == "." { "query".to_string() } else { field };
-        ApiError::invalid(field, e.into_inner().to_string())
+        ApiError::invalid(field, crate::words::plain(&e.into_inner().to_string()))
     })
 }
 
@@ -44,6 +44,14 @@ where
 }
 
 const DEFAULT_LIMIT: u32 = 100;
+
+/// A page cursor (`before`, `after`): an id, so a positive integer.
+pub fn cursor(value: Option<i64>, name: &str) -> ApiResult<Option<i64>> {
+    match value {
+        Some(n) if n < 1 => Err(ApiError::invalid(name, "must be a positive integer (an id)")),
+        other => Ok(other),
+    }
+}
 
 /// `?limit=` of a paginated list, from 1 to `max` (100 by default, or `max` if smaller).
 pub fn limit(limit: Option<u32>, max: u32) -> ApiResult<u32> {

@@ -29,7 +29,7 @@ pub async fn list(
     if state.store.get_sweep(sweep_id).await?.is_none() {
         return Err(ApiError::not_found(format!("no sweep with id {sweep_id}")));
     }
-    let rows = state.store.list_runs(sweep_id, q.state, limit, q.after).await?;
+    let rows = state.store.list_runs(sweep_id, q.state, limit, query::cursor(q.after, "after")?).await?;
     let next_after = (rows.len() == limit as usize).then(|| rows.last().map(|r| r.id)).flatten();
     let runs = rows.iter().map(|r| RunView::new(r, false)).collect();
     Ok(Json(RunPage { runs, next_after }))

@@ -103,7 +103,7 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
     // it was formatted. `spec::parse` accepted the body, so this only fails on a client's
     // oddity (a number out of f64 range in an ignored spot): a 400, never a 500.
     let canonical: Value =
-        serde_json::from_slice(body).map_err(|e| ApiError::bad_json("body", format!("malformed JSON: {e}")))?;
+        serde_json::from_slice(body).map_err(|_| ApiError::bad_json("body", "the body holds a number JSON allows but this service cannot read"))?;
     let request_json = canonical.to_string();
     let request_hash = format!("{:x}", Sha256::digest(request_json.as_bytes()));
     let runs = plan
@@ -147,7 +147,7 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
 
 pub async fn list(State(state): State<AppState>, ApiQuery(q): ApiQuery<SweepPageQuery>) -> ApiResult<Json<SweepPage>> {
     let limit = query::limit(q.limit, MAX_SWEEPS_PER_PAGE)?;
-    let rows = state.store.list_sweeps(limit, q.before).await?;
+    let rows = state.store.list_sweeps(limit, query::cursor(q.before, "before")?).await?;
     let next_before = (rows.len() == limit as usize).then(|| rows.last().map(|r| r.id)).flatten();
     let sweeps = rows.iter().map(|r| SweepView::new(r, false)).collect();
     Ok(Json(SweepPage { sweeps, next_before }))

@@ -86,9 +86,14 @@ pub struct SweepPage {
 impl SweepView {
     pub fn new(row: &SweepRow, detail: bool) -> SweepView {
         let c = row.counts;
+        // The share of all runs computed: failed and cancelled runs count as not done, so
+        // a sweep whose only run failed shows an empty bar, not a full one.
         let active_total = c.total() - c.failed - c.cancelled;
-        let progress =
-            if active_total == 0 { 1.0 } else { (1.0 - row.work_left / active_total as f64).clamp(0.0, 1.0) };
+        let progress = if c.total() == 0 {
+            0.0
+        } else {
+            ((active_total as f64 - row.work_left) / c.total() as f64).clamp(0.0, 1.0)
+        };
         let now = now_millis();
         let finished = c.pending + c.running == 0;
         let end = if finished { row.last_finished_at.unwrap_or(now).max(row.created_at) } else { now };
@@ -255,6 +260,37 @@ impl RunView {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn row(counts: StateCounts, work_left: f64) -> SweepRow {
+        SweepRow {
+            id: 1,
+            name: "s".into(),
+            base_json: "{}".into(),
+            axes_json: "[]".into(),
+            max_attempts: 3,
+            created_at: 0,
+            cancelled_at: None,
+            counts,
+            work_done: 0.0,
+            work_left,
+            first_started_at: None,
+            last_finished_at: None,
+            refine_json: None,
+            refined_at: None,
+            refined_points: 0,
+        }
+    }
+
+    /// Issue 19: a cancelled sweep whose only run failed showed a full bar.
+    #[test]
+    fn progress_counts_failed_and_cancelled_runs_as_not_done() {
+        let only_failed = StateCounts { failed: 1, ..Default::default() };
+        assert_eq!(SweepView::new(&row(only_failed, 0.0), false).progress, 0.0);
+        let mixed = StateCounts { succeeded: 3, failed: 1, running: 1, ..Default::default() };
+        assert_eq!(SweepView::new(&row(mixed, 0.5), false).progress, 3.5 / 5.0);
+        let done = StateCounts { succeeded: 4, ..Default::default() };
+        assert_eq!(SweepView::new(&row(done, 0.0), false).progress, 1.0);
+    }
 
     #[test]
     fn iso_dates() {

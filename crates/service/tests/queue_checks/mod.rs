@@ -152,3 +152,40 @@ pub async fn known_hashes_are_reused_and_idempotency_keys_dedupe(s: &DynStore) {
     keyed.request_hash = "other".into();
     assert_eq!(s.create_sweep(keyed).await.unwrap(), Created::KeyConflict { sweep_id });
 }
+
+/// A cancelled run is never claimed again, whichever path puts a failed attempt back:
+/// the rescuer (expired lease), start-up recovery of a node, or a retryable failure the
+/// worker reports itself. Only a person's retry queues it again.
+pub async fn a_cancelled_run_is_never_claimed_again(s: &DynStore) {
+    let Created::New { sweep_id, .. } = s.create_sweep(sweep(3, "x")).await.unwrap() else { panic!() };
+    let now = now_millis();
+    let expiring = s.claim("a:1:0", now, now + 10).await.unwrap().unwrap();
+    let orphaned = s.claim("n:77:0", now, now + 60_000).await.unwrap().unwrap();
+    let panicking = s.claim("b:1:0", now, now + 60_000).await.unwrap().unwrap();
+    let counts = s.cancel_sweep(sweep_id, now).await.unwrap().unwrap();
+    assert_eq!((counts.cancelled, counts.stopping), (0, 3));
+
+    let later = now + 20;
+    assert_eq!(queue::rescue_expired(s, &POLICY, later).await.unwrap(), 1);
+    assert_eq!(queue::recover_node(s, &POLICY, "n", later).await.unwrap(), 1);
+    let f = FailureRecord { kind: FailureKind::Panic, message: "boom".into(), diagnostics_json: None };
+    let at = POLICY.next_attempt(f.kind, panicking.failures, panicking.max_attempts, later);
+    assert!(at.is_some(), "a panic would be retried");
+    assert!(s.fail(panicking.lease(), later, &f, at).await.unwrap());
+
+    assert!(s.claim("c:1:0", later + 1000, later + 60_000).await.unwrap().is_none(), "nothing to claim");
+    for c in [&expiring, &orphaned, &panicking] {
+        let run = s.get_run(c.run_id).await.unwrap().unwrap();
+        assert_eq!(run.state, RunState::Cancelled, "run {} went back to the queue", c.run_id);
+        assert!(run.finished_at.is_some());
+    }
+    let swept = s.get_sweep(sweep_id).await.unwrap().unwrap();
+    assert_eq!((swept.counts.cancelled, swept.counts.pending, swept.counts.running), (3, 0, 0));
+
+    // A person's retry is meant: the run runs again, and its claim is not told to stop.
+    assert_eq!(s.retry_run(expiring.run_id, later).await.unwrap(), RetryOutcome::Requeued);
+    let again = s.claim("c:1:0", later, later + 60_000).await.unwrap().unwrap();
+    assert_eq!(again.run_id, expiring.run_id);
+    let beat = s.heartbeat(again.lease(), later, later + 60_000, 0.1).await.unwrap();
+    assert_eq!(beat, HeartbeatReply::Held { cancel_requested: false });
+}

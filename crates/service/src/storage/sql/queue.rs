@@ -26,8 +26,9 @@ where
         // One statement: choosing and taking the run cannot be split by another claimer.
         let sql = format!(
             "UPDATE runs SET state = 'running', attempt = attempt + 1, worker_id = $1, \
-             lease_until = $2, heartbeat_at = $3, started_at = $3, progress = 0, cancel_requested = FALSE \
+             lease_until = $2, heartbeat_at = $3, started_at = $3, progress = 0 \
              WHERE id = (SELECT id FROM runs WHERE state = 'pending' AND available_at <= $3 \
+                         AND cancel_requested = FALSE \
                          ORDER BY available_at, id {} LIMIT 1) \
              RETURNING id AS run_id, sweep_id, attempt, failures, max_attempts, scenario_json, scenario_hash",
             DB::CLAIM_LOCK
@@ -143,12 +144,15 @@ where
         failure: &FailureRecord,
         retry_at: Option<Millis>,
     ) -> StoreResult<bool> {
-        // The cast types a NULL `retry_at` for PostgreSQL.
+        // The cast types a NULL `retry_at` for PostgreSQL. A run whose cancellation was
+        // asked for is never queued again, whoever calls this (worker, rescuer, recovery).
         let done = sqlx::query(
-            "UPDATE runs SET state = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN 'failed' ELSE 'pending' END, \
+            "UPDATE runs SET state = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN 'failed' \
+             WHEN cancel_requested THEN 'cancelled' ELSE 'pending' END, \
              failures = failures + 1, available_at = COALESCE($1, available_at), \
-             finished_at = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN $2 ELSE NULL END, lease_until = NULL, \
-             worker_id = CASE WHEN CAST($1 AS BIGINT) IS NULL THEN worker_id ELSE NULL END, \
+             finished_at = CASE WHEN CAST($1 AS BIGINT) IS NULL OR cancel_requested THEN $2 ELSE NULL END, \
+             lease_until = NULL, \
+             worker_id = CASE WHEN CAST($1 AS BIGINT) IS NULL OR cancel_requested THEN worker_id ELSE NULL END, \
              error_kind = $3, error_message = $4, error_json = $5 \
              WHERE id = $6 AND attempt = $7 AND state = 'running'",
         )
