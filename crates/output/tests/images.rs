@@ -174,7 +174,8 @@ fn a_clipped_colour_bar_says_where_it_clips() {
     let (labels, note) = accrete_output::image::colour_bar_labels((100.0, 207.0), (100.0, 246.0), &ticks, 2);
     let texts: Vec<&str> = labels.iter().map(|(_, t)| t.as_str()).collect();
     assert_eq!(texts.last(), Some(&"≥ 0.207"), "{texts:?}");
-    assert!(!texts.contains(&"0.20"), "a tick that would crowd the end gives way: {texts:?}");
+    let (near_end, _) = accrete_output::image::colour_bar_labels((100.0, 207.0), (100.0, 246.0), &[0.15, 0.204], 3);
+    assert!(!near_end.iter().any(|(v, _)| *v == 0.204), "a tick that would crowd the labelled end gives way");
     let (first, second) = note.expect("a note when clipped");
     assert!(first.contains("g/cm³") && second.contains("0.246"), "{first} {second}");
     let (labels, note) = accrete_output::image::colour_bar_labels((100.0, 250.0), (100.0, 246.0), &ticks, 2);

@@ -233,7 +233,7 @@ mod tests {
         accrete_runner::presets::resolve("study-v20-b0", Some(300), Some(0.01)).unwrap()
     }
 
-    const LIMITS: RunLimits = RunLimits { max_particles: 200_000, max_steps: 10_000_000, max_particle_steps: 1e10 };
+    const LIMITS: RunLimits = RunLimits { max_particles: 200_000, max_steps: 10_000_000, max_particle_steps: 2e8 };
 
     #[test]
     fn the_study_preset_passes() {

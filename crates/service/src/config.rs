@@ -41,9 +41,10 @@ pub struct Config {
     #[arg(long, env = "ACCRETE_MAX_STEPS", default_value_t = 10_000_000)]
     pub max_steps_per_run: u64,
 
-    /// Largest work of one run: estimated particles × time steps. About 4.5 hours at the
-    /// 600 000 particle-steps/s of two cores (`accrete bench throughput` measures a machine).
-    #[arg(long, env = "ACCRETE_MAX_PARTICLE_STEPS", default_value_t = 10_000_000_000)]
+    /// Largest work of one run: estimated particles × time steps (a lower bound, like the
+    /// step estimate; real runs take up to about ten times more steps). The default is
+    /// about 4 times the study's full-resolution run, up to about an hour on two cores.
+    #[arg(long, env = "ACCRETE_MAX_PARTICLE_STEPS", default_value_t = 200_000_000)]
     pub max_particle_steps_per_run: u64,
 
     /// Open HTTP connections at most; further clients wait in the listen queue. Also kept
