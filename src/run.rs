@@ -299,7 +299,13 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), CliError
 }
 
 /// The time series (CSV and plot) and the final-state images; returns the file names.
-fn write_figures(out: &Path, name: &str, obs: &CliObserver, args: &RunArgs, scenario: &Scenario) -> Result<Vec<String>, CliError> {
+fn write_figures(
+    out: &Path,
+    name: &str,
+    obs: &CliObserver,
+    args: &RunArgs,
+    scenario: &Scenario,
+) -> Result<Vec<String>, CliError> {
     let opts = FigureOptions {
         name: name.to_string(),
         view: args.view,

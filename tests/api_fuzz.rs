@@ -85,7 +85,8 @@ fn schemathesis_finds_the_server_and_its_document_agree() {
     let _ = server.kill();
     let _ = server.wait();
     let text = std::fs::read_to_string(&log_path).unwrap_or_default();
-    let tail: String = text.lines().rev().take(200).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n");
+    let tail: String =
+        text.lines().rev().take(200).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n");
     assert!(status.is_some(), "schemathesis did not finish within {KILL_AFTER:?}:\n{tail}");
     assert!(status.unwrap().success(), "schemathesis found disagreements:\n{tail}");
 }

@@ -75,7 +75,8 @@ async fn dashboard_in_headless_chromium() {
         Err(e) => panic!("chromium and chromedriver are installed but no session starts: {e}"),
     };
 
-    // Sweeps list: the sweep with its status and a full progress bar.
+    // Sweeps list: the sweep with its status, its counts in words, and a half-full bar (the
+    // failed half counts as not done).
     browser.goto(&format!("{base}/#/")).await;
     let row = browser
         .wait(
@@ -87,8 +88,8 @@ async fn dashboard_in_headless_chromium() {
         )
         .await;
     assert!(row["text"].as_str().unwrap().contains("browser map"), "{row}");
-    assert!(row["text"].as_str().unwrap().contains("failed 4"), "{row}");
-    assert_eq!(row["progress"], "1", "{row}");
+    assert!(row["text"].as_str().unwrap().contains("8 runs: 4 succeeded4 failed"), "{row}");
+    assert_eq!(row["progress"], "0.5", "{row}");
     browser.screenshot(&out.join("sweeps.png")).await;
 
     // The sweep page: one cell per point, each in its class colour from the shared palette.

@@ -48,7 +48,8 @@ async fn slow_bodies_do_not_lock_anyone_out() {
     tokio::time::sleep(Duration::from_millis(300)).await;
     let (status, list) = server.get("/api/v1/sweeps").await;
     assert_eq!(status, 200, "a small read while 8 bodies drip: {list}");
-    let (status, created) = server.post("/api/v1/sweeps", &tiny_sweep("s", 0.01, json!([{"name": "v", "values": [10]}]))).await;
+    let (status, created) =
+        server.post("/api/v1/sweeps", &tiny_sweep("s", 0.01, json!([{"name": "v", "values": [10]}]))).await;
     assert_eq!(status, 201, "a write while 8 bodies drip: {created}");
     // The deadline answers them 408 (the request timeout is 10 minutes).
     for s in slow.iter_mut() {
@@ -92,7 +93,8 @@ async fn cancel_with(server: &TestServer, id: i64, host: &str, origin: &str) -> 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn dns_rebinding_and_foreign_schemes_are_refused() {
     let server = TestServer::start_with(|c| c.work.workers = 0).await;
-    let (_, created) = server.post("/api/v1/sweeps", &tiny_sweep("r", 0.01, json!([{"name": "v", "values": [10]}]))).await;
+    let (_, created) =
+        server.post("/api/v1/sweeps", &tiny_sweep("r", 0.01, json!([{"name": "v", "values": [10]}]))).await;
     let id = created["id"].as_i64().unwrap();
     let port = server.service.addr().port();
     let evil = format!("rebind.evil.example:{port}");

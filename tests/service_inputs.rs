@@ -24,7 +24,8 @@ fn with_scenario(edit: impl Fn(&mut Value)) -> Value {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_whose_result_is_undefined_fails_at_once_with_the_reason() {
     let server = TestServer::start().await;
-    let (status, err) = server.post("/api/v1/sweeps", &tiny_sweep("v0", 0.01, json!([{"name": "v", "values": [0]}]))).await;
+    let (status, err) =
+        server.post("/api/v1/sweeps", &tiny_sweep("v0", 0.01, json!([{"name": "v", "values": [0]}]))).await;
     assert_eq!((status, err["field"].as_str()), (422, Some("axes[0].values[0]")), "{err}");
     assert!(err["message"].as_str().unwrap().contains("Q"), "{err}");
 
@@ -79,7 +80,11 @@ async fn values_outside_their_physical_range_are_422_naming_the_field() {
             "base.scenario.numerics.acceleration_factor",
             "between",
         ),
-        (with_scenario(|s| s["numerics"]["rate_factor"] = json!(1e300)), "base.scenario.numerics.rate_factor", "between"),
+        (
+            with_scenario(|s| s["numerics"]["rate_factor"] = json!(1e300)),
+            "base.scenario.numerics.rate_factor",
+            "between",
+        ),
         (
             with_scenario(|s| s["numerics"]["density_runaway_factor"] = json!(1e300)),
             "base.scenario.numerics.density_runaway_factor",
@@ -118,7 +123,8 @@ async fn the_work_of_one_run_is_bounded() {
         c.max_particle_steps_per_run = 1000;
     })
     .await;
-    let (status, err) = server.post("/api/v1/sweeps", &tiny_sweep("x", 0.01, json!([{"name": "v", "values": [10]}]))).await;
+    let (status, err) =
+        server.post("/api/v1/sweeps", &tiny_sweep("x", 0.01, json!([{"name": "v", "values": [10]}]))).await;
     assert_eq!((status, err["field"].as_str()), (422, Some("base.t_end")), "the limit is configurable: {err}");
     server.service.shutdown().await;
 }
@@ -137,7 +143,8 @@ async fn messages_are_in_words() {
     assert!(!message.contains("line 1") && !message.contains("f64"), "{message}");
     assert!(message.contains("must be a number"), "{message}");
 
-    let (status, err) = server.post("/api/v1/sweeps", &tiny_sweep("x", 1e308, json!([{"name": "v", "values": [10]}]))).await;
+    let (status, err) =
+        server.post("/api/v1/sweeps", &tiny_sweep("x", 1e308, json!([{"name": "v", "values": [10]}]))).await;
     assert_eq!(status, 422);
     let message = err["message"].as_str().unwrap();
     assert!(message.contains("1e308") && !message.contains("00000000"), "{message}");

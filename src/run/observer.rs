@@ -48,7 +48,12 @@ pub struct CliObserver<'a> {
 
 impl<'a> CliObserver<'a> {
     /// `snapshot_every`: simulated seconds between `.vtu` snapshots, `None` for none.
-    pub fn new(out: PathBuf, scenario: &accrete_sph::Scenario, snapshot_every: Option<f64>, cancel: &'a AtomicBool) -> Self {
+    pub fn new(
+        out: PathBuf,
+        scenario: &accrete_sph::Scenario,
+        snapshot_every: Option<f64>,
+        cancel: &'a AtomicBool,
+    ) -> Self {
         let reporter = if std::io::stderr().is_terminal() {
             let bar = ProgressBar::with_draw_target(Some(BAR_LENGTH), ProgressDrawTarget::stderr_with_hz(4));
             bar.set_style(

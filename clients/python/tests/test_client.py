@@ -95,6 +95,11 @@ def test_errors_carry_the_servers_field_and_message(client, server):
     assert e.value.field == "axes[0].name"
     assert "not_an_axis" in e.value.message
     assert "[field axes[0].name]" in str(e.value)
+    # The README's example, as printed there.
+    with pytest.raises(AccreteError) as e:
+        client.submit(preset="study-v20-b0", axes={"speed": [10]})
+    assert (e.value.status, e.value.field, e.value.message) == (
+        422, "axes[0].name", "axes[0].name: speed: no such field `speed` in the scenario")
 
     with pytest.raises(AccreteError) as e:
         client.submit(preset="no-such-preset", axes={"v": [10]})

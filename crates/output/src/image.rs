@@ -381,6 +381,9 @@ fn draw_colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Labels of a colour bar (value in g/cm³, text) and its two-line note, if any.
+pub type ColourBarLabels = (Vec<(f64, String)>, Option<(String, String)>);
+
 /// The colour bar's labels (value in g/cm³, text) and its note. When the scale clips the
 /// data, its ends are labelled with their values as "≥"/"≤" (a tick near an end gives way),
 /// so the bar's top reads as what the note's maximum is clipped to, and the note gives the
@@ -390,14 +393,14 @@ pub fn colour_bar_labels(
     (data_min, data_max): (f64, f64),
     ticks: &[f64],
     dec: usize,
-) -> (Vec<(f64, String)>, Option<(String, String)>) {
+) -> ColourBarLabels {
     let (glo, ghi) = (lo / 1000.0, hi / 1000.0);
     let clipped_low = data_min < lo * (1.0 - 1e-9);
     let clipped_high = data_max > hi * (1.0 + 1e-9);
     let near = |t: f64, end: f64| (t - end).abs() < 0.06 * (ghi - glo);
     let mut labels: Vec<(f64, String)> = ticks
         .iter()
-        .filter(|&&t| !(clipped_high && near(t, ghi)) && !(clipped_low && near(t, glo)))
+        .filter(|&&t| !(clipped_high && near(t, ghi) || clipped_low && near(t, glo)))
         .map(|&t| (t, format!("{t:.dec$}")))
         .collect();
     if clipped_high {
@@ -406,8 +409,7 @@ pub fn colour_bar_labels(
     if clipped_low {
         labels.insert(0, (glo, format!("≤ {glo:.3}")));
     }
-    let note = (clipped_low || clipped_high).then(|| {
-        ("data reach (g/cm³):".to_string(), format!("{:.3} – {:.3}", data_min / 1000.0, data_max / 1000.0))
-    });
+    let note = (clipped_low || clipped_high)
+        .then(|| ("data reach (g/cm³):".to_string(), format!("{:.3} – {:.3}", data_min / 1000.0, data_max / 1000.0)));
     (labels, note)
 }

@@ -233,7 +233,9 @@ fn legend(cells: &[MapCell]) -> (Vec<(String, [u8; 3])>, bool) {
 fn fitting_size<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, text: &str, size: u32, room: u32) -> u32 {
     (10..=size)
         .rev()
-        .find(|&s| root.estimate_text_size(text, &TextStyle::from((FAMILY, s).into_font())).is_ok_and(|(w, _)| w <= room))
+        .find(|&s| {
+            root.estimate_text_size(text, &TextStyle::from((FAMILY, s).into_font())).is_ok_and(|(w, _)| w <= room)
+        })
         .unwrap_or(10)
 }
 
@@ -307,7 +309,12 @@ fn draw<DB: DrawingBackend>(
     // Labels every `stride` values, so that they never run together: at least the widest
     // label (plus a gap) apart along x, and a line apart along y.
     let widest = |axis: &MapAxis| {
-        axis.values.iter().map(|v| root.estimate_text_size(&format_value(*v), &TextStyle::from(tick_font.clone())).map_or(40, |(w, _)| w)).max()
+        axis.values
+            .iter()
+            .map(|v| {
+                root.estimate_text_size(&format_value(*v), &TextStyle::from(tick_font.clone())).map_or(40, |(w, _)| w)
+            })
+            .max()
     };
     let (x0, _) = chart.backend_coord(&(0.0, 0.0));
     let (x1, y1) = chart.backend_coord(&(nx as f64, ny as f64));

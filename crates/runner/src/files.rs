@@ -6,7 +6,9 @@
 
 use std::path::Path;
 
-use accrete_output::{ImageOptions, OutputError, OwnedSnapshot, PlasticState, PlotOptions, TimeSample, TimeSeries, View};
+use accrete_output::{
+    ImageOptions, OutputError, OwnedSnapshot, PlasticState, PlotOptions, TimeSample, TimeSeries, View,
+};
 use accrete_sph::scenario::MaterialSpec;
 use accrete_sph::{Branch, Particles, Scenario, Simulation};
 use serde::Serialize;

@@ -78,7 +78,12 @@ pub fn valid_name(name: &str) -> bool {
 /// every particle's fragment. `key` names the run (the scenario hash) for scratch files and
 /// the artifact directory. A figure that cannot be drawn is logged and left out: the result
 /// itself is what matters.
-pub fn render(scenario: &Scenario, collected: &mut Collector, result: &RunResult, settings: &ArtifactSettings) -> Vec<NewArtifact> {
+pub fn render(
+    scenario: &Scenario,
+    collected: &mut Collector,
+    result: &RunResult,
+    settings: &ArtifactSettings,
+) -> Vec<NewArtifact> {
     if settings.max_bytes == 0 {
         return Vec::new();
     }

@@ -57,11 +57,16 @@ pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
     if !particles.is_finite() || particles > limits.max_particles as f64 {
         return Err(problem(
             resolution_field,
-            format!("would create about {} particles, more than the limit of {} per run", show(particles), limits.max_particles),
+            format!(
+                "would create about {} particles, more than the limit of {} per run",
+                show(particles),
+                limits.max_particles
+            ),
         ));
     }
     for (k, n) in particles_per_body(s, particles).into_iter().enumerate() {
-        if !(n >= MIN_PARTICLES_PER_BODY) {
+        // NaN (an estimate of inf / inf) fails too.
+        if n.is_nan() || n < MIN_PARTICLES_PER_BODY {
             let field = match &s.setup {
                 Setup::Collision(_) => format!("setup.radii[{k}]"),
                 Setup::Bodies { .. } => format!("setup.bodies[{k}].radius"),
@@ -93,7 +98,7 @@ pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
         ));
     }
     let work = steps * particles;
-    if !(work <= limits.max_particle_steps) {
+    if work.is_nan() || work > limits.max_particle_steps {
         return Err(problem(
             "t_end",
             format!(
@@ -114,7 +119,7 @@ pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
 /// motion at the start it is 0/0, and the run's result cannot be stored.
 fn check_motion(s: &Scenario) -> Result<(), Problem> {
     let still = match &s.setup {
-        Setup::Collision(c) => (!(c.relative_speed > 0.0)).then(|| "setup.relative_speed".to_string()),
+        Setup::Collision(c) => no_motion(c.relative_speed).then(|| "setup.relative_speed".to_string()),
         Setup::Bodies { bodies } => {
             let mass: Vec<f64> = bodies.iter().map(|b| b.radius.powi(3)).collect();
             let total: f64 = mass.iter().sum();
@@ -129,9 +134,11 @@ fn check_motion(s: &Scenario) -> Result<(), Problem> {
                     m * (v + 0.4 * b.radius * b.radius * w)
                 })
                 .sum();
-            (!(energy > 0.0)).then(|| "setup.bodies[0].velocity".to_string())
+            no_motion(energy).then(|| "setup.bodies[0].velocity".to_string())
         }
-        Setup::Bar(b) => (!(b.pulse_velocity != 0.0 && b.pulse_length > 0.0)).then(|| "setup.pulse_velocity".to_string()),
+        Setup::Bar(b) => {
+            (!(b.pulse_velocity != 0.0 && b.pulse_length > 0.0)).then(|| "setup.pulse_velocity".to_string())
+        }
     };
     match still {
         None => Ok(()),
@@ -141,6 +148,11 @@ fn check_motion(s: &Scenario) -> Result<(), Problem> {
              is undefined: give the bodies a relative speed",
         )),
     }
+}
+
+/// Not a positive number (zero, negative or NaN).
+fn no_motion(x: f64) -> bool {
+    x.is_nan() || x <= 0.0
 }
 
 /// Estimated particles of each body (a bar is one body).

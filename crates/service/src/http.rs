@@ -116,11 +116,8 @@ pub async fn serve(listener: TcpListener, app: Router, limits: HttpLimits, mut s
                 continue;
             }
         };
-        let entry = Entry {
-            busy: Arc::default(),
-            since: Arc::new(Mutex::new(Instant::now())),
-            evict: Arc::new(Notify::new()),
-        };
+        let entry =
+            Entry { busy: Arc::default(), since: Arc::new(Mutex::new(Instant::now())), evict: Arc::new(Notify::new()) };
         let id = {
             let mut open = connections.lock().expect("not poisoned");
             if open.open.len() >= limits.max_connections {
@@ -166,16 +163,17 @@ fn counted(
     app: Router,
     busy: Arc<AtomicUsize>,
     since: Arc<Mutex<Instant>>,
-) -> tower::util::BoxCloneService<axum::extract::Request<hyper::body::Incoming>, axum::response::Response, Infallible>
-{
-    tower::util::BoxCloneService::new(tower::service_fn(move |request: axum::extract::Request<hyper::body::Incoming>| {
-        let guard = Busy::new(busy.clone(), since.clone());
-        let app = app.clone();
-        async move {
-            let response = app.oneshot(request.map(Body::new)).await?;
-            Ok::<_, Infallible>(response.map(|body| Body::new(Guarded { body, _guard: guard })))
-        }
-    }))
+) -> tower::util::BoxCloneService<axum::extract::Request<hyper::body::Incoming>, axum::response::Response, Infallible> {
+    tower::util::BoxCloneService::new(tower::service_fn(
+        move |request: axum::extract::Request<hyper::body::Incoming>| {
+            let guard = Busy::new(busy.clone(), since.clone());
+            let app = app.clone();
+            async move {
+                let response = app.oneshot(request.map(Body::new)).await?;
+                Ok::<_, Infallible>(response.map(|body| Body::new(Guarded { body, _guard: guard })))
+            }
+        },
+    ))
 }
 
 /// Counts one request in flight while it lives.

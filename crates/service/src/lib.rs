@@ -28,8 +28,8 @@ pub mod refiner;
 pub mod server;
 pub mod spec;
 pub mod storage;
-pub mod worker;
 mod words;
+pub mod worker;
 
 pub use config::{Config, WorkConfig};
 pub use node::{work, WorkerNode};

@@ -41,7 +41,13 @@ const STEP: &str = "a factor of the time-step control";
 pub const RANGES: &[Range] = &[
     r("t_end", 1e-6, 1e3, "s", "simulated time after contact; the work limit per run also applies"),
     r("setup.radii[]", 1e-3, 1e4, "m", SIZE),
-    r("setup.relative_speed", 1e-3, 1e4, "m/s", "the bodies must approach (Q is undefined at v = 0); low velocities only"),
+    r(
+        "setup.relative_speed",
+        1e-3,
+        1e4,
+        "m/s",
+        "the bodies must approach (Q is undefined at v = 0); low velocities only",
+    ),
     r("setup.impact_parameter", 0.0, 2e4, "m", "at most the sum of the radii"),
     r("setup.gap_spacings", 0.0, 10.0, "1", "lattice spacings between the surfaces at the start"),
     r("setup.bodies[].radius", 1e-3, 1e4, "m", SIZE),
@@ -71,9 +77,9 @@ pub const RANGES: &[Range] = &[
     r("numerics.courant", 1e-3, 1.0, "1", STEP),
     r("numerics.acceleration_factor", 1e-3, 10.0, "1", STEP),
     r("numerics.rate_factor", 1e-3, 10.0, "1", STEP),
-    r("numerics.dt_floor", 1e-15, 1e-3, "s", "the step below which a run fails"),
+    r("numerics.dt_floor", 1e-15, 1.0, "s", "the step below which a run fails (below dt_max)"),
     r("numerics.dt_max", 1e-9, 1.0, "s", "the longest step"),
-    r("numerics.density_runaway_factor", 1.01, 1e4, "1", "density over initial density at which a run fails"),
+    r("numerics.density_runaway_factor", 1.000001, 1e4, "1", "density over initial density at which a run fails"),
     r("numerics.artificial_viscosity.alpha", 0.0, 10.0, "1", "Monaghan-Gingold viscosity is of order 1"),
     r("numerics.artificial_viscosity.beta", 0.0, 20.0, "1", "Monaghan-Gingold viscosity is of order 1"),
     r("numerics.body_interface.tension_fraction", 0.0, 1.0, "1", FRACTION),
@@ -194,7 +200,11 @@ mod documented {
     #[test]
     fn the_readme_lists_every_range() {
         let readme = include_str!("../README.md");
-        assert!(readme.contains(&super::markdown_table()), "crates/service/README.md lacks the current table:\n{}", super::markdown_table());
+        assert!(
+            readme.contains(&super::markdown_table()),
+            "crates/service/README.md lacks the current table:\n{}",
+            super::markdown_table()
+        );
     }
 
     /// Every numeric field of every setup, material, interface and stop rule has a range.

@@ -82,13 +82,19 @@ mod tests {
     #[test]
     fn serde_messages_become_words() {
         assert_eq!(plain("invalid type: null, expected f64 at line 1 column 136"), "must be a number, not null");
-        assert_eq!(plain("invalid type: string \"12\", expected u64"), "must be a whole number, not a text string (12)");
+        assert_eq!(
+            plain("invalid type: string \"12\", expected u64"),
+            "must be a whole number, not a text string (12)"
+        );
         assert_eq!(plain("invalid type: map, expected a sequence"), "must be a list, not an object");
         assert_eq!(plain("missing field `axes` at line 1 column 20"), "`axes` is required");
         assert_eq!(
             plain("unknown field `colour`, expected one of `a`, `b`"),
             "unknown field `colour`; expected one of `a`, `b`"
         );
-        assert_eq!(plain("expected a whole non-negative number, got 1.5"), "expected a whole non-negative number, got 1.5");
+        assert_eq!(
+            plain("expected a whole non-negative number, got 1.5"),
+            "expected a whole non-negative number, got 1.5"
+        );
     }
 }

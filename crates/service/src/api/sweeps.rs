@@ -102,8 +102,8 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
     // Canonical form (sorted keys, no whitespace): the same request hashes the same however
     // it was formatted. `spec::parse` accepted the body, so this only fails on a client's
     // oddity (a number out of f64 range in an ignored spot): a 400, never a 500.
-    let canonical: Value =
-        serde_json::from_slice(body).map_err(|_| ApiError::bad_json("body", "the body holds a number JSON allows but this service cannot read"))?;
+    let canonical: Value = serde_json::from_slice(body)
+        .map_err(|_| ApiError::bad_json("body", "the body holds a number JSON allows but this service cannot read"))?;
     let request_json = canonical.to_string();
     let request_hash = format!("{:x}", Sha256::digest(request_json.as_bytes()));
     let runs = plan
