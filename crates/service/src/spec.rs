@@ -50,7 +50,7 @@ pub struct BaseSpec {
     #[serde(default)]
     pub profile: Option<Profile>,
     /// When each run ends (the scenario's `stop`), e.g. `{"when": "settled"}`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "stop_rule")]
     pub stop: Option<StopRule>,
 }
 
@@ -82,6 +82,19 @@ pub struct RangeSpec {
     /// How many values.
     #[serde(deserialize_with = "whole::required")]
     pub count: u32,
+}
+
+/// The stop rule, refusing fields next to `"when": "end_time"` (serde ignores them for a
+/// variant without fields, so the schema's "no other fields" would not hold).
+fn stop_rule<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<StopRule>, D::Error> {
+    use serde::de::Error;
+    let Some(value) = Option::<serde_json::Value>::deserialize(d)? else { return Ok(None) };
+    if value.get("when").and_then(|w| w.as_str()) == Some("end_time") {
+        if let Some(extra) = value.as_object().and_then(|o| o.keys().find(|k| *k != "when")) {
+            return Err(D::Error::custom(format!("unknown field `{extra}`: `end_time` takes no other fields")));
+        }
+    }
+    serde_json::from_value(value).map(Some).map_err(D::Error::custom)
 }
 
 /// Integer fields take any JSON number with no fractional part (`9` and `9.0`), as JSON
@@ -441,4 +454,24 @@ fn describe(axes: &[Axis], values: &[f64]) -> String {
 pub fn params_json(axes: &[Axis], values: &[f64]) -> serde_json::Value {
     let map = axes.iter().zip(values).map(|(a, &v)| (a.name.clone(), serde_json::json!(v))).collect();
     serde_json::Value::Object(map)
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by schemathesis: a field beside `"when": "end_time"` was silently ignored.
+    #[test]
+    fn end_time_takes_no_other_fields() {
+        let body = |stop: &str| {
+            format!(
+                r#"{{"name": "s", "base": {{"preset": "study-v20-b0", "stop": {stop}}}, "axes": [{{"name": "v", "values": [10]}}]}}"#
+            )
+        };
+        let err = super::parse(body(r#"{"when": "end_time", "x": 42}"#).as_bytes()).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
+        assert!(err.message.contains("unknown field `x`"), "{}", err.message);
+        assert!(super::parse(body(r#"{"when": "end_time"}"#).as_bytes()).is_ok());
+        assert!(super::parse(body(r#"{"when": "settled", "min_fraction": 0.5}"#).as_bytes()).is_ok());
+        let err = super::parse(body(r#"{"when": "settled", "y": 1}"#).as_bytes()).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
+    }
 }

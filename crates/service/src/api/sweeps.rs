@@ -90,7 +90,9 @@ fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
         e.field = Some("Idempotency-Key".into());
         e
     };
-    let key = raw.to_str().map_err(|_| bad("must be visible ASCII"))?.trim();
+    // Visible ASCII and spaces only: `to_str` also lets a tab through.
+    let key = raw.to_str().ok().filter(|k| k.bytes().all(|b| (0x20..=0x7e).contains(&b)));
+    let key = key.ok_or_else(|| bad("must be visible ASCII (and spaces)"))?.trim();
     if key.is_empty() || key.len() > MAX_KEY_LEN {
         return Err(bad(&format!("must be 1 to {MAX_KEY_LEN} characters")));
     }
@@ -184,4 +186,23 @@ pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>)
 
 pub async fn presets() -> Json<Value> {
     Json(json!({ "presets": crate::engine::presets() }))
+}
+
+#[cfg(test)]
+mod tests {
+    use axum::http::{HeaderMap, HeaderValue};
+
+    fn key(value: &'static [u8]) -> Result<Option<String>, String> {
+        let mut h = HeaderMap::new();
+        h.insert(super::IDEMPOTENCY_HEADER, HeaderValue::from_bytes(value).unwrap());
+        super::idempotency_key(&h).map_err(|e| e.message)
+    }
+
+    /// Found by schemathesis: a tab passed `to_str` though the schema's pattern forbids it.
+    #[test]
+    fn idempotency_keys_are_visible_ascii_and_spaces() {
+        assert_eq!(key(b" run 1 "), Ok(Some("run 1".into())));
+        assert!(key(b"a\tb").is_err());
+        assert!(key(b"   ").is_err());
+    }
 }
