@@ -115,6 +115,17 @@ async fn dashboard_in_headless_chromium() {
         assert!(legend.as_str().unwrap().contains(label), "legend {legend} lacks {label}");
     }
     browser.screenshot(&out.join("outcome-map.png")).await;
+    // A finished sweep offers only what can act: no Cancel, Retry for its failed runs; its
+    // counts read "8 runs: ..." (issue 19, Rough).
+    let actions = browser
+        .wait(
+            "const c = document.querySelector('#cancel-sweep'), r = document.querySelector('#retry-failed'); \
+             const h = document.querySelector('#sweep-head'); \
+             return c.hidden && !r.hidden && h.textContent.includes('8 runs: ') && h.textContent;",
+            "the finished sweep's actions",
+        )
+        .await;
+    assert!(actions.as_str().unwrap().contains("4 failed"), "{actions}");
 
     // Hovering a cell shows its numbers.
     let tip = browser
@@ -215,6 +226,10 @@ async fn dashboard_in_headless_chromium() {
     for expected in ["result.json", "final.vtu", "Evidence", "Q = E_kin(end)/E_kin(start)"] {
         assert!(page.contains(expected), "run page lacks {expected:?}");
     }
+    // The evidence in words with units, not raw JSON.
+    let evidence = browser.eval("return document.querySelector('#evidence').textContent;", json!([])).await;
+    let evidence = evidence.as_str().unwrap();
+    assert!(!evidence.contains('{') && evidence.contains(" kg"), "evidence: {evidence}");
     browser.eval("document.querySelector('.images').scrollIntoView();", json!([])).await;
     browser.screenshot(&out.join("run.png")).await;
 

@@ -181,10 +181,11 @@ pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
     let request = parsed.map_err(|e| {
         let path = e.path().to_string();
         let inner = e.inner();
-        let field = if path == "." || path.is_empty() { "body".to_string() } else { path };
+        // `?`: where reading stopped has no path (the text is not JSON there).
+        let field = if path == "." || path == "?" || path.is_empty() { "body".to_string() } else { path };
         if inner.is_syntax() || inner.is_eof() {
             let place = format!("line {}, column {}", inner.line(), inner.column());
-            ApiError::bad_json(field, format!("the body is not valid JSON ({place})"))
+            ApiError::bad_json(field, format!("malformed JSON: the body is not valid JSON at {place}"))
         } else {
             ApiError::invalid(field, crate::words::plain(&inner.to_string()))
         }

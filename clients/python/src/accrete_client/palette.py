@@ -26,8 +26,12 @@ def class_colour(cls: str, default: str = "#969696") -> str:
     """The colour of an outcome class (or of ``failed``/``pending``), as the service draws it."""
     if cls in PALETTE:
         return PALETTE[cls]
+    # Prefixes before suffixes, as the service matches (`at_rest_without_sticking`).
     for key, colour in PALETTE.items():
-        if cls.startswith(key + "_") or cls.endswith("_" + key):
+        if cls.startswith(key + "_"):
+            return colour
+    for key, colour in PALETTE.items():
+        if cls.endswith("_" + key):
             return colour
     return default
 
