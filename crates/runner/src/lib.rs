@@ -2,7 +2,8 @@
 //! to a scenario, running a scenario through the SPH kernel on its own thread pool with
 //! progress, cancellation and panic isolation, and the serialisable [`RunResult`] /
 //! [`RunFailure`] that `result.json` and the service store — identified by the code version
-//! and the scenario's content hash. The physics is the kernel's (`accrete-sph`), the
+//! and the scenario's content hash — and, in [`files`], the files of a run, written one way
+//! for `accrete run` and the service's workers. The physics is the kernel's (`accrete-sph`), the
 //! science the analysis crate's (`accrete-analysis`); this crate only joins them.
 
 pub mod axes;
