@@ -75,7 +75,8 @@ async fn dashboard_in_headless_chromium() {
         Err(e) => panic!("chromium and chromedriver are installed but no session starts: {e}"),
     };
 
-    // Sweeps list: the sweep with its status and a full progress bar.
+    // Sweeps list: the sweep with its status, its counts in words, and a half-full bar (the
+    // failed half counts as not done).
     browser.goto(&format!("{base}/#/")).await;
     let row = browser
         .wait(
@@ -87,8 +88,8 @@ async fn dashboard_in_headless_chromium() {
         )
         .await;
     assert!(row["text"].as_str().unwrap().contains("browser map"), "{row}");
-    assert!(row["text"].as_str().unwrap().contains("failed 4"), "{row}");
-    assert_eq!(row["progress"], "1", "{row}");
+    assert!(row["text"].as_str().unwrap().contains("8 runs: 4 succeeded4 failed"), "{row}");
+    assert_eq!(row["progress"], "0.5", "{row}");
     browser.screenshot(&out.join("sweeps.png")).await;
 
     // The sweep page: one cell per point, each in its class colour from the shared palette.
@@ -114,6 +115,17 @@ async fn dashboard_in_headless_chromium() {
         assert!(legend.as_str().unwrap().contains(label), "legend {legend} lacks {label}");
     }
     browser.screenshot(&out.join("outcome-map.png")).await;
+    // A finished sweep offers only what can act: no Cancel, Retry for its failed runs; its
+    // counts read "8 runs: ..." (issue 19, Rough).
+    let actions = browser
+        .wait(
+            "const c = document.querySelector('#cancel-sweep'), r = document.querySelector('#retry-failed'); \
+             const h = document.querySelector('#sweep-head'); \
+             return c.hidden && !r.hidden && h.textContent.includes('8 runs: ') && h.textContent;",
+            "the finished sweep's actions",
+        )
+        .await;
+    assert!(actions.as_str().unwrap().contains("4 failed"), "{actions}");
 
     // Hovering a cell shows its numbers.
     let tip = browser
@@ -218,6 +230,10 @@ async fn dashboard_in_headless_chromium() {
     }
     let badge = browser.eval("const b = document.querySelector('#provisional'); return b && b.textContent;", json!([])).await;
     assert!(badge.as_str().is_some_and(|t| t.contains("not over") || t.contains("provisional")), "{badge}");
+    // The evidence in words with units, not raw JSON.
+    let evidence = browser.eval("return document.querySelector('#evidence').textContent;", json!([])).await;
+    let evidence = evidence.as_str().unwrap();
+    assert!(!evidence.contains('{') && evidence.contains(" kg"), "evidence: {evidence}");
     browser.eval("document.querySelector('.images').scrollIntoView();", json!([])).await;
     browser.screenshot(&out.join("run.png")).await;
 

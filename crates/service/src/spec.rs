@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::bounds::{self, RunLimits};
 use crate::engine;
 use crate::error::ApiError;
+use crate::numbers::show;
 
 /// The body of `POST /api/v1/sweeps`.
 #[derive(Clone, Debug, Deserialize)]
@@ -49,7 +50,7 @@ pub struct BaseSpec {
     #[serde(default)]
     pub profile: Option<Profile>,
     /// When each run ends (the scenario's `stop`), e.g. `{"when": "settled"}`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "stop_rule")]
     pub stop: Option<StopRule>,
 }
 
@@ -81,6 +82,19 @@ pub struct RangeSpec {
     /// How many values.
     #[serde(deserialize_with = "whole::required")]
     pub count: u32,
+}
+
+/// The stop rule, refusing fields next to `"when": "end_time"` (serde ignores them for a
+/// variant without fields, so the schema's "no other fields" would not hold).
+fn stop_rule<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<StopRule>, D::Error> {
+    use serde::de::Error;
+    let Some(value) = Option::<serde_json::Value>::deserialize(d)? else { return Ok(None) };
+    if value.get("when").and_then(|w| w.as_str()) == Some("end_time") {
+        if let Some(extra) = value.as_object().and_then(|o| o.keys().find(|k| *k != "when")) {
+            return Err(D::Error::custom(format!("unknown field `{extra}`: `end_time` takes no other fields")));
+        }
+    }
+    serde_json::from_value(value).map(Some).map_err(D::Error::custom)
 }
 
 /// Integer fields take any JSON number with no fractional part (`9` and `9.0`), as JSON
@@ -151,6 +165,8 @@ pub struct Limits {
     pub max_particles_per_run: u64,
     /// Time steps a run may take (estimated).
     pub max_steps_per_run: u64,
+    /// Particles × time steps a run may take (estimated).
+    pub max_particle_steps_per_run: u64,
     /// Attempts per run when the request gives none.
     pub default_max_attempts: u32,
 }
@@ -165,15 +181,17 @@ pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
     let request = parsed.map_err(|e| {
         let path = e.path().to_string();
         let inner = e.inner();
-        let field = if path == "." || path.is_empty() { "body".to_string() } else { path };
+        // `?`: where reading stopped has no path (the text is not JSON there).
+        let field = if path == "." || path == "?" || path.is_empty() { "body".to_string() } else { path };
         if inner.is_syntax() || inner.is_eof() {
-            ApiError::bad_json(field, format!("malformed JSON: {inner}"))
+            let place = format!("line {}, column {}", inner.line(), inner.column());
+            ApiError::bad_json(field, format!("malformed JSON: the body is not valid JSON at {place}"))
         } else {
-            ApiError::invalid(field, inner.to_string())
+            ApiError::invalid(field, crate::words::plain(&inner.to_string()))
         }
     })?;
     // One JSON document: `{...}{}` or `{...} x` is not a request.
-    de.end().map_err(|e| ApiError::bad_json("body", format!("malformed JSON: {e} after the request object")))?;
+    de.end().map_err(|_| ApiError::bad_json("body", "the body has more after the request object"))?;
     Ok(request)
 }
 
@@ -207,12 +225,15 @@ impl SweepRequest {
                 engine::apply_axis(&mut scenario, &axis.name, value).map_err(|e| {
                     ApiError::invalid(
                         self.value_field(k, &axes[k], value),
-                        format!("{} = {value}: {}: {}", axis.name, e.field, e.problem),
+                        format!("{} = {}: {}: {}", axis.name, show(value), e.field, e.problem),
                     )
                 })?;
             }
-            let run_limits =
-                RunLimits { max_particles: limits.max_particles_per_run, max_steps: limits.max_steps_per_run };
+            let run_limits = RunLimits {
+                max_particles: limits.max_particles_per_run,
+                max_steps: limits.max_steps_per_run,
+                max_particle_steps: limits.max_particle_steps_per_run as f64,
+            };
             if let Err(p) = bounds::check(&scenario, &run_limits) {
                 // Name the axis that set the field, or where the base sets it.
                 let field = axes
@@ -343,7 +364,7 @@ impl AxisSpec {
                     return Err(ApiError::invalid(format!("{f}[{i}]"), "must be a finite number"));
                 }
                 if values[..i].contains(v) {
-                    return Err(ApiError::invalid(format!("{f}[{i}]"), format!("value {v} is listed twice")));
+                    return Err(ApiError::invalid(format!("{f}[{i}]"), format!("value {} is listed twice", show(*v))));
                 }
             }
             values.clone()
@@ -426,7 +447,7 @@ fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
 }
 
 fn describe(axes: &[Axis], values: &[f64]) -> String {
-    let parts: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.name)).collect();
+    let parts: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={}", a.name, show(*v))).collect();
     parts.join(", ")
 }
 
@@ -434,4 +455,24 @@ fn describe(axes: &[Axis], values: &[f64]) -> String {
 pub fn params_json(axes: &[Axis], values: &[f64]) -> serde_json::Value {
     let map = axes.iter().zip(values).map(|(a, &v)| (a.name.clone(), serde_json::json!(v))).collect();
     serde_json::Value::Object(map)
+}
+
+#[cfg(test)]
+mod tests {
+    /// Found by schemathesis: a field beside `"when": "end_time"` was silently ignored.
+    #[test]
+    fn end_time_takes_no_other_fields() {
+        let body = |stop: &str| {
+            format!(
+                r#"{{"name": "s", "base": {{"preset": "study-v20-b0", "stop": {stop}}}, "axes": [{{"name": "v", "values": [10]}}]}}"#
+            )
+        };
+        let err = super::parse(body(r#"{"when": "end_time", "x": 42}"#).as_bytes()).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
+        assert!(err.message.contains("unknown field `x`"), "{}", err.message);
+        assert!(super::parse(body(r#"{"when": "end_time"}"#).as_bytes()).is_ok());
+        assert!(super::parse(body(r#"{"when": "settled", "min_fraction": 0.5}"#).as_bytes()).is_ok());
+        let err = super::parse(body(r#"{"when": "settled", "y": 1}"#).as_bytes()).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
+    }
 }

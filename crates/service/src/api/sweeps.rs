@@ -90,7 +90,9 @@ fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
         e.field = Some("Idempotency-Key".into());
         e
     };
-    let key = raw.to_str().map_err(|_| bad("must be visible ASCII"))?.trim();
+    // Visible ASCII and spaces only: `to_str` also lets a tab through.
+    let key = raw.to_str().ok().filter(|k| k.bytes().all(|b| (0x20..=0x7e).contains(&b)));
+    let key = key.ok_or_else(|| bad("must be visible ASCII (and spaces)"))?.trim();
     if key.is_empty() || key.len() > MAX_KEY_LEN {
         return Err(bad(&format!("must be 1 to {MAX_KEY_LEN} characters")));
     }
@@ -102,8 +104,8 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
     // Canonical form (sorted keys, no whitespace): the same request hashes the same however
     // it was formatted. `spec::parse` accepted the body, so this only fails on a client's
     // oddity (a number out of f64 range in an ignored spot): a 400, never a 500.
-    let canonical: Value =
-        serde_json::from_slice(body).map_err(|e| ApiError::bad_json("body", format!("malformed JSON: {e}")))?;
+    let canonical: Value = serde_json::from_slice(body)
+        .map_err(|_| ApiError::bad_json("body", "the body holds a number JSON allows but this service cannot read"))?;
     let request_json = canonical.to_string();
     let request_hash = format!("{:x}", Sha256::digest(request_json.as_bytes()));
     let runs = plan
@@ -147,7 +149,7 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
 
 pub async fn list(State(state): State<AppState>, ApiQuery(q): ApiQuery<SweepPageQuery>) -> ApiResult<Json<SweepPage>> {
     let limit = query::limit(q.limit, MAX_SWEEPS_PER_PAGE)?;
-    let rows = state.store.list_sweeps(limit, q.before).await?;
+    let rows = state.store.list_sweeps(limit, query::cursor(q.before, "before")?).await?;
     let next_before = (rows.len() == limit as usize).then(|| rows.last().map(|r| r.id)).flatten();
     let sweeps = rows.iter().map(|r| SweepView::new(r, false)).collect();
     Ok(Json(SweepPage { sweeps, next_before }))
@@ -184,4 +186,23 @@ pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>)
 
 pub async fn presets() -> Json<Value> {
     Json(json!({ "presets": crate::engine::presets() }))
+}
+
+#[cfg(test)]
+mod tests {
+    use axum::http::{HeaderMap, HeaderValue};
+
+    fn key(value: &'static [u8]) -> Result<Option<String>, String> {
+        let mut h = HeaderMap::new();
+        h.insert(super::IDEMPOTENCY_HEADER, HeaderValue::from_bytes(value).unwrap());
+        super::idempotency_key(&h).map_err(|e| e.message)
+    }
+
+    /// Found by schemathesis: a tab passed `to_str` though the schema's pattern forbids it.
+    #[test]
+    fn idempotency_keys_are_visible_ascii_and_spaces() {
+        assert_eq!(key(b" run 1 "), Ok(Some("run 1".into())));
+        assert!(key(b"a\tb").is_err());
+        assert!(key(b"   ").is_err());
+    }
 }
