@@ -203,9 +203,12 @@ async fn dashboard_in_headless_chromium() {
 
     // Hover shows the numbers; a click opens the run, whose density image loads.
     browser.click("#map rect.cell").await;
+    // The figures sit below the result and its evidence and load lazily: scroll to them as
+    // a reader would.
     let image = browser
         .wait(
-            "const i = document.querySelector('img[data-artifact=\"final_density.png\"]'); \
+            "const f = document.querySelector('.images'); if (f) f.scrollIntoView(); \
+             const i = document.querySelector('img[data-artifact=\"final_density.png\"]'); \
              return location.hash.startsWith('#/runs/') && i && i.complete && i.naturalWidth > 0 && \
                     { w: i.naturalWidth, h: i.naturalHeight, hash: location.hash };",
             "the run page with its final density image",
