@@ -16,6 +16,7 @@ PALETTE: Dict[str, str] = {
     "fragmentation": "#d55e00",
     "erosion": "#cc79a7",
     "not_a_collision": "#999999",
+    "unresolved": "#c4c4c4",
     "unsettled": "#f0e442",
     "failed": "#000000",
     "pending": "#ebebeb",
@@ -39,5 +40,5 @@ def class_colour(cls: str, default: str = "#969696") -> str:
 # The study's classes by the names the server writes.
 CLASS_COLOURS: Dict[str, str] = {
     c: class_colour(c)
-    for c in ("sticking", "at_rest_without_sticking", "bouncing", "fragmentation", "not_a_collision")
+    for c in ("sticking", "at_rest_without_sticking", "bouncing", "fragmentation", "not_a_collision", "unresolved")
 }
