@@ -9,6 +9,7 @@ mod bench;
 mod presets_cmd;
 mod run;
 mod serve;
+mod transfer_cmd;
 
 #[derive(Parser)]
 #[command(name = "accrete", version, about = "SPH collisions of porous ice agglomerates, run as parameter sweeps")]
@@ -35,6 +36,10 @@ enum Command {
     /// Workers only, no HTTP listener: claim and compute runs from a shared database
     /// (cluster jobs, worker pods); SIGTERM/SIGINT give running claims back at once.
     Work(serve::WorkArgs),
+    /// Write a sweep's spec and results as one portable file (JSON lines).
+    Export(transfer_cmd::ExportArgs),
+    /// Load exported sweeps into a database (SQLite or PostgreSQL); safe to repeat.
+    Import(transfer_cmd::ImportArgs),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +51,8 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::bench(args),
         Command::Serve(args) => serve::serve(args),
         Command::Work(args) => serve::work(args),
+        Command::Export(args) => transfer_cmd::export(args),
+        Command::Import(args) => transfer_cmd::import(args),
     }
 }
 

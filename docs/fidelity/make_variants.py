@@ -27,6 +27,7 @@ VARIANTS = {
     "lt10": {"numerics": {"body_interface": LIMITED}},
     "merge": {"numerics": {"body_interface": MERGING}},
     "frictionless": {"numerics": {"body_interface": '{ kind = "frictionless" }'}},
+    "comp_j2full": {"numerics": {"body_interface": COMPRESSIVE, "j2_convention": '"full"'}},
     "nohist_comp": {"material": {"compaction_history": "false"}, "numerics": {"body_interface": COMPRESSIVE}},
     "nohist_lt10": {"material": {"compaction_history": "false"}, "numerics": {"body_interface": LIMITED}},
     "comp_radial": {"numerics": {"body_interface": COMPRESSIVE, "plastic_return": '"radial_return"'}},

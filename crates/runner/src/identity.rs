@@ -1,4 +1,4 @@
-//! What identifies a run: the code version and the content hash of its scenario.
+//! What identifies a run: the code and model versions and the content hash of its scenario.
 
 use std::fmt::Write as _;
 
@@ -12,8 +12,16 @@ pub fn code_version() -> &'static str {
     env!("ACCRETE_CODE_VERSION")
 }
 
-/// Hex SHA-256 of the scenario's canonical JSON followed by a newline and the code
-/// version. Two runs with the same hash ran the same physics with the same code.
+/// A hash of the source of the crates that compute a result (kernel, analysis, runner),
+/// e.g. `m-3f2a9c1d0b7e6a54`; see `build.rs`. Commits that leave those sources alone keep it.
+pub fn model_version() -> &'static str {
+    env!("ACCRETE_MODEL_VERSION")
+}
+
+/// Hex SHA-256 of the scenario's canonical JSON followed by a newline and the model
+/// version. Two runs with the same hash ran the same physics with the same model code,
+/// whatever else changed between their commits (the service, docs, figures): a stored
+/// result stays valid until the kernel, the analysis or the runner changes.
 ///
 /// The scenario is serialised with every default written out (so `t_end = 1` and a
 /// document spelling out all defaults hash alike), object keys sorted and no whitespace;
@@ -23,7 +31,7 @@ pub fn scenario_hash(scenario: &Scenario) -> String {
     let mut hasher = Sha256::new();
     hasher.update(canonical_json(scenario).as_bytes());
     hasher.update(b"\n");
-    hasher.update(code_version().as_bytes());
+    hasher.update(model_version().as_bytes());
     hasher.finalize().iter().fold(String::with_capacity(64), |mut s, b| {
         let _ = write!(s, "{b:02x}");
         s

@@ -16,7 +16,7 @@ mod result;
 mod run;
 
 pub use accrete_sph::{Observer, Progress, Scenario, ScenarioError};
-pub use identity::{canonical_json, code_version, scenario_hash};
+pub use identity::{canonical_json, code_version, model_version, scenario_hash};
 pub use presets::PresetInfo;
 pub use result::{EndReason, EnergyBudget, FailureKind, Remnant, RunDiagnostics, RunEnd, RunFailure, RunResult};
 pub use run::{run, run_with_analysis, AnalysisOptions, RunOptions};

@@ -12,7 +12,11 @@ pub struct RunResult {
     pub scenario: Scenario,
     /// The code that ran it (crate version and git commit).
     pub code_version: String,
-    /// Content hash of the scenario and the code version.
+    /// The model code that ran it ([`crate::model_version`]); empty in results stored
+    /// before it was recorded (their hash covers the commit instead).
+    #[serde(default)]
+    pub model_version: String,
+    /// Content hash of the scenario and the model version.
     pub scenario_hash: String,
     /// Q = E_kin(end) / E_kin(start) in the centre-of-mass frame; NaN (`null` in JSON) when
     /// nothing moved at the start.

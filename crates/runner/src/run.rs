@@ -251,6 +251,7 @@ fn simulate(
     Ok(RunResult {
         scenario: scenario.clone(),
         code_version: crate::code_version().to_string(),
+        model_version: crate::model_version().to_string(),
         scenario_hash: crate::scenario_hash(scenario),
         q,
         largest_remnant_mass_fraction: analysis.outcome.evidence.largest_fraction,

@@ -1,6 +1,6 @@
 //! Code version and scenario content hash.
 
-use accrete_runner::{canonical_json, code_version, presets, scenario_hash};
+use accrete_runner::{canonical_json, code_version, model_version, presets, scenario_hash};
 use accrete_sph::Scenario;
 
 #[test]
@@ -10,6 +10,20 @@ fn code_version_is_the_crate_version_plus_a_build() {
     assert_eq!(crate_version, env!("CARGO_PKG_VERSION"));
     let sha = build.strip_suffix("-dirty").unwrap_or(build);
     assert!(sha == "unknown" || (sha.len() == 7 && sha.chars().all(|c| c.is_ascii_hexdigit())), "{v}");
+}
+
+#[test]
+fn model_version_is_a_hash_of_the_model_sources() {
+    let m = model_version();
+    let hex = m.strip_prefix("m-").expect("m-HEX");
+    assert_eq!(hex.len(), 16, "{m}");
+    assert!(hex.chars().all(|c| c.is_ascii_hexdigit() && !c.is_ascii_uppercase()), "{m}");
+    // The key of a stored result is the scenario plus the model version, not the commit.
+    use sha2::{Digest, Sha256};
+    let s = presets::get("study-v20-b0").unwrap();
+    let expected = Sha256::digest(format!("{}\n{m}", canonical_json(&s)).as_bytes());
+    let expected: String = expected.iter().map(|b| format!("{b:02x}")).collect();
+    assert_eq!(scenario_hash(&s), expected);
 }
 
 #[test]

@@ -86,6 +86,12 @@ pub struct Config {
     /// the same on every node sharing a database: keep them on one node only.
     #[arg(long, env = "ACCRETE_DATABASE_METRICS", default_value_t = true, action = clap::ArgAction::Set)]
     pub database_metrics: bool,
+
+    /// Sweep exports to load into the database before serving (files, or directories of
+    /// `*.jsonl` / `*.jsonl.gz`), as `accrete import` would: `--import docs/maps` shows the
+    /// published maps. Importing what is already there changes nothing.
+    #[arg(long, env = "ACCRETE_IMPORT", value_delimiter = ',')]
+    pub import: Vec<std::path::PathBuf>,
 }
 
 #[derive(clap::Parser)]

@@ -28,6 +28,7 @@ pub mod refiner;
 pub mod server;
 pub mod spec;
 pub mod storage;
+pub mod transfer;
 mod words;
 pub mod worker;
 

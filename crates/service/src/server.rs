@@ -26,6 +26,9 @@ pub enum StartError {
     /// The database could not be opened or migrated.
     #[error("{0}")]
     Store(#[from] StoreError),
+    /// A file given to `--import` could not be read or stored.
+    #[error("import: {0}")]
+    Import(String),
     /// The listening address is taken or not ours.
     #[error("cannot listen on {addr}: {source}")]
     Bind {
@@ -53,6 +56,7 @@ impl Service {
     pub async fn start(config: Config) -> Result<Service, StartError> {
         config.check().map_err(StartError::Config)?;
         let store = storage::connect(&config.database_url()).await?;
+        import_all(&store, &config.import).await?;
         let listener =
             TcpListener::bind(config.bind).await.map_err(|source| StartError::Bind { addr: config.bind, source })?;
         let addr = listener.local_addr().map_err(|source| StartError::Bind { addr: config.bind, source })?;
@@ -135,6 +139,26 @@ pub(crate) fn app_state(config: &Config, store: DynStore, wake: Arc<Notify>, sta
         database_metrics: config.database_metrics,
         artifact_dir: config.work.artifact_dir.clone().map(Arc::from),
     }
+}
+
+/// Load every export named by `--import` (a directory: its `*.jsonl[.gz]` files).
+async fn import_all(store: &DynStore, paths: &[std::path::PathBuf]) -> Result<(), StartError> {
+    for path in paths {
+        let files =
+            crate::transfer::files_in(path).map_err(|e| StartError::Import(format!("{}: {e}", path.display())))?;
+        for file in files {
+            let (_, report) =
+                crate::transfer::import_file(store, &file).await.map_err(|e| StartError::Import(e.to_string()))?;
+            tracing::info!(
+                file = %file.display(),
+                sweep = report.sweep_id,
+                runs_added = report.runs_added,
+                results_added = report.results_added,
+                "imported"
+            );
+        }
+    }
+    Ok(())
 }
 
 /// `accrete serve`: run until SIGINT or SIGTERM, then shut down gracefully.

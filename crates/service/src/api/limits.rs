@@ -44,10 +44,11 @@ fn mutating(method: &Method) -> bool {
     !matches!(*method, Method::GET | Method::HEAD | Method::OPTIONS)
 }
 
-/// Routes whose answers are large or costly to make: outcome maps in every format and
-/// artifact downloads.
+/// Routes whose answers are large or costly to make: outcome maps in every format, sweep
+/// exports and artifact downloads.
 fn is_heavy(path: &str) -> bool {
     path.ends_with("/outcomes")
+        || path.ends_with("/export")
         || path.ends_with("/outcomes.svg")
         || path.ends_with("/outcomes.png")
         || path.contains("/artifacts/")
@@ -323,6 +324,7 @@ mod tests {
     fn heavy_routes() {
         assert!(is_heavy("/api/v1/sweeps/3/outcomes"));
         assert!(is_heavy("/api/v1/sweeps/3/outcomes.png"));
+        assert!(is_heavy("/api/v1/sweeps/3/export"));
         assert!(is_heavy("/api/v1/runs/3/artifacts/final.vtu"));
         assert!(!is_heavy("/api/v1/runs/3/artifacts"));
         assert!(!is_heavy("/api/v1/sweeps"));

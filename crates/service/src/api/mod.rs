@@ -2,6 +2,7 @@
 
 mod artifacts;
 mod docs;
+mod export;
 pub use docs::OPENAPI_JSON;
 mod figures;
 mod health;
@@ -57,6 +58,7 @@ pub fn router(state: AppState) -> Router {
         .route("/api/v1/sweeps/{id}/outcomes", get(outcomes::get))
         .route("/api/v1/sweeps/{id}/outcomes.svg", get(figures::svg))
         .route("/api/v1/sweeps/{id}/outcomes.png", get(figures::png))
+        .route("/api/v1/sweeps/{id}/export", get(export::get))
         .route("/api/v1/sweeps/{id}/cancel", post(sweeps::cancel))
         .route("/api/v1/sweeps/{id}/retry-failed", post(sweeps::retry_failed))
         .route("/api/v1/runs/{id}", get(runs::get))

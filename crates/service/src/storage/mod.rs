@@ -99,6 +99,15 @@ pub trait SweepStore: Send + Sync + 'static {
     /// The database-wide gauges: runs per state, queue depth, results.
     async fn metrics(&self) -> StoreResult<MetricsSnapshot>;
 
+    /// The sweep and all its runs with their results, as stored, in grid order; `None` if
+    /// there is no such sweep.
+    async fn export_sweep(&self, id: i64) -> StoreResult<Option<(SweepRecord, Vec<RunRecord>)>>;
+    /// Store an exported sweep, in one transaction, merging with what is here: the sweep
+    /// (matched by request hash and submission time), its results (by scenario hash) and
+    /// its runs (by lattice key or grid index). Nothing stored is overwritten except a run
+    /// without a result, which takes the imported one. Importing twice changes nothing.
+    async fn import_sweep(&self, sweep: &SweepRecord, runs: &[RunRecord], now: Millis) -> StoreResult<ImportReport>;
+
     /// The artifacts of a result, by name.
     async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>>;
     /// One artifact of a result, with its bytes when they are in the database.

@@ -19,6 +19,7 @@ mod queue;
 mod refine;
 mod rows;
 mod sweeps;
+mod transfer;
 
 use sqlx::{Database, Decode, Encode, Pool, Type};
 

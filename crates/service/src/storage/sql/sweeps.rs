@@ -30,6 +30,8 @@ where
     String: Column<DB>,
     Vec<u8>: Column<DB>,
     Option<i64>: Column<DB>,
+    Option<f64>: Column<DB>,
+    Option<bool>: Column<DB>,
     Option<String>: Column<DB>,
 {
     async fn ping(&self) -> StoreResult<()> {
@@ -225,6 +227,14 @@ where
              (SELECT COUNT(*) FROM results) AS results FROM runs r"
         );
         Ok(sqlx::query_as(&sql).bind(now_millis()).fetch_one(&self.reader).await?)
+    }
+
+    async fn export_sweep(&self, id: i64) -> StoreResult<Option<(SweepRecord, Vec<RunRecord>)>> {
+        self.export(id).await
+    }
+
+    async fn import_sweep(&self, sweep: &SweepRecord, runs: &[RunRecord], now: Millis) -> StoreResult<ImportReport> {
+        self.import(sweep, runs, now).await
     }
 
     async fn list_artifacts(&self, result_id: i64) -> StoreResult<Vec<ArtifactInfo>> {
