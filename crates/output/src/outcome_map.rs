@@ -1,17 +1,28 @@
 //! The outcome map of a sweep as a figure: a grid over two sweep axes, one cell per grid
-//! point coloured by its outcome class, with failed, not yet computed and unsettled points
-//! marked, axis labels, a legend and a title. SVG (vector, for papers) or PNG.
+//! point coloured by its outcome class (or by a quantity such as Q on the viridis map, with
+//! a colour bar), with failed, not yet computed and unsettled points marked, axis labels, a
+//! legend and a title. SVG (vector, for papers) or PNG, from 320 × 240 pixels up: the
+//! [`layout`] scales type, ticks and legend with the size (see `outcome_map/layout.rs`).
 //!
 //! The class colours are the Okabe–Ito palette (Okabe & Ito 2008, "Color Universal
 //! Design"), which stays distinguishable under the common colour-vision deficiencies.
 //! [`PALETTE`] is the one table of them: the service hands it to the dashboard, so the
 //! browser and the figures agree.
 
+mod layout;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::FontTransform;
 
-use crate::font::{ensure_registered, FAMILY};
+pub use layout::{
+    layout, text_width, Align, BarTick, ColourBar, Layout, LegendEntry, LegendPlace, Mark, Rect, TextBox,
+    NO_VALUE_LABEL, NO_VALUE_RGB,
+};
+
+use crate::colour::viridis;
+use crate::font::FAMILY;
 use crate::{OutputError, Result};
 
 /// How one outcome class is drawn.
@@ -62,7 +73,7 @@ pub fn class_colour(class: &str) -> [u8; 3] {
     class_style(class).map_or_else(|| fallback_colour(class), |s| s.rgb)
 }
 
-fn fallback_colour(class: &str) -> [u8; 3] {
+pub(crate) fn fallback_colour(class: &str) -> [u8; 3] {
     let sum: u32 = class.bytes().map(u32::from).sum();
     FALLBACK[(sum % FALLBACK.len() as u32) as usize]
 }
@@ -100,6 +111,75 @@ pub struct MapCell {
     /// a refined map the cell of a coarser level covers the finer points' places, and
     /// those are drawn over it.
     pub span: u32,
+    /// The point's value of the quantity a [`Colouring::Scale`] colours by (ignored when
+    /// colouring by class).
+    pub value: Option<f64>,
+}
+
+/// What the cells' colours show.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Colouring {
+    /// The outcome class, in the [`PALETTE`], with a legend of the classes present.
+    #[default]
+    Class,
+    /// A quantity on the viridis map, with a colour bar; failed and not computed points keep
+    /// their class-figure colours, computed points without a value are white.
+    Scale(ColourScale),
+}
+
+/// A continuous colour scale, as the dashboard's: viridis over the values shown (or a fixed
+/// range), linear or logarithmic.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColourScale {
+    /// The quantity with its unit, on the colour bar.
+    pub label: String,
+    pub log: bool,
+    /// Fixed limits (M₁/M: 0 to 1); `None`: the smallest to the largest value shown.
+    pub range: Option<(f64, f64)>,
+}
+
+/// The limits of a scale over the values shown, in scale units (log₁₀ of the value on a
+/// log scale). A single value spans one unit from it, as on the dashboard.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaleLimits {
+    pub lo: f64,
+    pub hi: f64,
+    pub log: bool,
+}
+
+impl ColourScale {
+    /// Whether a point's value can be drawn on this scale (finite, and positive on a log scale).
+    pub fn has_value(&self, v: Option<f64>) -> bool {
+        v.is_some_and(|v| v.is_finite() && (!self.log || v > 0.0))
+    }
+
+    /// The limits over `values` (those without a place on the scale are left out); `None`
+    /// when none is left and the range is not fixed.
+    pub fn limits(&self, values: impl IntoIterator<Item = f64>) -> Option<ScaleLimits> {
+        let (lo, hi) = match self.range {
+            Some(r) => r,
+            None => values.into_iter().filter(|v| self.has_value(Some(*v))).fold(None, |acc, v| match acc {
+                None => Some((v, v)),
+                Some((lo, hi)) => Some((f64::min(lo, v), f64::max(hi, v))),
+            })?,
+        };
+        let f = |v: f64| if self.log { v.log10() } else { v };
+        let (lo, hi) = (f(lo), f(hi));
+        Some(ScaleLimits { lo, hi: if hi > lo { hi } else { lo + 1.0 }, log: self.log })
+    }
+}
+
+impl ScaleLimits {
+    /// Where `v` lies between the limits, 0 to 1 inside them.
+    pub fn position(&self, v: f64) -> f64 {
+        let f = if self.log { v.log10() } else { v };
+        (f - self.lo) / (self.hi - self.lo)
+    }
+
+    /// The colour of `v` (viridis of its position, clamped to the ends).
+    pub fn colour(&self, v: f64) -> [u8; 3] {
+        viridis(self.position(v))
+    }
 }
 
 /// A whole figure.
@@ -117,6 +197,7 @@ pub struct OutcomeMapFigure {
     pub boundaries: Vec<[(f64, f64); 2]>,
     pub width: u32,
     pub height: u32,
+    pub colouring: Colouring,
 }
 
 impl OutcomeMapFigure {
@@ -139,12 +220,11 @@ impl OutcomeMapFigure {
 
 /// The figure as an SVG document.
 pub fn render_outcome_map_svg(fig: &OutcomeMapFigure) -> Result<String> {
-    fig.check()?;
-    ensure_registered();
+    let lay = layout(fig)?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (fig.width, fig.height)).into_drawing_area();
-        draw(&root, fig).map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
+        draw(&root, fig, &lay, SVG_TEXT_DROP).map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
         root.present().map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
     }
     Ok(svg)
@@ -152,13 +232,12 @@ pub fn render_outcome_map_svg(fig: &OutcomeMapFigure) -> Result<String> {
 
 /// The figure as PNG bytes.
 pub fn render_outcome_map_png(fig: &OutcomeMapFigure) -> Result<Vec<u8>> {
-    fig.check()?;
-    ensure_registered();
+    let lay = layout(fig)?;
     let (w, h) = (fig.width, fig.height);
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw(&root, fig).map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
+        draw(&root, fig, &lay, PNG_TEXT_DROP).map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
         root.present().map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
     }
     let mut png = Vec::new();
@@ -169,13 +248,17 @@ pub fn render_outcome_map_png(fig: &OutcomeMapFigure) -> Result<Vec<u8>> {
     Ok(png)
 }
 
-/// The smallest figure whose map, labels and legend all fit (at 400 × 300 the legend band
-/// left the map no room).
-pub const MIN_WIDTH: u32 = 640;
+/// The smallest figure accepted: below a paper column (85 mm at 100 dpi is 340 × 255),
+/// where the layout still fits title, ticks and legend.
+pub const MIN_WIDTH: u32 = 320;
 /// See [`MIN_WIDTH`].
-pub const MIN_HEIGHT: u32 = 480;
-const TITLE_BAND: u32 = 86;
-const LEGEND_BAND: u32 = 250;
+pub const MIN_HEIGHT: u32 = 240;
+
+/// Where a text line's anchor goes below the top of its box, in font sizes: plotters puts
+/// the bitmap font's baseline half a size below the anchor and the SVG baseline 0.76 em
+/// (0.61 sizes) below it, so that in both the ink lies in the box (see [`TextBox`]).
+const PNG_TEXT_DROP: f64 = 0.22;
+const SVG_TEXT_DROP: f64 = 0.10;
 
 fn rgb(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
@@ -203,43 +286,6 @@ pub fn format_value(v: f64) -> String {
     }
 }
 
-/// Legend entries for the cells present, in palette order, unknown classes after.
-fn legend(cells: &[MapCell]) -> (Vec<(String, [u8; 3])>, bool) {
-    let mut keys: Vec<(usize, String, [u8; 3])> = Vec::new();
-    let mut unsettled = false;
-    for c in cells {
-        let (rank, label, colour) = match &c.state {
-            PointState::Done { class, settled } => {
-                unsettled |= !settled;
-                match class_style(class) {
-                    Some(s) => (PALETTE.iter().position(|p| p == s).unwrap_or(0), s.label.to_string(), s.rgb),
-                    None => (PALETTE.len(), class.replace('_', " "), fallback_colour(class)),
-                }
-            }
-            PointState::Failed => (PALETTE.len() - 2, "failed".to_string(), PALETTE[PALETTE.len() - 2].rgb),
-            PointState::Pending => {
-                let p = PALETTE[PALETTE.len() - 1];
-                (PALETTE.len() - 1, p.label.to_string(), p.rgb)
-            }
-        };
-        if !keys.iter().any(|(_, l, _)| *l == label) {
-            keys.push((rank, label, colour));
-        }
-    }
-    keys.sort_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
-    (keys.into_iter().map(|(_, l, c)| (l, c)).collect(), unsettled)
-}
-
-/// The largest font size up to `size` at which `text` is at most `room` pixels wide.
-fn fitting_size<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, text: &str, size: u32, room: u32) -> u32 {
-    (10..=size)
-        .rev()
-        .find(|&s| {
-            root.estimate_text_size(text, &TextStyle::from((FAMILY, s).into_font())).is_ok_and(|(w, _)| w <= room)
-        })
-        .unwrap_or(10)
-}
-
 /// Every how many of `n` values to label, with labels `label` pixels long on an axis of
 /// `span` pixels: a multiple of the axis's own stride (refined axes label their coarse
 /// values), so that labels are at least `label` apart.
@@ -250,164 +296,177 @@ pub fn tick_stride(n: usize, label: u32, span: u32, axis_stride: usize) -> usize
     needed.div_ceil(base) * base
 }
 
+/// The colour of a cell: its class, or its value on the scale (`limits`); failed and not
+/// computed points as in the class figure, computed points without a value white.
+pub fn cell_colour(fig: &OutcomeMapFigure, limits: Option<&ScaleLimits>, c: &MapCell) -> [u8; 3] {
+    match (&c.state, &fig.colouring) {
+        (PointState::Failed, _) => PALETTE[PALETTE.len() - 2].rgb,
+        (PointState::Pending, _) => PALETTE[PALETTE.len() - 1].rgb,
+        (PointState::Done { class, .. }, Colouring::Class) => class_colour(class),
+        (PointState::Done { .. }, Colouring::Scale(scale)) => match (limits, c.value) {
+            (Some(l), Some(v)) if scale.has_value(Some(v)) => l.colour(v),
+            _ => NO_VALUE_RGB,
+        },
+    }
+}
+
+type DrawResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// A filled box of pixels `[x0, x1) × [y0, y1)` (as plotters fills, in PNG and SVG alike;
+/// outlines include both corners).
+fn fill<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: Rect, c: [u8; 3]) -> DrawResult<DB> {
+    if r.x1 > r.x0 && r.y1 > r.y0 {
+        root.draw(&Rectangle::new([(r.x0, r.y0), (r.x1, r.y1)], rgb(c).filled()))?;
+    }
+    Ok(())
+}
+
+fn line<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    a: (i32, i32),
+    b: (i32, i32),
+    c: RGBColor,
+    w: u32,
+) -> DrawResult<DB> {
+    root.draw(&PathElement::new(vec![a, b], c.stroke_width(w)))
+}
+
+fn draw_text<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, t: &TextBox, drop: f64) -> DrawResult<DB> {
+    let dy = (t.size as f64 * drop).round() as i32;
+    let font = FontDesc::new(FontFamily::Name(FAMILY), t.size as f64, FontStyle::Normal);
+    let (font, pos, h) = if t.vertical {
+        (font.transform(FontTransform::Rotate270), (t.rect.x0 + dy, (t.rect.y0 + t.rect.y1) / 2), HPos::Center)
+    } else {
+        let (x, h) = match t.align {
+            Align::Left => (t.rect.x0, HPos::Left),
+            Align::Centre => ((t.rect.x0 + t.rect.x1) / 2, HPos::Center),
+            Align::Right => (t.rect.x1, HPos::Right),
+        };
+        (font, (x, t.rect.y0 + dy), h)
+    };
+    let colour = rgb(t.rgb);
+    let style = TextStyle::from(font).pos(Pos::new(h, VPos::Top)).color(&colour);
+    root.draw(&Text::new(t.text.clone(), pos, style))
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &OutcomeMapFigure,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    lay: &Layout,
+    drop: f64,
+) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let (top, body) = root.split_vertically(TITLE_BAND);
-    let (plot_area, legend_area) = body.split_horizontally(fig.width.saturating_sub(LEGEND_BAND));
-
-    // Centred by anchor (not by measured width), so SVG viewers with another sans-serif
-    // font still centre the lines.
-    let centred = |font: FontDesc<'static>| TextStyle::from(font).pos(Pos::new(HPos::Center, VPos::Top));
-    let mid = fig.width as i32 / 2;
-    // Titles shrink to fit the width (a long sweep name was clipped at 640 px).
-    let room = fig.width.saturating_sub(24);
-    let title_size = fitting_size(root, &fig.title, 26, room);
-    top.draw(&Text::new(fig.title.clone(), (mid, 16), centred((FAMILY, title_size).into_font())))?;
-    let subtitle_size = fitting_size(root, &fig.subtitle, 17, room);
-    top.draw(&Text::new(
-        fig.subtitle.clone(),
-        (mid, 54),
-        centred((FAMILY, subtitle_size).into_font()).color(&RGBColor(70, 70, 70)),
-    ))?;
-
-    // Cells are unit squares in index space, [ix, ix + 1] × [iy, iy + 1]; the axis values
-    // are drawn as labels at the cell centres (the grid need not be evenly spaced).
-    let nx = fig.x.values.len();
-    let ny = fig.y.as_ref().map_or(1, |y| y.values.len());
-    let y_area = if fig.y.is_some() { 96 } else { 24 };
-    // A single row is drawn with square cells (at most), not stretched to the full height.
-    let (pw, ph) = plot_area.dim_in_pixel();
-    let spare = match fig.y {
-        Some(_) => 0,
-        None => {
-            let cell = pw.saturating_sub(y_area + 36) / nx as u32;
-            ph.saturating_sub(64 + 8 + 18 + cell)
-        }
-    };
-    let mut chart = ChartBuilder::on(&plot_area)
-        .margin(18)
-        .margin_top(8)
-        .margin_bottom(18 + spare)
-        .x_label_area_size(64)
-        .y_label_area_size(y_area)
-        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)?;
-    let y_label = fig.y.as_ref().map_or("", |y| y.label.as_str());
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(fig.x.label.as_str())
-        .y_desc(y_label)
-        .axis_desc_style((FAMILY, 19).into_font())
-        .x_labels(0)
-        .y_labels(0)
-        .x_label_formatter(&|_| String::new())
-        .y_label_formatter(&|_| String::new())
-        .draw()?;
-    let tick_font = (FAMILY, 16).into_font();
-    // Labels every `stride` values, so that they never run together: at least the widest
-    // label (plus a gap) apart along x, and a line apart along y.
-    let widest = |axis: &MapAxis| {
-        axis.values
-            .iter()
-            .map(|v| {
-                root.estimate_text_size(&format_value(*v), &TextStyle::from(tick_font.clone())).map_or(40, |(w, _)| w)
-            })
-            .max()
-    };
-    let (x0, _) = chart.backend_coord(&(0.0, 0.0));
-    let (x1, y1) = chart.backend_coord(&(nx as f64, ny as f64));
-    let (_, y0) = chart.backend_coord(&(0.0, 0.0));
-    let x_span = x1.abs_diff(x0).max(1);
-    let y_span = y0.abs_diff(y1).max(1);
-    let x_stride = tick_stride(nx, widest(&fig.x).unwrap_or(0) + 12, x_span, fig.x.tick_stride);
-    for (i, v) in fig.x.values.iter().enumerate().step_by(x_stride) {
-        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
-        root.draw(&PathElement::new(vec![(px, py), (px, py + 4)], BLACK.stroke_width(1)))?;
-        let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Center, VPos::Top));
-        root.draw(&Text::new(format_value(*v), (px, py + 12), style))?;
-    }
-    if let Some(y) = &fig.y {
-        for (j, v) in y.values.iter().enumerate().step_by(tick_stride(ny, 22, y_span, y.tick_stride)) {
-            let (px, py) = chart.backend_coord(&(0.0, j as f64 + 0.5));
-            root.draw(&PathElement::new(vec![(px - 4, py), (px, py)], BLACK.stroke_width(1)))?;
-            let style = TextStyle::from(tick_font.clone()).pos(Pos::new(HPos::Right, VPos::Center));
-            root.draw(&Text::new(format_value(*v), (px - 10, py), style))?;
-        }
-    }
-
+    let nx = fig.x.values.len() as f64;
+    let ny = fig.y.as_ref().map_or(1, |y| y.values.len()) as f64;
+    let p = lay.plot;
+    // Index space to pixels: cell (ix, iy) is [ix, ix + 1] × [iy, iy + 1], y upwards.
+    let px = |x: f64| p.x0 + (x * p.width() as f64 / nx).round() as i32;
+    let py = |y: f64| p.y1 - (y * p.height() as f64 / ny).round() as i32;
     let square = |c: &MapCell| {
         let (x, y, h) = (c.ix as f64 + 0.5, c.iy as f64 + 0.5, c.span.max(1) as f64 / 2.0);
-        let y_top = if fig.y.is_some() { (y + h).min(ny as f64) } else { 1.0 };
-        let y_bottom = if fig.y.is_some() { (y - h).max(0.0) } else { 0.0 };
-        [((x - h).max(0.0), y_top), ((x + h).min(nx as f64), y_bottom)]
+        let (y_top, y_bottom) = if fig.y.is_some() { ((y + h).min(ny), (y - h).max(0.0)) } else { (1.0, 0.0) };
+        Rect::new(px((x - h).max(0.0)), py(y_top), px((x + h).min(nx)), py(y_bottom))
     };
+    let cell_px = (p.width() as f64 / nx).min(p.height() as f64 / ny);
+    let refined = fig.cells.iter().any(|c| c.span > 1);
+    // White gaps between cells, so neighbours of one colour still read as separate points
+    // (none where cells are only a few pixels).
+    let gap = if cell_px < 6.0 {
+        0
+    } else if refined || cell_px < 16.0 {
+        1
+    } else {
+        2
+    };
+    let limits = lay.colour_bar.as_ref().and_then(|b| b.limits);
     // Coarse cells first: finer points are drawn over the part of them they refine.
     let mut order: Vec<&MapCell> = fig.cells.iter().collect();
     order.sort_by_key(|c| std::cmp::Reverse(c.span));
-    chart.draw_series(order.iter().map(|c| {
-        let colour = match &c.state {
-            PointState::Done { class, .. } => rgb(class_colour(class)),
-            PointState::Failed => rgb(PALETTE[PALETTE.len() - 2].rgb),
-            PointState::Pending => rgb(PALETTE[PALETTE.len() - 1].rgb),
-        };
-        Rectangle::new(square(c), colour.filled())
-    }))?;
-    // White gaps between cells, so neighbours of one class still read as separate points.
-    let gap = if fig.cells.iter().any(|c| c.span > 1) { 1 } else { 2 };
-    chart.draw_series(order.iter().map(|c| Rectangle::new(square(c), WHITE.stroke_width(gap))))?;
-    chart.draw_series(fig.boundaries.iter().map(|s| PathElement::new(vec![s[0], s[1]], BLACK.stroke_width(3))))?;
+    for c in &order {
+        let r = square(c);
+        fill(root, r, [255, 255, 255])?;
+        let inner = Rect::new(r.x0 + gap / 2, r.y0 + gap / 2, r.x1 - (gap - gap / 2), r.y1 - (gap - gap / 2));
+        fill(root, inner, cell_colour(fig, limits.as_ref(), c))?;
+    }
+    let s = lay.tick_size;
+    let heavy = (s / 5).max(2);
+    for b in &fig.boundaries {
+        line(root, (px(b[0].0), py(b[0].1)), (px(b[1].0), py(b[1].1)), BLACK, heavy)?;
+    }
     // Marks: × on failed points, a ring on unsettled ones.
-    let cell_px = {
-        let a = chart.backend_coord(&(0.0, 0.0));
-        let b = chart.backend_coord(&(1.0, 1.0));
-        (a.0 - b.0).abs().min((a.1 - b.1).abs())
-    };
     for c in &fig.cells {
-        let r = (cell_px * c.span.max(1) as i32 / 6).clamp(3, 18);
-        let at = (c.ix as f64 + 0.5, c.iy as f64 + 0.5);
+        let r = ((cell_px * c.span.max(1) as f64 / 6.0).round() as i32).clamp(2, s as i32);
+        let at = (px(c.ix as f64 + 0.5), py(if fig.y.is_some() { c.iy as f64 + 0.5 } else { 0.5 }));
         match &c.state {
             PointState::Failed => {
-                let s = WHITE.stroke_width(3);
-                chart.plotting_area().draw(
-                    &(EmptyElement::at(at)
-                        + PathElement::new(vec![(-r, -r), (r, r)], s)
-                        + PathElement::new(vec![(-r, r), (r, -r)], s)),
-                )?;
+                line(root, (at.0 - r, at.1 - r), (at.0 + r, at.1 + r), WHITE, heavy)?;
+                line(root, (at.0 - r, at.1 + r), (at.0 + r, at.1 - r), WHITE, heavy)?;
             }
             PointState::Done { settled: false, .. } => {
-                chart.plotting_area().draw(
-                    &(EmptyElement::at(at)
-                        + Circle::new((0, 0), r, WHITE.filled())
-                        + Circle::new((0, 0), r, BLACK.stroke_width(2))),
-                )?;
+                root.draw(&Circle::new(at, r, WHITE.filled()))?;
+                root.draw(&Circle::new(at, r, BLACK.stroke_width((s / 8).max(1))))?;
             }
             _ => {}
         }
     }
 
-    // Legend: a swatch and a label per class present.
-    let (entries, unsettled) = legend(&fig.cells);
-    let font = (FAMILY, 17).into_font();
-    legend_area.draw(&Text::new("outcome", (16, 12), (FAMILY, 19).into_font()))?;
-    let mut y = 46;
-    for (text, colour) in &entries {
-        legend_area.draw(&Rectangle::new([(16, y), (44, y + 20)], rgb(*colour).filled()))?;
-        legend_area.draw(&Rectangle::new([(16, y), (44, y + 20)], RGBColor(120, 120, 120).stroke_width(1)))?;
-        if text == "failed" {
-            let s = WHITE.stroke_width(2);
-            legend_area.draw(&PathElement::new(vec![(24, y + 4), (36, y + 16)], s))?;
-            legend_area.draw(&PathElement::new(vec![(24, y + 16), (36, y + 4)], s))?;
-        }
-        legend_area.draw(&Text::new(text.clone(), (54, y + 1), font.clone()))?;
-        y += 30;
+    // Axis lines and tick marks, just outside the plot.
+    line(root, (p.x0 - 1, p.y1), (p.x1, p.y1), BLACK, 1)?;
+    if fig.y.is_some() {
+        line(root, (p.x0 - 1, p.y0), (p.x0 - 1, p.y1), BLACK, 1)?;
     }
-    if unsettled {
-        legend_area.draw(&Circle::new((30, y + 10), 7, WHITE.filled()))?;
-        legend_area.draw(&Circle::new((30, y + 10), 7, BLACK.stroke_width(2)))?;
-        legend_area.draw(&Text::new("not settled at the end", (54, y + 1), font.clone()))?;
+    for (i, _) in &lay.x_ticks {
+        let x = px(*i as f64 + 0.5);
+        line(root, (x, p.y1), (x, p.y1 + lay.tick_len), BLACK, 1)?;
+    }
+    for (j, _) in &lay.y_ticks {
+        let y = py(*j as f64 + 0.5);
+        line(root, (p.x0 - 1 - lay.tick_len, y), (p.x0 - 1, y), BLACK, 1)?;
+    }
+
+    // Legend: swatches (marked like the cells) or the colour bar.
+    let grey = RGBColor(120, 120, 120);
+    for e in &lay.entries {
+        let sw = e.swatch;
+        let centre = ((sw.x0 + sw.x1) / 2, (sw.y0 + sw.y1) / 2);
+        match e.mark {
+            Mark::Ring => {
+                let r = sw.height() / 2;
+                root.draw(&Circle::new(centre, r, WHITE.filled()))?;
+                root.draw(&Circle::new(centre, r, BLACK.stroke_width((s / 8).max(1))))?;
+            }
+            mark => {
+                fill(root, sw, e.rgb)?;
+                root.draw(&Rectangle::new([(sw.x0, sw.y0), (sw.x1 - 1, sw.y1 - 1)], grey.stroke_width(1)))?;
+                if mark == Mark::Cross {
+                    let r = sw.height() / 3;
+                    let w = (s / 8).max(1);
+                    line(root, (centre.0 - r, centre.1 - r), (centre.0 + r, centre.1 + r), WHITE, w)?;
+                    line(root, (centre.0 - r, centre.1 + r), (centre.0 + r, centre.1 - r), WHITE, w)?;
+                }
+            }
+        }
+    }
+    if let Some(bar) = &lay.colour_bar {
+        let b = bar.bar;
+        if bar.horizontal {
+            let n = (b.width() - 1).max(1) as f64;
+            for x in b.x0..b.x1 {
+                fill(root, Rect::new(x, b.y0, x + 1, b.y1), viridis((x - b.x0) as f64 / n))?;
+            }
+        } else {
+            let n = (b.height() - 1).max(1) as f64;
+            for y in b.y0..b.y1 {
+                fill(root, Rect::new(b.x0, y, b.x1, y + 1), viridis((b.y1 - 1 - y) as f64 / n))?;
+            }
+        }
+        root.draw(&Rectangle::new([(b.x0, b.y0), (b.x1 - 1, b.y1 - 1)], grey.stroke_width(1)))?;
+        for t in &bar.ticks {
+            line(root, t.from, t.to, BLACK, 1)?;
+        }
+    }
+    for t in lay.texts() {
+        draw_text(root, t, drop)?;
     }
     Ok(())
 }
@@ -436,71 +495,255 @@ mod tests {
         }
     }
 
+    fn axis(values: Vec<f64>, label: &str) -> MapAxis {
+        MapAxis { label: label.into(), values, tick_stride: 0 }
+    }
+
     fn figure(cells: Vec<MapCell>, nx: usize, ny: Option<usize>) -> OutcomeMapFigure {
-        let axis = |n: usize, label: &str| MapAxis {
-            label: label.into(),
-            values: (0..n).map(|k| k as f64 * 10.0).collect(),
-            tick_stride: 0,
-        };
+        let values = |n: usize| (0..n).map(|k| k as f64 * 10.0).collect();
         OutcomeMapFigure {
             title: "test map".into(),
             subtitle: "sub".into(),
-            x: axis(nx, "v [m/s]"),
-            y: ny.map(|n| axis(n, "b [m]")),
+            x: axis(values(nx), "v [m/s]"),
+            y: ny.map(|n| axis(values(n), "b [m]")),
             cells,
             boundaries: Vec::new(),
             width: 1100,
             height: 760,
+            colouring: Colouring::Class,
         }
     }
 
     fn done(ix: usize, iy: usize, class: &str, settled: bool) -> MapCell {
-        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled }, span: 1 }
+        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled }, span: 1, value: None }
     }
 
-    /// Columns of pixels of exactly `c` inside the plot (left of the legend band).
-    fn columns_of(img: &image::RgbImage, c: [u8; 3]) -> Vec<u32> {
-        let plot_right = img.width() - LEGEND_BAND;
-        (0..plot_right).filter(|&x| (0..img.height()).any(|y| img.get_pixel(x, y).0 == c)).collect()
+    fn q_scale() -> ColourScale {
+        ColourScale { label: "Q = E_kin,end / E_kin,start".into(), log: true, range: None }
     }
 
-    /// Issue 19, item 6: at the smallest size a long title shrinks to fit (it was clipped at
-    /// both edges), and labels of many values are spaced so that they do not run together.
+    /// A study-sized map: 9 speeds × 7 impact parameters, every state and a mix of classes,
+    /// Q from 10⁻³ to 0.8, a long sweep name and three fixed axes in the subtitle.
+    fn study(colouring: Colouring, width: u32, height: u32) -> OutcomeMapFigure {
+        let classes = ["sticking", "at_rest_without_sticking", "bouncing", "fragmentation", "erosion", "unresolved"];
+        let mut cells = Vec::new();
+        for ix in 0..9 {
+            for iy in 0..7 {
+                let state = match (ix + 2 * iy) % 11 {
+                    3 => PointState::Failed,
+                    7 => PointState::Pending,
+                    k => PointState::Done { class: classes[k % classes.len()].into(), settled: k != 5 },
+                };
+                let q = 1e-3 * 800f64.powf((ix * 7 + iy) as f64 / 62.0);
+                let value = (ix + iy != 4).then_some(q);
+                cells.push(MapCell { ix, iy, state, span: 1, value });
+            }
+        }
+        OutcomeMapFigure {
+            title: "Collision outcomes: study series 1 at low resolution, speed × impact parameter (sweep 12)".into(),
+            subtitle: "sigma0 = 1000   ·   t0 = 50   ·   particles = 4000   ·   41 of 63 points computed".into(),
+            x: axis(vec![0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0], "impact speed v [m/s]"),
+            y: Some(axis((0..7).map(|k| k as f64 * 0.15).collect(), "impact parameter b [m]")),
+            cells,
+            boundaries: vec![[(2.5, 0.5), (2.5, 6.5)]],
+            width,
+            height,
+            colouring,
+        }
+    }
+
+    /// Many values with long labels, and a long y label (two lines at the small sizes).
+    fn crowded(colouring: Colouring, width: u32, height: u32) -> OutcomeMapFigure {
+        let cells = (0..40 * 30)
+            .map(|k| {
+                let mut c = done(k % 40, k / 40, if k % 3 == 0 { "bouncing" } else { "sticking" }, true);
+                c.value = Some(1000.0 + k as f64);
+                c
+            })
+            .collect();
+        OutcomeMapFigure {
+            title: "Collision outcomes: crowded (sweep 3)".into(),
+            subtitle: "1200 of 1200 points computed".into(),
+            x: axis((0..40).map(|k| 12345.0 + 1000.0 * k as f64).collect(), "compressive strength Σ₀ [Pa]"),
+            y: Some(axis((0..30).map(|k| 1.5e-5 * (k + 1) as f64).collect(), "simulated time after contact t_end [s]")),
+            cells,
+            boundaries: Vec::new(),
+            width,
+            height,
+            colouring,
+        }
+    }
+
+    fn one_axis(colouring: Colouring, width: u32, height: u32) -> OutcomeMapFigure {
+        let mut fig = figure((0..20).map(|i| done(i, 0, "sticking", i % 4 != 0)).collect(), 20, None);
+        for (k, c) in fig.cells.iter_mut().enumerate() {
+            c.value = Some(0.05 * k as f64);
+        }
+        fig.title = "Collision outcomes: one axis with a long name for a narrow figure (sweep 4)".into();
+        (fig.width, fig.height, fig.colouring) = (width, height, colouring);
+        fig
+    }
+
+    const PAPER_SIZES: [(u32, u32); 5] = [(MIN_WIDTH, MIN_HEIGHT), (340, 255), (400, 300), (640, 480), (1200, 900)];
+
+    fn colourings() -> Vec<Colouring> {
+        vec![
+            Colouring::Class,
+            Colouring::Scale(q_scale()),
+            Colouring::Scale(ColourScale { label: "remnant density ρ [kg/m³]".into(), log: false, range: None }),
+            Colouring::Scale(ColourScale {
+                label: "largest remnant M₁/M".into(), log: false, range: Some((0.0, 1.0))
+            }),
+        ]
+    }
+
+    fn all_figures() -> Vec<OutcomeMapFigure> {
+        let mut out = Vec::new();
+        for (w, h) in PAPER_SIZES {
+            for c in colourings() {
+                out.push(study(c.clone(), w, h));
+                out.push(crowded(c.clone(), w, h));
+                out.push(one_axis(c, w, h));
+            }
+        }
+        out
+    }
+
+    /// Issue 18 §5: at a paper column (340 × 255) up to 1200 × 900, nothing overlaps and
+    /// nothing is cut: every text inside the figure, no two texts (tick labels included)
+    /// sharing a pixel, none on the plot, the legend off the plot and inside the figure.
     #[test]
-    fn the_smallest_figure_fits_its_title_and_labels() {
+    fn layout_keeps_everything_apart_at_paper_sizes() {
+        for fig in all_figures() {
+            let lay = layout(&fig).unwrap();
+            let what = format!("{} × {}, {:?}, {:?}", fig.width, fig.height, fig.title, fig.colouring);
+            let frame = lay.frame();
+            for t in &lay.title {
+                assert!(frame.contains(&t.rect), "{what}: title {t:?} is cut");
+            }
+            let texts = lay.texts();
+            for (i, a) in texts.iter().enumerate() {
+                assert!(frame.contains(&a.rect), "{what}: {a:?} is outside the figure");
+                assert!(!a.rect.overlaps(&lay.plot), "{what}: {a:?} is on the plot {:?}", lay.plot);
+                assert!(a.size >= 10, "{what}: {a:?} is too small to read");
+                for b in &texts[i + 1..] {
+                    assert!(!a.rect.overlaps(&b.rect), "{what}: {a:?} overlaps {b:?}");
+                }
+            }
+            for pair in lay.x_ticks.windows(2) {
+                assert!(pair[0].1.rect.x1 < pair[1].1.rect.x0, "{what}: x tick labels touch: {pair:?}");
+            }
+            assert!(!lay.legend.overlaps(&lay.plot), "{what}: legend {:?} on the plot {:?}", lay.legend, lay.plot);
+            assert!(frame.contains(&lay.legend), "{what}: legend {:?} cut", lay.legend);
+            for e in &lay.entries {
+                assert!(lay.legend.contains(&e.swatch) && lay.legend.contains(&e.text.rect), "{what}: {e:?}");
+                assert!(!e.swatch.overlaps(&lay.plot));
+                for t in &texts {
+                    assert!(!e.swatch.overlaps(&t.rect), "{what}: swatch {e:?} under {t:?}");
+                }
+            }
+            if let Some(bar) = &lay.colour_bar {
+                assert!(lay.legend.contains(&bar.bar) && !bar.bar.overlaps(&lay.plot), "{what}");
+                assert!(!bar.ticks.is_empty(), "{what}: the colour bar has tick labels");
+                for t in &texts {
+                    assert!(!bar.bar.overlaps(&t.rect), "{what}: the colour bar is under {t:?}");
+                }
+            }
+            // The map is still a map: labelled on both axes, cells of a few pixels at least.
+            assert!(!lay.x_ticks.is_empty() && (fig.y.is_none() || !lay.y_ticks.is_empty()), "{what}");
+            let rows = fig.y.as_ref().map_or(1, |y| y.values.len()) as i32;
+            assert!(lay.plot.width() >= 80 && lay.plot.height() >= 10 * rows.min(6), "{what}: plot {:?}", lay.plot);
+            assert!(!lay.x_desc.is_empty() && lay.title.len() <= 2, "{what}");
+        }
+    }
+
+    /// The boxes are where the ink is: in the PNG every pixel that is not white lies on the
+    /// plot (with its axis lines and tick marks), in a text box or in the legend.
+    #[test]
+    fn png_ink_stays_inside_the_layout_boxes() {
+        for fig in all_figures().into_iter().step_by(2) {
+            let lay = layout(&fig).unwrap();
+            let img = image::load_from_memory(&render_outcome_map_png(&fig).unwrap()).unwrap().to_rgb8();
+            assert_eq!(img.dimensions(), (fig.width, fig.height));
+            let p = lay.plot;
+            let mut allowed = vec![
+                Rect::new(p.x0 - 2 - lay.tick_len, p.y0 - 1, p.x1 + 1, p.y1 + 1 + lay.tick_len),
+                Rect::new(lay.legend.x0 - 1, lay.legend.y0 - 1, lay.legend.x1 + 1, lay.legend.y1 + 1),
+            ];
+            // A pixel of anti-aliasing along the line either side.
+            allowed.extend(lay.texts().iter().map(|t| match t.vertical {
+                false => Rect::new(t.rect.x0 - 1, t.rect.y0, t.rect.x1 + 1, t.rect.y1),
+                true => Rect::new(t.rect.x0, t.rect.y0 - 1, t.rect.x1, t.rect.y1 + 1),
+            }));
+            let mut stray = Vec::new();
+            for (x, y, px) in img.enumerate_pixels() {
+                let at = Rect::new(x as i32, y as i32, x as i32 + 1, y as i32 + 1);
+                if px.0 != [255, 255, 255] && !allowed.iter().any(|r| r.contains(&at)) {
+                    stray.push((x, y));
+                }
+            }
+            assert!(
+                stray.is_empty(),
+                "{} × {} {:?}: ink outside every box at {:?}",
+                fig.width,
+                fig.height,
+                fig.title,
+                &stray[..stray.len().min(20)]
+            );
+        }
+    }
+
+    /// Issue 19, item 6 (then at 640 × 480): a long title wraps or shrinks to fit, labels of
+    /// many values thin out, and below the smallest size a figure is refused.
+    #[test]
+    fn titles_fit_and_labels_thin_out() {
         let mut fig = figure((0..20).map(|i| done(i, 0, "sticking", true)).collect(), 20, Some(1));
         fig.title = "study series 1 at low resolution: speed × impact parameter, 1000 particles".into();
-        (fig.width, fig.height) = (MIN_WIDTH, MIN_HEIGHT);
+        (fig.width, fig.height) = (340, 255);
+        let lay = layout(&fig).unwrap();
+        assert_eq!(lay.title.len(), 2, "wrapped: {:?}", lay.title);
+        assert_eq!(lay.title.iter().map(|t| t.text.as_str()).collect::<Vec<_>>().join(" "), fig.title, "nothing cut");
+        assert!(lay.x_ticks.len() < 20 && lay.x_ticks.len() >= 3, "{:?}", lay.x_ticks);
         let png = render_outcome_map_png(&fig).unwrap();
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
-        let inked = |x: u32| (0..50).any(|y| img.get_pixel(x, y).0 != [255, 255, 255]);
+        let inked = |x: u32| (0..lay.title[1].rect.y1 as u32).any(|y| img.get_pixel(x, y).0 != [255, 255, 255]);
         let columns: Vec<u32> = (0..img.width()).filter(|&x| inked(x)).collect();
-        assert!(!columns.is_empty(), "a title is drawn");
         assert!(columns[0] > 4 && *columns.last().unwrap() < img.width() - 5, "title within the figure: {columns:?}");
+        // A title too long for two lines ends in an ellipsis.
+        fig.title = fig.title.repeat(4);
+        let lay = layout(&fig).unwrap();
+        assert_eq!(lay.title.len(), 2);
+        assert!(lay.title[1].text.ends_with('…'), "{:?}", lay.title);
         // 20 labels 50 px wide on 300 px: every 4th, 60 px apart.
         assert_eq!(tick_stride(20, 50, 300, 0), 4);
         assert_eq!(tick_stride(20, 50, 300, 3), 6, "a multiple of a refined axis's stride");
         assert_eq!(tick_stride(3, 50, 900, 0), 1);
-        fig.width = 400;
-        assert!(render_outcome_map_png(&fig).is_err(), "below the smallest size that works");
+        fig.width = MIN_WIDTH - 1;
+        assert!(render_outcome_map_png(&fig).is_err(), "below the smallest size");
     }
 
     /// Opened as an image: two cells side by side fill the plot's width in equal halves, in
-    /// their class colours, with no empty column of the grid left over.
+    /// their class colours.
     #[test]
     fn png_cells_tile_the_plot() {
         let fig = figure(vec![done(0, 0, "sticking", true), done(1, 0, "fragmentation", false)], 2, None);
+        let lay = layout(&fig).unwrap();
         let png = render_outcome_map_png(&fig).unwrap();
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (1100, 760));
-        let a = columns_of(&img, class_colour("sticking"));
-        let b = columns_of(&img, class_colour("fragmentation"));
+        let columns_of = |c: [u8; 3]| -> Vec<u32> {
+            (lay.plot.x0 as u32..lay.plot.x1 as u32)
+                .filter(|&x| (lay.plot.y0 as u32..lay.plot.y1 as u32).any(|y| img.get_pixel(x, y).0 == c))
+                .collect()
+        };
+        let a = columns_of(class_colour("sticking"));
+        let b = columns_of(class_colour("fragmentation"));
         let (a0, a1, b0, b1) = (a[0], *a.last().unwrap(), b[0], *b.last().unwrap());
         assert!(a1 < b0 && b0 - a1 <= 4, "cells are adjacent: {a0}..{a1} then {b0}..{b1}");
         let (wa, wb) = (a1 - a0, b1 - b0);
         assert!(wa.abs_diff(wb) <= 3, "equal widths {wa} and {wb}");
-        // The plot spans 1100 − 250 (legend) − 24 (no y labels) − 2 × 18 (margins) pixels.
-        assert!(wa + wb > 760, "the two cells fill the plot: {wa} + {wb}");
+        assert!(wa + wb + 8 >= lay.plot.width() as u32, "the two cells fill the plot: {wa} + {wb} of {:?}", lay.plot);
+        assert!(lay.plot.width() > 700, "{:?}", lay.plot);
         // The centre of the unsettled cell is its white ring's inside; the settled one's is its colour.
         let centre = |x0: u32, x1: u32, c: [u8; 3]| {
             let x = (x0 + x1) / 2;
@@ -516,8 +759,8 @@ mod tests {
         let cells = vec![
             done(0, 0, "sticking", true),
             done(1, 0, "bouncing", true),
-            MapCell { ix: 0, iy: 1, state: PointState::Failed, span: 1 },
-            MapCell { ix: 1, iy: 1, state: PointState::Pending, span: 1 },
+            MapCell { ix: 0, iy: 1, state: PointState::Failed, span: 1, value: None },
+            MapCell { ix: 1, iy: 1, state: PointState::Pending, span: 1, value: None },
         ];
         let svg = render_outcome_map_svg(&figure(cells, 2, Some(2))).unwrap();
         for text in ["test map", "v [m/s]", "b [m]", "sticking", "bouncing", "failed", "not computed (yet)"] {
@@ -531,6 +774,64 @@ mod tests {
         assert!(render_outcome_map_svg(&outside).is_err(), "a cell outside the grid is refused");
     }
 
+    /// Coloured by Q: cells in the viridis colour of their value on a log scale over the
+    /// values shown (as the dashboard), a colour bar labelled with the quantity and ticked
+    /// at powers of ten, failed and not computed points as in the class figure, computed
+    /// points without a value white; no class legend.
+    #[test]
+    fn a_quantity_is_drawn_on_a_colour_bar() {
+        let fig = study(Colouring::Scale(q_scale()), 1200, 900);
+        let lay = layout(&fig).unwrap();
+        let bar = lay.colour_bar.as_ref().expect("a colour bar");
+        let limits = bar.limits.unwrap();
+        assert!(
+            limits.log && (limits.lo - (-3.0)).abs() < 1e-9 && (limits.hi - 800e-3f64.log10()).abs() < 1e-9,
+            "{limits:?}"
+        );
+        let ticks: Vec<f64> = bar.ticks.iter().map(|t| t.value).collect();
+        assert_eq!(ticks, [1e-3, 1e-2, 1e-1], "{ticks:?}");
+        assert_eq!(
+            bar.label.iter().map(|t| t.text.as_str()).collect::<Vec<_>>().join(" "),
+            "Q = E_kin,end / E_kin,start"
+        );
+        let legend: Vec<&str> = lay.entries.iter().map(|e| e.text.text.as_str()).collect();
+        assert_eq!(legend, ["failed", "not computed (yet)", NO_VALUE_LABEL, "not settled at the end"]);
+        assert!(lay.legend_title.is_none(), "no class legend");
+
+        let img = image::load_from_memory(&render_outcome_map_png(&fig).unwrap()).unwrap().to_rgb8();
+        let count = |c: [u8; 3]| {
+            let p = lay.plot;
+            img.enumerate_pixels()
+                .filter(|(x, y, px)| {
+                    p.contains(&Rect::new(*x as i32, *y as i32, *x as i32 + 1, *y as i32 + 1)) && px.0 == c
+                })
+                .count()
+        };
+        for c in &fig.cells {
+            let expected = cell_colour(&fig, Some(&limits), c);
+            match (&c.state, c.value) {
+                (PointState::Done { .. }, Some(v)) => assert_eq!(expected, viridis(limits.position(v))),
+                (PointState::Done { .. }, None) => assert_eq!(expected, NO_VALUE_RGB),
+                (PointState::Failed, _) => assert_eq!(expected, PALETTE[PALETTE.len() - 2].rgb),
+                (PointState::Pending, _) => assert_eq!(expected, PALETTE[PALETTE.len() - 1].rgb),
+            }
+            if expected != NO_VALUE_RGB {
+                assert!(count(expected) > 500, "cell {c:?} in {expected:?}");
+            }
+        }
+        // The ends of the map are on the bar.
+        let b = bar.bar;
+        assert_eq!(img.get_pixel((b.x0 + b.x1) as u32 / 2, b.y1 as u32 - 2).0, viridis(1.0 / (b.height() - 1) as f64));
+        let svg = render_outcome_map_svg(&fig).unwrap();
+        assert!(svg.contains("E_kin,start") && svg.contains("0.001"), "the SVG has the bar's label and ticks");
+        // Degenerate: one value spans one decade from it; no value at all, no ticks.
+        let one = q_scale().limits([0.2, 0.2]).unwrap();
+        assert!((one.hi - one.lo - 1.0).abs() < 1e-12 && one.position(0.2) == 0.0);
+        assert!(q_scale().limits([0.0, f64::NAN]).is_none(), "no positive value on a log scale");
+        let m1 = ColourScale { label: "M".into(), log: false, range: Some((0.0, 1.0)) };
+        assert_eq!(m1.limits([]).unwrap().position(0.25), 0.25, "a fixed range needs no values");
+    }
+
     #[test]
     fn tick_values_read_cleanly() {
         assert_eq!(format_value(0.30000000000000004), "0.3");
@@ -539,5 +840,19 @@ mod tests {
         assert_eq!(format_value(0.0), "0");
         assert_eq!(format_value(1.5e-5), "1.5e-5");
         assert_eq!(format_value(123456.0), "1.235e5");
+    }
+
+    /// With `ACCRETE_FIGURE_DIR` set, the study figure at every paper size and colouring
+    /// goes there as PNG and SVG, to be looked at.
+    #[test]
+    fn sample_figures_for_looking_at() {
+        let Some(dir) = std::env::var_os("ACCRETE_FIGURE_DIR") else { return };
+        let dir = std::path::PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for (k, fig) in all_figures().iter().enumerate() {
+            let name = format!("{k:02}-{}x{}", fig.width, fig.height);
+            std::fs::write(dir.join(format!("{name}.png")), render_outcome_map_png(fig).unwrap()).unwrap();
+            std::fs::write(dir.join(format!("{name}.svg")), render_outcome_map_svg(fig).unwrap()).unwrap();
+        }
     }
 }

@@ -6,8 +6,9 @@
 const POLL_MS = 2000;
 const TOKEN_KEY = "accrete-token";
 const META = window.ACCRETE || { palette: [], fallback: ["#56b4e9", "#cc79a7"], axisLabels: {} };
-// Viridis at nine stops, as crates/output/src/colour.rs.
-const VIRIDIS = [[68, 1, 84], [72, 40, 120], [62, 73, 137], [49, 104, 142], [38, 130, 142],
+// Viridis as the figures draw it (crates/output/src/colour.rs), at 33 stops from
+// palette.js; nine stops if that is missing.
+const VIRIDIS = META.viridis || [[68, 1, 84], [72, 40, 120], [62, 73, 137], [49, 104, 142], [38, 130, 142],
   [31, 158, 137], [53, 183, 121], [110, 206, 88], [253, 231, 37]];
 
 let page = { timer: null, alive: true };
@@ -293,9 +294,11 @@ function sweepPage(main, id, p) {
         const key = JSON.stringify(m.body) + view.colour;
         if (key !== view.lastMap) { view.lastMap = key; drawMap(mapBox, legend, m.body, view.colour); }
       } else message(mapBox, false, errorText(m));
+      // The figures are coloured as the page is (`colour` takes the same names).
+      const fq = q + (q ? "&" : "") + "colour=" + encodeURIComponent(view.colour);
       links.replaceChildren("Figure of this map: ",
-        el("a", { href: "/api/v1/sweeps/" + id + "/outcomes.svg?" + q, id: "figure-svg" }, "SVG"), " · ",
-        el("a", { href: "/api/v1/sweeps/" + id + "/outcomes.png?" + q }, "PNG"), " · ",
+        el("a", { href: "/api/v1/sweeps/" + id + "/outcomes.svg?" + fq, id: "figure-svg" }, "SVG"), " · ",
+        el("a", { href: "/api/v1/sweeps/" + id + "/outcomes.png?" + fq, id: "figure-png" }, "PNG"), " · ",
         el("a", { href: "/api/v1/sweeps/" + id + "/outcomes?format=csv&" + q }, "CSV"));
     }
     if (runs.status === 200) {

@@ -258,15 +258,18 @@ class Client:
         width: Optional[int] = None,
         height: Optional[int] = None,
         path: Optional[str] = None,
+        colour: Optional[str] = None,
         **fixed: float,
     ) -> bytes:
         """The outcome map as a paper-ready figure: ``format`` ``"svg"`` or ``"png"``, the same
         axes and fixed values as :meth:`outcomes`, ``width``/``height`` in pixels (at least
-        640 × 480). Returns the bytes; also written to ``path`` when given."""
+        320 × 240; a paper column, 85 mm at 100 dpi, is 340 × 255), ``colour`` ``"class"``
+        (default), ``"q"``, ``"density"`` or ``"m1"`` as the dashboard's "colour by". Returns
+        the bytes; also written to ``path`` when given."""
         if format not in ("svg", "png"):
             raise ValueError('format must be "svg" or "png"')
         params: Dict[str, Any] = dict(fixed)
-        for key, value in (("x", x), ("y", y), ("width", width), ("height", height)):
+        for key, value in (("x", x), ("y", y), ("width", width), ("height", height), ("colour", colour)):
             if value is not None:
                 params[key] = value
         url = f"/api/v1/sweeps/{_sweep_id(sweep_id)}/outcomes.{format}"

@@ -4,7 +4,7 @@
 //! from [`outcomes::outcome_map`]), so the two can never disagree about which points are
 //! shown or how they are classed.
 
-use accrete_output::outcome_map::{self, MapAxis, MapCell, OutcomeMapFigure, PointState};
+use accrete_output::outcome_map::{self, ColourScale, Colouring, MapAxis, MapCell, OutcomeMapFigure, PointState};
 use axum::extract::{Path, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -54,16 +54,64 @@ pub async fn png(state: State<AppState>, id: Path<String>, q: ApiQuery<FigureQue
     figure(state, id, q, Format::Png).await
 }
 
-/// The query of a figure: its size in pixels, and the map it draws (which is always a map:
-/// `x` and `y` default to the sweep's first two axes; the format is given by the path).
+/// The query of a figure: its size in pixels, what the cells' colours show, and the map it
+/// draws (which is always a map: `x` and `y` default to the sweep's first two axes; the
+/// format is given by the path).
 #[derive(Debug, Deserialize)]
 pub struct FigureQuery {
+    /// Pixels (PNG) or user units (SVG).
     #[serde(default, deserialize_with = "query::from_text")]
     pub width: Option<u32>,
+    /// See `width`.
     #[serde(default, deserialize_with = "query::from_text")]
     pub height: Option<u32>,
+    /// What the cells' colours show.
+    #[serde(default)]
+    pub colour: FigureColour,
+    /// The map drawn.
     #[serde(flatten)]
     pub map: OutcomeQuery,
+}
+
+/// `?colour=`: the dashboard's "colour by" choices, by the same names (`MEASURES` in
+/// `ui/app.js`), drawn on the same scales: Q on a log scale, the remnant density linear over
+/// the values shown, M₁/M linear from 0 to 1, all in viridis.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FigureColour {
+    /// Outcome class, with the class legend (the default).
+    #[default]
+    Class,
+    /// Q = E_kin,end / E_kin,start.
+    Q,
+    /// The largest remnant's density.
+    Density,
+    /// The largest remnant's mass fraction M₁/M.
+    M1,
+}
+
+impl FigureColour {
+    fn colouring(self) -> Colouring {
+        let scale = |label: &str, log: bool, range: Option<(f64, f64)>| {
+            Colouring::Scale(ColourScale { label: label.to_string(), log, range })
+        };
+        match self {
+            FigureColour::Class => Colouring::Class,
+            // Spaces round the slash let a narrow legend break the label there.
+            FigureColour::Q => scale("Q = E_kin,end / E_kin,start", true, None),
+            FigureColour::Density => scale("remnant density ρ [kg/m³]", false, None),
+            FigureColour::M1 => scale("largest remnant M₁/M", false, Some((0.0, 1.0))),
+        }
+    }
+
+    fn value(self, c: &outcomes::MapCellView) -> Option<f64> {
+        match self {
+            FigureColour::Class => None,
+            FigureColour::Q => c.q,
+            FigureColour::Density => c.largest_remnant_density,
+            FigureColour::M1 => c.largest_remnant_mass_fraction,
+        }
+    }
 }
 
 fn size_param(value: Option<u32>, name: &str, default: u32, max: u32, min: u32) -> ApiResult<u32> {
@@ -98,7 +146,7 @@ async fn figure(
         map_query.y = axes.get(1).filter(|a| !map_query.fixed.contains_key(&a.name)).map(|a| a.name.clone());
     }
     let map = outcomes::outcome_map(&state, id, &map_query).await?;
-    let fig = build(&map, &sweep.name, id, width, height)?;
+    let fig = build(&map, &sweep.name, id, (width, height), q.colour)?;
     let rendered = tokio::task::spawn_blocking(move || match format {
         Format::Svg => outcome_map::render_outcome_map_svg(&fig).map(String::into_bytes),
         Format::Png => outcome_map::render_outcome_map_png(&fig),
@@ -122,7 +170,13 @@ fn map_axis(axis: &Axis, map: &OutcomeMap) -> MapAxis {
     MapAxis { label: axis_label(&axis.name), values: axis.values.clone(), tick_stride }
 }
 
-fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -> ApiResult<OutcomeMapFigure> {
+fn build(
+    map: &OutcomeMap,
+    sweep_name: &str,
+    id: i64,
+    (width, height): (u32, u32),
+    colour: FigureColour,
+) -> ApiResult<OutcomeMapFigure> {
     let corrupt =
         |what: &str| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("outcome map: {what}"));
     let x = map.x.as_ref().map(|a| map_axis(a, map)).ok_or_else(|| corrupt("no x axis"))?;
@@ -143,7 +197,7 @@ fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -
         };
         // A point of a coarser level than the map's stands for the cell around it.
         let span = 1u32 << (level - c.level).clamp(0, 16);
-        cells.push(MapCell { ix, iy, state, span });
+        cells.push(MapCell { ix, iy, state, span, value: colour.value(c) });
     }
     let done = cells.iter().filter(|c| matches!(c.state, PointState::Done { .. })).count();
     let mut parts: Vec<String> =
@@ -162,12 +216,34 @@ fn build(map: &OutcomeMap, sweep_name: &str, id: i64, width: u32, height: u32) -
             .collect(),
         width,
         height,
+        colouring: colour.colouring(),
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn colour_takes_the_dashboards_names() {
+        use crate::api::query::parse;
+        for (name, colour) in [
+            ("class", FigureColour::Class),
+            ("q", FigureColour::Q),
+            ("density", FigureColour::Density),
+            ("m1", FigureColour::M1),
+        ] {
+            let q: FigureQuery = parse(&format!("colour={name}&x=v&b=0.5")).unwrap();
+            assert_eq!((q.colour, q.map.x.as_deref(), q.map.fixed.len()), (colour, Some("v"), 1), "{name}");
+        }
+        assert_eq!(parse::<FigureQuery>("x=v").unwrap().colour, FigureColour::Class, "by class unless asked");
+        let e = parse::<FigureQuery>("colour=nonsense").unwrap_err();
+        assert_eq!((e.status.as_u16(), e.field.as_deref()), (422, Some("colour")), "{}", e.message);
+        for name in ["class", "q", "density", "m1"] {
+            assert!(e.message.contains(name), "the message lists {name}: {}", e.message);
+        }
+        assert!(matches!(FigureColour::Q.colouring(), Colouring::Scale(ColourScale { log: true, .. })));
+    }
 
     #[test]
     fn labels_carry_units() {
