@@ -44,6 +44,10 @@ pub struct Measurement {
     pub time_after_contact: f64,
     pub q: f64,
     pub outcome: String,
+    /// Whether the classifier found the outcome settled (`None`: a failed run, or a
+    /// measurement stored before this was recorded).
+    #[serde(default)]
+    pub settled: Option<bool>,
     /// M₁ / M_total and M₂ / M_total.
     pub largest_fraction: f64,
     pub second_fraction: f64,
@@ -81,6 +85,7 @@ impl Measurement {
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_string))
                 .unwrap_or_else(|| format!("{:?}", r.outcome.class)),
+            settled: r.outcome.settled,
             largest_fraction: r.outcome.evidence.largest_fraction,
             second_fraction: r.outcome.evidence.second_fraction,
             remnant_density: r.largest_remnant_density,
@@ -200,6 +205,7 @@ pub fn measure_run(spec: &RunSpec, threads: Option<usize>, cache: Option<&Path>,
             time_after_contact: 0.0,
             q: f64::NAN,
             outcome: "failed".into(),
+            settled: None,
             largest_fraction: f64::NAN,
             second_fraction: f64::NAN,
             remnant_density: f64::NAN,
