@@ -50,7 +50,7 @@ fn binary_flags() -> BTreeSet<String> {
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let mut all = flags(&help(&[]));
-    for sub in ["check", "run", "presets", "bench", "serve", "work"] {
+    for sub in ["check", "run", "presets", "bench", "serve", "work", "export", "import"] {
         all.extend(flags(&help(&[sub])));
     }
     for sub in ["convergence", "stability", "throughput", "profiles"] {
@@ -106,11 +106,39 @@ fn cargo_run_commands(text: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// `export` and `import` as the README shows them, on databases and files in `dir`: the
+/// export reads a database into which the published maps were imported (so sweep 1
+/// exists), its file lands in `dir`, and the import loads that file into a fresh SQLite
+/// database in place of the README's PostgreSQL URL.
+fn moved(args: &mut Vec<String>, dir: &Path) {
+    let maps = dir.join("maps.db");
+    if !maps.exists() {
+        let url = format!("sqlite://{}", maps.display());
+        let o = accrete().args(["import", "docs/maps", "--database-url", &url]).output().unwrap();
+        assert!(o.status.success(), "import docs/maps: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let export = args[0] == "export";
+    let db = if export { maps } else { dir.join("imported.db") };
+    let mut k = 1;
+    while k < args.len() {
+        if args[k] == "--database-url" {
+            args.drain(k..(k + 2).min(args.len()));
+            continue;
+        }
+        if args[k - 1] == "--out" || (!export && !args[k].starts_with('-')) {
+            args[k] = dir.join(&args[k]).display().to_string();
+        }
+        k += 1;
+    }
+    args.extend(["--database-url".to_string(), format!("sqlite://{}", db.display())]);
+}
+
 #[test]
 fn the_readme_s_run_commands_work_and_write_the_files_it_names() {
     let text = readme("README.md");
     let dir = tempfile::tempdir().unwrap();
     let mut ran = 0;
+    let mut runs = 0;
     for mut args in cargo_run_commands(&text) {
         if args[0] == "serve" {
             continue; // started by the curl test below
@@ -125,8 +153,12 @@ fn the_readme_s_run_commands_work_and_write_the_files_it_names() {
             set("--particles", "300".into());
             set("--t-end", "0.002".into());
             if is_run {
-                set("--out", dir.path().join(format!("out{ran}")).display().to_string());
+                runs += 1;
+                set("--out", dir.path().join(format!("out{runs}")).display().to_string());
             }
+        }
+        if args[0] == "export" || args[0] == "import" {
+            moved(&mut args, dir.path());
         }
         let o = accrete().args(&args).output().unwrap();
         assert!(
@@ -137,7 +169,7 @@ fn the_readme_s_run_commands_work_and_write_the_files_it_names() {
         );
         ran += 1;
     }
-    assert!(ran >= 3, "the README shows presets and two runs");
+    assert!(ran >= 5 && runs >= 2, "the README shows presets, two runs, an export and an import");
     // The files the README names after the run commands.
     let after = &text[text.find("`out/…/result.json`").expect("the README describes the outputs")..];
     let paragraph = &after[..after.find("\n\n").unwrap_or(after.len())];
@@ -195,7 +227,9 @@ fn the_readmes_curl_examples_answer_as_shown() {
             let command = command
                 .replace("http://127.0.0.1:8080", &format!("http://{addr}"))
                 .replace("localhost:8080", &addr)
-                .replace("curl -s ", "curl -sS --fail-with-body ");
+                .replace("curl -s ", "curl -sS --fail-with-body ")
+                // Files the examples download land in the test's directory, not the checkout.
+                .replace(" -o ", &format!(" -o {}/", dir.path().display()));
             if command.contains("Authorization") || command.contains("TOKEN") || command.contains("/artifacts/") {
                 continue; // needs a server with a token, or a run that has finished
             }
