@@ -155,6 +155,14 @@ async fn dashboard_in_headless_chromium() {
             "the map coloured by Q",
         )
         .await;
+    // The figure links draw the map as the page colours it.
+    let links = browser
+        .eval("return [...document.querySelectorAll('#figure-links a')].map(a => a.getAttribute('href'));", json!([]))
+        .await;
+    let links: Vec<&str> = links.as_array().unwrap().iter().map(|l| l.as_str().unwrap()).collect();
+    assert!(links[0].contains("outcomes.svg?") && links[0].contains("colour=q"), "{links:?}");
+    assert!(links[1].contains("outcomes.png?") && links[1].contains("colour=q"), "{links:?}");
+    assert!(!links[2].contains("colour="), "the CSV takes no colouring: {links:?}");
     // (Navigating to the same address keeps the page: the selectors are set back instead.)
     browser
         .eval(
@@ -228,10 +236,18 @@ async fn dashboard_in_headless_chromium() {
     let page = page.as_str().unwrap();
     // 0.01 s after contact the bodies still press into each other: no final class, and
     // the page says so; the union's shape is measured while they touch.
-    for expected in ["result.json", "final.vtu", "Evidence", "Q = E_kin(end)/E_kin(start)", "One body or two?", "shape of the union"] {
+    for expected in [
+        "result.json",
+        "final.vtu",
+        "Evidence",
+        "Q = E_kin(end)/E_kin(start)",
+        "One body or two?",
+        "shape of the union",
+    ] {
         assert!(page.contains(expected), "run page lacks {expected:?}");
     }
-    let badge = browser.eval("const b = document.querySelector('#provisional'); return b && b.textContent;", json!([])).await;
+    let badge =
+        browser.eval("const b = document.querySelector('#provisional'); return b && b.textContent;", json!([])).await;
     assert!(badge.as_str().is_some_and(|t| t.contains("not over") || t.contains("provisional")), "{badge}");
     // The evidence in words with units, not raw JSON.
     let evidence = browser.eval("return document.querySelector('#evidence').textContent;", json!([])).await;

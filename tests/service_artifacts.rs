@@ -1,11 +1,12 @@
 //! End to end: the artifacts a worker keeps for every computed run (listed, downloaded with
 //! their content types, the VTU gzip-negotiated), served for reused results from the run
 //! that computed them, kept in a directory when asked, capped by size; and the outcome-map
-//! figures (SVG and PNG, opened and checked for the class colours).
+//! figures (SVG and PNG, opened and checked for the class colours, and for the colour map
+//! when coloured by Q).
 
 mod service_support;
 
-use accrete_output::outcome_map::class_colour;
+use accrete_output::outcome_map::{class_colour, ColourScale};
 use serde_json::{json, Value};
 use service_support::*;
 
@@ -159,10 +160,66 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     let (status, _, one_axis) = bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?x=v&b=0.5"), false).await;
     assert_eq!(status, 200);
     assert!(String::from_utf8(one_axis).unwrap().contains("b = 0.5"), "the fixed axis is named in the subtitle");
-    for (query, field) in [("x=sigma0", "x"), ("width=10", "width"), ("x=v&b=0.3", "b"), ("format=csv", "format")] {
+    for (query, field) in [
+        ("x=sigma0", "x"),
+        ("width=10", "width"),
+        ("width=319", "width"),
+        ("x=v&b=0.3", "b"),
+        ("format=csv", "format"),
+        ("colour=nonsense", "colour"),
+    ] {
         let (status, err) = server.get(&format!("/api/v1/sweeps/{id}/outcomes.svg?{query}")).await;
         assert_eq!(status, 422, "{query}: {err}");
         assert_eq!(err["field"], field, "{query}");
+    }
+
+    // Coloured by Q as the dashboard colours it (viridis, log scale over the values shown),
+    // at a paper column's size: the PNG has each computed point's colour of the map.
+    let (status, err) = server.get(&format!("/api/v1/sweeps/{id}/outcomes.png?colour=nonsense")).await;
+    assert_eq!((status, err["field"].as_str()), (422, Some("colour")), "{err}");
+    let message = err["message"].as_str().unwrap();
+    for name in ["class", "q", "density", "m1"] {
+        assert!(message.contains(&format!("`{name}`")), "the message lists {name}: {message}");
+    }
+    let (status, headers, png) =
+        bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.png?x=v&y=b&colour=q&width=340&height=255"), false).await;
+    assert_eq!(status, 200);
+    assert_eq!(headers["content-type"], "image/png");
+    let decoded = image::load_from_memory(&png).expect("a PNG that decodes").to_rgb8();
+    assert_eq!(decoded.dimensions(), (340, 255));
+    let qs: Vec<f64> = all.iter().filter_map(|r| r["result"]["q"].as_f64()).filter(|q| *q > 0.0).collect();
+    assert!(!qs.is_empty(), "the runs have Q: {all:?}");
+    let scale = ColourScale { label: String::new(), log: true, range: None };
+    let limits = scale.limits(qs.iter().copied()).unwrap();
+    for q in &qs {
+        let c = limits.colour(*q);
+        let n = decoded.pixels().filter(|p| p.0 == c).count();
+        // A cell of the 2 × 2 map is some 60 × 50 pixels at this size.
+        assert!(n > 1000, "Q = {q}: its colour {c:?} covers only {n} pixels");
+        assert_ne!(c, class_colour("sticking"));
+    }
+    // With ACCRETE_FIGURE_DIR set, this sweep's figures at a column's and a page's size go
+    // there, to be looked at.
+    if let Some(dir) = std::env::var_os("ACCRETE_FIGURE_DIR") {
+        let dir = std::path::PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for colour in ["class", "q", "density", "m1"] {
+            for (w, h) in [(340, 255), (1200, 900)] {
+                let path = format!("/api/v1/sweeps/{id}/outcomes.png?colour={colour}&width={w}&height={h}");
+                let (_, _, png) = bytes(&server, &path, false).await;
+                std::fs::write(dir.join(format!("service-{colour}-{w}x{h}.png")), png).unwrap();
+            }
+        }
+    }
+    for (colour, label) in
+        [("q", "Q = E_kin,end"), ("density", "remnant density ρ [kg/m³]"), ("m1", "largest remnant M₁/M")]
+    {
+        let (status, _, svg) =
+            bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?colour={colour}"), false).await;
+        assert_eq!(status, 200, "{colour}");
+        let svg = String::from_utf8(svg).unwrap();
+        assert!(svg.contains(label), "colour={colour}: the colour bar is labelled {label:?}");
+        assert!(!svg.contains(">outcome<"), "colour={colour}: no class legend");
     }
     let (status, _) = server.get("/api/v1/sweeps/999999/outcomes.png").await;
     assert_eq!(status, 404);
