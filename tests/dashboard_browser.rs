@@ -103,7 +103,10 @@ async fn dashboard_in_headless_chromium() {
         .await;
     let runs = runs(&client, &base, id).await;
     for cell in cells.as_array().unwrap() {
-        let run = runs.iter().find(|r| r["id"].to_string() == cell["run"].as_str().unwrap()).expect("cell's run");
+        let run = runs
+            .iter()
+            .find(|r| cell["run"].as_str().unwrap().parse::<i64>().ok() == r["id"].as_i64())
+            .expect("cell's run");
         let class = run["result"]["class"].as_str().unwrap();
         assert_eq!(cell["class"], class, "{cell}");
         assert_eq!(cell["fill"], hex(accrete_output::outcome_map::class_colour(class)), "{cell}");
