@@ -17,7 +17,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontTransform;
 
 pub use layout::{
-    layout, text_width, Align, BarTick, ColourBar, Layout, LegendEntry, LegendPlace, Mark, Rect, TextBox,
+    layout, text_width, Align, BarTick, ColourBar, Layout, LegendEntry, LegendPlace, Mark, MarkRing, Rect, TextBox,
     NO_VALUE_LABEL, NO_VALUE_RGB,
 };
 
@@ -86,6 +86,35 @@ pub struct MapAxis {
     /// Label every n-th value (a refined axis labels the values of its initial grid);
     /// 0 picks a stride that fits.
     pub tick_stride: usize,
+    /// The axis's scale: between two neighbouring values (which are drawn one cell apart)
+    /// a value lies in proportion to its logarithm (`true`) or to itself.
+    pub log: bool,
+}
+
+impl MapAxis {
+    /// Where value `v` lies along the axis, in value indices: `i` at `values[i]` (the
+    /// centre of that column or row of cells), fractional between two neighbouring values,
+    /// interpolated in the axis's scale; `None` outside the values (or not finite).
+    pub fn position(&self, v: f64) -> Option<f64> {
+        if !v.is_finite() {
+            return None;
+        }
+        let close = |a: f64| a == v || (a - v).abs() <= 1e-9 * a.abs().max(v.abs());
+        if let Some(i) = self.values.iter().position(|&a| close(a)) {
+            return Some(i as f64);
+        }
+        let f = |x: f64| if self.log { x.ln() } else { x };
+        self.values.windows(2).enumerate().find_map(|(i, w)| {
+            let (a, b) = (w[0], w[1]);
+            let inside = a.min(b) < v && v < a.max(b) && (!self.log || a.min(b) > 0.0);
+            inside.then(|| i as f64 + (f(v) - f(a)) / (f(b) - f(a)))
+        })
+    }
+
+    /// The smallest and the largest value.
+    pub fn range(&self) -> (f64, f64) {
+        self.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+    }
 }
 
 /// What is known about one grid point.
@@ -107,10 +136,11 @@ pub struct MapCell {
     /// 0 for a one-axis map.
     pub iy: usize,
     pub state: PointState,
-    /// Side of its square in index units, centred on the point: 1 on a regular grid; on
-    /// a refined map the cell of a coarser level covers the finer points' places, and
-    /// those are drawn over it.
-    pub span: u32,
+    /// Sides of its box in index units along x and y, centred on the point: 1 on a regular
+    /// grid; on a refined map the cell of a coarser level covers the finer points' places
+    /// along each refined axis (an axis that is not refined keeps 1), and those are drawn
+    /// over it.
+    pub span: [u32; 2],
     /// The point's value of the quantity a [`Colouring::Scale`] colours by (ignored when
     /// colouring by class).
     pub value: Option<f64>,
@@ -198,9 +228,28 @@ pub struct OutcomeMapFigure {
     pub width: u32,
     pub height: u32,
     pub colouring: Colouring,
+    /// Reference points to ring, in axis values `[x, y]` (`y` is ignored on a map over one
+    /// axis); each must lie within both axes' values.
+    pub marks: Vec<[f64; 2]>,
+    /// The legend text of the marks (one entry, when there are marks).
+    pub mark_label: String,
 }
 
+/// The legend text of marks when none is given.
+pub const DEFAULT_MARK_LABEL: &str = "marked points";
+
 impl OutcomeMapFigure {
+    /// Where mark `m` lies in value indices (`[x, y]`, y 0 on a one-axis map); `None` if it
+    /// is outside an axis's values.
+    pub fn mark_position(&self, m: [f64; 2]) -> Option<[f64; 2]> {
+        let x = self.x.position(m[0])?;
+        let y = match &self.y {
+            Some(y) => y.position(m[1])?,
+            None => 0.0,
+        };
+        Some([x, y])
+    }
+
     fn check(&self) -> Result<()> {
         if !(MIN_WIDTH..=4000).contains(&self.width) || !(MIN_HEIGHT..=4000).contains(&self.height) {
             return Err(OutputError::Invalid(format!(
@@ -213,6 +262,9 @@ impl OutcomeMapFigure {
         }
         if let Some(c) = self.cells.iter().find(|c| c.ix >= self.x.values.len() || c.iy >= ny) {
             return Err(OutputError::Invalid(format!("cell ({}, {}) is outside the grid", c.ix, c.iy)));
+        }
+        if let Some(m) = self.marks.iter().find(|m| self.mark_position(**m).is_none()) {
+            return Err(OutputError::Invalid(format!("mark ({}, {}) is outside the axes' values", m[0], m[1])));
         }
         Ok(())
     }
@@ -331,6 +383,15 @@ fn line<DB: DrawingBackend>(
     root.draw(&PathElement::new(vec![a, b], c.stroke_width(w)))
 }
 
+/// An open black ring of line width `w` centred on radius `r`, lined by a white halo a
+/// pixel wide either side, so that it shows on every cell colour and leaves the colour
+/// inside it to be seen.
+fn ring<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, at: (i32, i32), r: i32, w: i32) -> DrawResult<DB> {
+    let (r, w) = (r.max(1) as u32, w.max(1) as u32);
+    root.draw(&Circle::new(at, r, WHITE.stroke_width(w + 2)))?;
+    root.draw(&Circle::new(at, r, BLACK.stroke_width(w)))
+}
+
 fn draw_text<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, t: &TextBox, drop: f64) -> DrawResult<DB> {
     let dy = (t.size as f64 * drop).round() as i32;
     let font = FontDesc::new(FontFamily::Name(FAMILY), t.size as f64, FontStyle::Normal);
@@ -356,19 +417,10 @@ fn draw<DB: DrawingBackend>(
     drop: f64,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let nx = fig.x.values.len() as f64;
-    let ny = fig.y.as_ref().map_or(1, |y| y.values.len()) as f64;
     let p = lay.plot;
-    // Index space to pixels: cell (ix, iy) is [ix, ix + 1] × [iy, iy + 1], y upwards.
-    let px = |x: f64| p.x0 + (x * p.width() as f64 / nx).round() as i32;
-    let py = |y: f64| p.y1 - (y * p.height() as f64 / ny).round() as i32;
-    let square = |c: &MapCell| {
-        let (x, y, h) = (c.ix as f64 + 0.5, c.iy as f64 + 0.5, c.span.max(1) as f64 / 2.0);
-        let (y_top, y_bottom) = if fig.y.is_some() { ((y + h).min(ny), (y - h).max(0.0)) } else { (1.0, 0.0) };
-        Rect::new(px((x - h).max(0.0)), py(y_top), px((x + h).min(nx)), py(y_bottom))
-    };
-    let cell_px = (p.width() as f64 / nx).min(p.height() as f64 / ny);
-    let refined = fig.cells.iter().any(|c| c.span > 1);
+    let (px, py) = (|x: f64| lay.px(x), |y: f64| lay.py(y));
+    let cell_px = lay.cell_px();
+    let refined = fig.cells.iter().any(|c| c.span.iter().any(|&k| k > 1));
     // White gaps between cells, so neighbours of one colour still read as separate points
     // (none where cells are only a few pixels).
     let gap = if cell_px < 6.0 {
@@ -381,9 +433,9 @@ fn draw<DB: DrawingBackend>(
     let limits = lay.colour_bar.as_ref().and_then(|b| b.limits);
     // Coarse cells first: finer points are drawn over the part of them they refine.
     let mut order: Vec<&MapCell> = fig.cells.iter().collect();
-    order.sort_by_key(|c| std::cmp::Reverse(c.span));
+    order.sort_by_key(|c| std::cmp::Reverse(c.span[0].max(1) as u64 * c.span[1].max(1) as u64));
     for c in &order {
-        let r = square(c);
+        let r = lay.cell_box(c);
         fill(root, r, [255, 255, 255])?;
         let inner = Rect::new(r.x0 + gap / 2, r.y0 + gap / 2, r.x1 - (gap - gap / 2), r.y1 - (gap - gap / 2));
         fill(root, inner, cell_colour(fig, limits.as_ref(), c))?;
@@ -395,8 +447,8 @@ fn draw<DB: DrawingBackend>(
     }
     // Marks: × on failed points, a ring on unsettled ones.
     for c in &fig.cells {
-        let r = ((cell_px * c.span.max(1) as f64 / 6.0).round() as i32).clamp(2, s as i32);
-        let at = (px(c.ix as f64 + 0.5), py(if fig.y.is_some() { c.iy as f64 + 0.5 } else { 0.5 }));
+        let r = lay.state_mark_radius(c, fig.y.is_none());
+        let at = lay.cell_centre(c);
         match &c.state {
             PointState::Failed => {
                 line(root, (at.0 - r, at.1 - r), (at.0 + r, at.1 + r), WHITE, heavy)?;
@@ -408,6 +460,10 @@ fn draw<DB: DrawingBackend>(
             }
             _ => {}
         }
+    }
+    // Reference points (`marks`): open rings over everything on the plot.
+    for m in &lay.marks {
+        ring(root, m.centre, m.radius, m.width)?;
     }
 
     // Axis lines and tick marks, just outside the plot.
@@ -430,6 +486,12 @@ fn draw<DB: DrawingBackend>(
         let sw = e.swatch;
         let centre = ((sw.x0 + sw.x1) / 2, (sw.y0 + sw.y1) / 2);
         match e.mark {
+            Mark::Target => {
+                // On a grey swatch, so that the halo and the open middle show as on a cell.
+                fill(root, sw, e.rgb)?;
+                let w = (sw.height() / 8).max(2);
+                ring(root, centre, sw.height() / 2 - w / 2 - 1, w)?;
+            }
             Mark::Ring => {
                 let r = sw.height() / 2;
                 root.draw(&Circle::new(centre, r, WHITE.filled()))?;
@@ -496,7 +558,7 @@ mod tests {
     }
 
     fn axis(values: Vec<f64>, label: &str) -> MapAxis {
-        MapAxis { label: label.into(), values, tick_stride: 0 }
+        MapAxis { label: label.into(), values, tick_stride: 0, log: false }
     }
 
     fn figure(cells: Vec<MapCell>, nx: usize, ny: Option<usize>) -> OutcomeMapFigure {
@@ -511,11 +573,13 @@ mod tests {
             width: 1100,
             height: 760,
             colouring: Colouring::Class,
+            marks: Vec::new(),
+            mark_label: DEFAULT_MARK_LABEL.into(),
         }
     }
 
     fn done(ix: usize, iy: usize, class: &str, settled: bool) -> MapCell {
-        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled }, span: 1, value: None }
+        MapCell { ix, iy, state: PointState::Done { class: class.into(), settled }, span: [1, 1], value: None }
     }
 
     fn q_scale() -> ColourScale {
@@ -536,19 +600,24 @@ mod tests {
                 };
                 let q = 1e-3 * 800f64.powf((ix * 7 + iy) as f64 / 62.0);
                 let value = (ix + iy != 4).then_some(q);
-                cells.push(MapCell { ix, iy, state, span: 1, value });
+                cells.push(MapCell { ix, iy, state, span: [1, 1], value });
             }
         }
         OutcomeMapFigure {
             title: "Collision outcomes: study series 1 at low resolution, speed × impact parameter (sweep 12)".into(),
             subtitle: "sigma0 = 1000   ·   t0 = 50   ·   particles = 4000   ·   41 of 63 points computed".into(),
-            x: axis(vec![0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0], "impact speed v [m/s]"),
+            x: MapAxis {
+                log: true,
+                ..axis(vec![0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0], "impact speed v [m/s]")
+            },
             y: Some(axis((0..7).map(|k| k as f64 * 0.15).collect(), "impact parameter b [m]")),
             cells,
             boundaries: vec![[(2.5, 0.5), (2.5, 6.5)]],
             width,
             height,
             colouring,
+            marks: Vec::new(),
+            mark_label: DEFAULT_MARK_LABEL.into(),
         }
     }
 
@@ -571,6 +640,8 @@ mod tests {
             width,
             height,
             colouring,
+            marks: Vec::new(),
+            mark_label: DEFAULT_MARK_LABEL.into(),
         }
     }
 
@@ -581,6 +652,55 @@ mod tests {
         }
         fig.title = "Collision outcomes: one axis with a long name for a narrow figure (sweep 4)".into();
         (fig.width, fig.height, fig.colouring) = (width, height, colouring);
+        fig
+    }
+
+    /// The strength map as refinement leaves it: Σ₀ × T₀ from 200 to 2·10⁵ Pa on log axes
+    /// drawn at level 1 (13 × 13 values, 2 per initial step), the initial grid's 49 points
+    /// as cells of 2 × 2 under the refined points (some not computed yet), and the study's
+    /// five runs marked.
+    fn refined(colouring: Colouring, width: u32, height: u32) -> OutcomeMapFigure {
+        let initial = [200.0, 600.0, 2000.0, 6000.0, 20000.0, 60000.0, 200000.0];
+        let values: Vec<f64> = (0..13)
+            .map(|i| if i % 2 == 0 { initial[i / 2] } else { (initial[i / 2] * initial[i / 2 + 1] as f64).sqrt() })
+            .collect();
+        let lattice = |label: &str| MapAxis { label: label.into(), values: values.clone(), tick_stride: 2, log: true };
+        let classes = ["sticking", "bouncing", "fragmentation", "at_rest"];
+        let mut cells = Vec::new();
+        for ix in (0..13).step_by(2) {
+            for iy in (0..13).step_by(2) {
+                let mut c = done(ix, iy, classes[(ix / 2 + iy / 4) % 4], (ix + iy) % 6 != 0);
+                c.span = [2, 2];
+                c.value = Some(1e-3 * (1 + ix + 13 * iy) as f64);
+                cells.push(c);
+            }
+        }
+        for (ix, iy) in [(1, 0), (1, 1), (0, 1), (3, 4), (3, 5), (2, 5), (4, 5), (5, 6), (7, 8), (8, 7)] {
+            let state =
+                if ix == 3 { PointState::Pending } else { PointState::Done { class: "erosion".into(), settled: true } };
+            cells.push(MapCell { ix, iy, state, span: [1, 1], value: Some(0.5) });
+        }
+        OutcomeMapFigure {
+            title: "Collision outcomes: strength map: Σ₀ × T₀, head-on at 10 m/s (sweep 1)".into(),
+            subtitle: "58 of 59 points computed".into(),
+            x: lattice("compressive strength Σ₀ [Pa]"),
+            y: Some(lattice("tensile strength T₀ [Pa]")),
+            cells,
+            boundaries: Vec::new(),
+            width,
+            height,
+            colouring,
+            marks: vec![[600.0, 6000.0], [600.0, 600.0], [6000.0, 6000.0], [60000.0, 6000.0], [60000.0, 60000.0]],
+            mark_label: "study runs (Σ₀/T₀ as in the paper)".into(),
+        }
+    }
+
+    /// Marks on the corners of the study map and a label of the longest length allowed.
+    fn study_marked(colouring: Colouring, width: u32, height: u32) -> OutcomeMapFigure {
+        let mut fig = study(colouring, width, height);
+        fig.marks = vec![[0.1, 0.0], [50.0, 0.9], [0.1, 0.9], [50.0, 0.0], [0.7, 0.4]];
+        fig.mark_label = "the runs of the study that this sweep reproduces, at their published values".into();
+        assert!(fig.mark_label.chars().count() <= 80);
         fig
     }
 
@@ -603,7 +723,11 @@ mod tests {
             for c in colourings() {
                 out.push(study(c.clone(), w, h));
                 out.push(crowded(c.clone(), w, h));
-                out.push(one_axis(c, w, h));
+                out.push(refined(c.clone(), w, h));
+                out.push(study_marked(c.clone(), w, h));
+                let mut row = one_axis(c, w, h);
+                row.marks = vec![[0.0, 0.0], [95.0, 0.0], [12.5, 0.0]];
+                out.push(row);
             }
         }
         out
@@ -637,6 +761,7 @@ mod tests {
             assert!(frame.contains(&lay.legend), "{what}: legend {:?} cut", lay.legend);
             for e in &lay.entries {
                 assert!(lay.legend.contains(&e.swatch) && lay.legend.contains(&e.text.rect), "{what}: {e:?}");
+                assert!(e.more.iter().all(|t| lay.legend.contains(&t.rect)), "{what}: {e:?}");
                 assert!(!e.swatch.overlaps(&lay.plot));
                 for t in &texts {
                     assert!(!e.swatch.overlaps(&t.rect), "{what}: swatch {e:?} under {t:?}");
@@ -648,6 +773,20 @@ mod tests {
                 for t in &texts {
                     assert!(!bar.bar.overlaps(&t.rect), "{what}: the colour bar is under {t:?}");
                 }
+            }
+            // Marks: one ring each, inside the figure, under no text, with one legend entry.
+            assert_eq!(lay.marks.len(), fig.marks.len(), "{what}");
+            for m in &lay.marks {
+                assert!(frame.contains(&m.bounds()) && !lay.legend.overlaps(&m.bounds()), "{what}: ring {m:?}");
+                for t in &texts {
+                    assert!(!m.bounds().overlaps(&t.rect), "{what}: ring {m:?} under {t:?}");
+                }
+            }
+            let targets: Vec<&LegendEntry> = lay.entries.iter().filter(|e| e.mark == Mark::Target).collect();
+            assert_eq!(targets.len(), usize::from(!fig.marks.is_empty()), "{what}");
+            if let Some(e) = targets.first() {
+                let text: Vec<&str> = std::iter::once(&e.text).chain(&e.more).map(|t| t.text.as_str()).collect();
+                assert!(text.join(" ").starts_with(&fig.mark_label[..10]), "{what}: {text:?}");
             }
             // The map is still a map: labelled on both axes, cells of a few pixels at least.
             assert!(!lay.x_ticks.is_empty() && (fig.y.is_none() || !lay.y_ticks.is_empty()), "{what}");
@@ -671,6 +810,7 @@ mod tests {
                 Rect::new(lay.legend.x0 - 1, lay.legend.y0 - 1, lay.legend.x1 + 1, lay.legend.y1 + 1),
             ];
             // A pixel of anti-aliasing along the line either side.
+            allowed.extend(lay.marks.iter().map(MarkRing::bounds));
             allowed.extend(lay.texts().iter().map(|t| match t.vertical {
                 false => Rect::new(t.rect.x0 - 1, t.rect.y0, t.rect.x1 + 1, t.rect.y1),
                 true => Rect::new(t.rect.x0, t.rect.y0 - 1, t.rect.x1, t.rect.y1 + 1),
@@ -754,13 +894,113 @@ mod tests {
         assert_eq!(centre(b0, b1, class_colour("fragmentation")), [255, 255, 255], "the unsettled cell is ringed");
     }
 
+    /// Marks go where their values are: at a cell's values on that cell's centre (a coarse
+    /// cell of a refined map, drawn under finer ones, included), halfway in the logarithm
+    /// between two values of a log axis halfway between their cells, halfway in the value
+    /// on a linear axis; values outside an axis are refused.
+    #[test]
+    fn marks_land_where_their_values_are() {
+        let centre = |r: Rect| ((r.x0 + r.x1) / 2, (r.y0 + r.y1) / 2);
+        let near = |a: (i32, i32), b: (i32, i32)| (a.0 - b.0).abs() <= 1 && (a.1 - b.1).abs() <= 1;
+        let mut fig = study(Colouring::Class, 1100, 760);
+        let (x, y) = (fig.x.values.clone(), fig.y.as_ref().unwrap().values.clone());
+        fig.marks = vec![[x[3], y[2]], [2f64.sqrt(), 0.225], [x[0], y[6]], [x[8], y[0]]];
+        let lay = layout(&fig).unwrap();
+        let cell = |ix: usize, iy: usize| fig.cells.iter().find(|c| (c.ix, c.iy) == (ix, iy)).unwrap();
+        assert!(near(lay.marks[0].centre, centre(lay.cell_box(cell(3, 2)))), "{:?}", lay.marks[0]);
+        assert_eq!(lay.marks[0].centre, lay.cell_centre(cell(3, 2)));
+        // √2 is halfway in log between 1 and 2 (columns 3 and 4); 0.225 halfway between 0.15 and 0.3.
+        let (a, b) = (lay.cell_centre(cell(3, 1)), lay.cell_centre(cell(4, 2)));
+        let half = lay.marks[1].centre;
+        assert!(
+            (2 * half.0 - (a.0 + b.0)).abs() <= 2 && (2 * half.1 - (a.1 + b.1)).abs() <= 2,
+            "{half:?}: {a:?} {b:?}"
+        );
+        assert!((fig.x.position(2f64.sqrt()).unwrap() - 3.5).abs() < 1e-12);
+        assert!((fig.y.as_ref().unwrap().position(0.225).unwrap() - 1.5).abs() < 1e-12);
+        // The corners' values are the corner cells' centres.
+        assert_eq!(lay.marks[2].centre, lay.cell_centre(cell(0, 6)));
+        assert_eq!(lay.marks[3].centre, lay.cell_centre(cell(8, 0)));
+
+        // A refined map: the coarse point (600, 6000) is the centre of its 2 × 2 cell, a refined
+        // one the centre of its own cell, and halfway in log between 600 and 1095 (the level-1
+        // value after it) is halfway between their columns.
+        let mut fig = refined(Colouring::Class, 1100, 760);
+        let v = fig.x.values.clone();
+        fig.marks = vec![[600.0, 6000.0], [v[3], v[5]], [(600.0 * v[3]).sqrt(), 6000.0]];
+        let lay = layout(&fig).unwrap();
+        let coarse = fig.cells.iter().find(|c| (c.ix, c.iy) == (2, 6)).unwrap();
+        let box_ = lay.cell_box(coarse);
+        assert_eq!(box_.width(), lay.px(3.5) - lay.px(1.5), "two columns wide");
+        assert!(near(lay.marks[0].centre, centre(box_)), "{:?} in {box_:?}", lay.marks[0]);
+        let fine = fig.cells.iter().find(|c| (c.ix, c.iy) == (3, 5)).unwrap();
+        assert!(near(lay.marks[1].centre, centre(lay.cell_box(fine))), "{:?}", lay.marks[1]);
+        let (a, b) = (lay.px(2.5), lay.px(3.5));
+        assert!((2 * lay.marks[2].centre.0 - (a + b)).abs() <= 1, "{:?} between {a} and {b}", lay.marks[2]);
+        // Spans are per axis: a cell coarse along x only is one row high.
+        let wide = MapCell { span: [2, 1], ..coarse.clone() };
+        assert_eq!(
+            (lay.cell_box(&wide).width(), lay.cell_box(&wide).height()),
+            (box_.width(), lay.py(6.0) - lay.py(7.0))
+        );
+
+        // Outside the values, or not a number: no place, and the figure is refused.
+        assert_eq!(fig.x.position(199.0), None);
+        assert_eq!(fig.x.position(f64::NAN), None);
+        assert_eq!(fig.x.position(200_000.000_000_01), Some(12.0), "the ends, to rounding");
+        assert_eq!(fig.x.range(), (200.0, 200_000.0));
+        fig.marks.push([600.0, 3e5]);
+        assert!(layout(&fig).is_err() && render_outcome_map_png(&fig).is_err());
+    }
+
+    /// In the PNG a mark is an open black ring with a white halo: the cell's colour at its
+    /// centre and inside it, black on the ring, white just outside; the legend has one entry
+    /// with the ring and the label (the default label when none is given).
+    #[test]
+    fn a_mark_is_a_ring_that_shows_the_cell_and_has_a_legend_entry() {
+        for (w, h) in [(1100, 760), (340, 255)] {
+            let mut fig = refined(Colouring::Class, w, h);
+            fig.marks = vec![[20000.0, 600.0]];
+            fig.mark_label = DEFAULT_MARK_LABEL.into();
+            let lay = layout(&fig).unwrap();
+            let m = lay.marks[0];
+            let img = image::load_from_memory(&render_outcome_map_png(&fig).unwrap()).unwrap().to_rgb8();
+            let at = |dx: i32, dy: i32| img.get_pixel((m.centre.0 + dx) as u32, (m.centre.1 + dy) as u32).0;
+            let cell = fig.cells.iter().find(|c| (c.ix, c.iy) == (8, 2)).unwrap();
+            let colour = cell_colour(&fig, None, cell);
+            assert_eq!(at(0, 0), colour, "{w} × {h}: the cell's colour inside the ring");
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let (r, out) = (m.radius, m.radius + m.width / 2 + 1);
+                assert_eq!(at(dx * r, dy * r), [0, 0, 0], "{w} × {h}: black on the ring {m:?}");
+                assert_eq!(at(dx * out, dy * out), [255, 255, 255], "{w} × {h}: the white halo {m:?}");
+                let inside = m.radius - m.width / 2 - 2;
+                assert_eq!(at(dx * inside, dy * inside), colour, "{w} × {h}: the colour inside {m:?}");
+            }
+            assert!(m.radius >= 6, "{w} × {h}: {m:?} is large enough to see");
+            let e = lay.entries.last().unwrap();
+            assert_eq!((e.mark, e.text.text.as_str()), (Mark::Target, DEFAULT_MARK_LABEL));
+            let c = ((e.swatch.x0 + e.swatch.x1) / 2, (e.swatch.y0 + e.swatch.y1) / 2);
+            let black = (0..e.swatch.height())
+                .filter(|&dy| img.get_pixel(c.0 as u32, (e.swatch.y0 + dy) as u32).0 == [0, 0, 0])
+                .count();
+            assert!(black >= 2, "{w} × {h}: the legend's ring is drawn in {:?}", e.swatch);
+            assert_eq!(img.get_pixel(c.0 as u32, c.1 as u32).0, e.rgb, "an open ring on the swatch's grey");
+            assert_ne!(e.rgb, [255, 255, 255], "a swatch that shows the halo");
+            let svg = render_outcome_map_svg(&fig).unwrap();
+            assert!(svg.contains(DEFAULT_MARK_LABEL) && svg.contains("<circle"), "{w} × {h}");
+        }
+        // No marks, no entry.
+        let lay = layout(&study(Colouring::Class, 1100, 760)).unwrap();
+        assert!(lay.marks.is_empty() && lay.entries.iter().all(|e| e.mark != Mark::Target));
+    }
+
     #[test]
     fn svg_has_labels_legend_and_colours() {
         let cells = vec![
             done(0, 0, "sticking", true),
             done(1, 0, "bouncing", true),
-            MapCell { ix: 0, iy: 1, state: PointState::Failed, span: 1, value: None },
-            MapCell { ix: 1, iy: 1, state: PointState::Pending, span: 1, value: None },
+            MapCell { ix: 0, iy: 1, state: PointState::Failed, span: [1, 1], value: None },
+            MapCell { ix: 1, iy: 1, state: PointState::Pending, span: [1, 1], value: None },
         ];
         let svg = render_outcome_map_svg(&figure(cells, 2, Some(2))).unwrap();
         for text in ["test map", "v [m/s]", "b [m]", "sticking", "bouncing", "failed", "not computed (yet)"] {

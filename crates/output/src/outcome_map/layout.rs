@@ -92,6 +92,8 @@ pub enum Mark {
     Cross,
     /// A white disc with a black ring, as on unsettled cells (the swatch is not filled).
     Ring,
+    /// An open black ring with a white halo, as on marked points (the swatch is not filled).
+    Target,
 }
 
 /// A legend line: swatch and text.
@@ -101,6 +103,30 @@ pub struct LegendEntry {
     pub rgb: [u8; 3],
     pub mark: Mark,
     pub text: TextBox,
+    /// Further lines of a text too long for one (the marks' label), below `text`.
+    pub more: Vec<TextBox>,
+}
+
+/// The ring of a marked point: its centre in figure pixels, the radius of the middle of its
+/// black line and the line's width; a white halo a pixel wide lines it on either side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MarkRing {
+    pub centre: (i32, i32),
+    pub radius: i32,
+    pub width: i32,
+}
+
+impl MarkRing {
+    /// The box of every pixel it may ink (halo and anti-aliasing included).
+    pub fn bounds(&self) -> Rect {
+        let e = self.reach();
+        Rect::new(self.centre.0 - e, self.centre.1 - e, self.centre.0 + e + 1, self.centre.1 + e + 1)
+    }
+
+    /// How far from the centre its ink reaches.
+    fn reach(&self) -> i32 {
+        self.radius + self.width / 2 + 2
+    }
 }
 
 /// A tick of the colour bar: the mark (a line from `from` to `to`) and its label.
@@ -160,6 +186,10 @@ pub struct Layout {
     pub colour_bar: Option<ColourBar>,
     /// Font size of the tick labels (marks on the cells scale with it).
     pub tick_size: u32,
+    /// Values along x and y (1 for a map over one axis): the plot is that many cells.
+    pub grid: (usize, usize),
+    /// The rings of the figure's marks, in its order.
+    pub marks: Vec<MarkRing>,
 }
 
 impl Layout {
@@ -173,7 +203,10 @@ impl Layout {
         all.extend(&self.x_desc);
         all.extend(&self.y_desc);
         all.extend(&self.legend_title);
-        all.extend(self.entries.iter().map(|e| &e.text));
+        for e in &self.entries {
+            all.push(&e.text);
+            all.extend(&e.more);
+        }
         if let Some(bar) = &self.colour_bar {
             all.extend(&bar.label);
             all.extend(bar.ticks.iter().map(|t| &t.label));
@@ -187,8 +220,50 @@ impl Layout {
     }
 
     /// Side of the smallest cell in pixels (a one-axis map's row is at most square).
-    fn cell_size(&self, nx: usize, ny: usize) -> f64 {
-        (self.plot.width() as f64 / nx as f64).min(self.plot.height() as f64 / ny as f64)
+    pub fn cell_px(&self) -> f64 {
+        (self.plot.width() as f64 / self.grid.0 as f64).min(self.plot.height() as f64 / self.grid.1 as f64)
+    }
+
+    /// Pixel column of `x` in index space (cell `ix` spans `[ix, ix + 1]`, its value at
+    /// `ix + 0.5`).
+    pub fn px(&self, x: f64) -> i32 {
+        self.plot.x0 + (x * self.plot.width() as f64 / self.grid.0 as f64).round() as i32
+    }
+
+    /// Pixel row of `y` in index space, upwards from the plot's bottom.
+    pub fn py(&self, y: f64) -> i32 {
+        self.plot.y1 - (y * self.plot.height() as f64 / self.grid.1 as f64).round() as i32
+    }
+
+    /// The pixels of a cell: its box of `span` index units centred on its value, cut at the
+    /// plot's edges.
+    pub fn cell_box(&self, c: &MapCell) -> Rect {
+        let (nx, ny) = (self.grid.0 as f64, self.grid.1 as f64);
+        let (x, y) = (c.ix as f64 + 0.5, c.iy as f64 + 0.5);
+        let (hx, hy) = (c.span[0].max(1) as f64 / 2.0, c.span[1].max(1) as f64 / 2.0);
+        Rect::new(
+            self.px((x - hx).max(0.0)),
+            self.py((y + hy).min(ny)),
+            self.px((x + hx).min(nx)),
+            self.py((y - hy).max(0.0)),
+        )
+    }
+
+    /// Where a cell's value is drawn (its failed or unsettled mark goes there).
+    pub fn cell_centre(&self, c: &MapCell) -> (i32, i32) {
+        (self.px(c.ix as f64 + 0.5), self.py(c.iy as f64 + 0.5))
+    }
+
+    /// Where a point at `pos` (value indices, as [`OutcomeMapFigure::mark_position`]) is drawn.
+    pub fn position_px(&self, pos: [f64; 2]) -> (i32, i32) {
+        (self.px(pos[0] + 0.5), self.py(pos[1] + 0.5))
+    }
+
+    /// Radius of the × of a failed cell or the disc of an unsettled one: a sixth of the
+    /// cell's smaller side, from 2 pixels to a tick label's size.
+    pub fn state_mark_radius(&self, c: &MapCell, one_axis: bool) -> i32 {
+        let side = if one_axis { c.span[0] } else { c.span[0].min(c.span[1]) }.max(1);
+        ((self.cell_px() * side as f64 / 6.0).round() as i32).clamp(2, self.tick_size as i32)
     }
 }
 
@@ -385,6 +460,9 @@ impl LegendParts {
         for e in &mut self.entries {
             e.swatch = e.swatch.translate(dx, dy);
             e.text.translate(dx, dy);
+            for t in &mut e.more {
+                t.translate(dx, dy);
+            }
         }
         if let Some(b) = &mut self.bar {
             b.bar = b.bar.translate(dx, dy);
@@ -409,6 +487,9 @@ impl LegendParts {
         for e in &self.entries {
             add(e.swatch);
             add(e.text.rect);
+            for t in &e.more {
+                add(t.rect);
+            }
         }
         if let Some(bar) = &self.bar {
             add(bar.bar);
@@ -438,13 +519,41 @@ fn entry(text: &str, rgb: [u8; 3], mark: Mark, size: u32) -> LegendEntry {
         rgb,
         mark,
         text: text_box(text, size, sw + frac(size, 0.45), 0, Align::Left),
+        more: Vec::new(),
     }
+}
+
+/// The entry of the figure's marks at (0, 0): the ring and its label, which wraps onto a
+/// second line, shrinks, or is cut with an ellipsis to keep within `room` pixels (swatch
+/// included).
+fn mark_entry(label: &str, size: u32, room: i32) -> LegendEntry {
+    let mut e = entry("", MARK_SWATCH_RGB, Mark::Target, size);
+    // Taller than the others (a tenth of a line above and below its line), for a ring with
+    // an open middle.
+    e.swatch = Rect::new(e.swatch.x0, -frac(size, 0.1), e.swatch.x1, frac(size, 1.1));
+    let left = e.text.rect.x0;
+    let (ls, lines) = fit(label, size, MIN_FONT, (room - left).max(size as i32), 2);
+    let (mut boxes, _) = stack_lines(&lines, ls, left, 0, Align::Left);
+    if boxes.is_empty() {
+        return e;
+    }
+    e.text = boxes.remove(0);
+    e.more = boxes;
+    e
 }
 
 fn translate_entry(mut e: LegendEntry, dx: i32, dy: i32) -> LegendEntry {
     e.swatch = e.swatch.translate(dx, dy);
     e.text.translate(dx, dy);
+    for t in &mut e.more {
+        t.translate(dx, dy);
+    }
     e
+}
+
+/// How far below an entry's top the next entry goes.
+fn entry_step(e: &LegendEntry, pitch: i32) -> i32 {
+    e.more.last().map_or(pitch, |t| t.rect.y1 - e.text.rect.y0 + pitch - e.text.size as i32)
 }
 
 /// The entries for the class colouring: classes present in palette order, failed and not
@@ -479,6 +588,9 @@ fn class_entries(cells: &[MapCell], size: u32) -> Vec<LegendEntry> {
     }
     out
 }
+
+/// The grey behind the marks' ring in the legend (it stands for any cell's colour).
+const MARK_SWATCH_RGB: [u8; 3] = [150, 150, 150];
 
 const UNSETTLED_LABEL: &str = "not settled at the end";
 /// Legend text of computed points without a value of the colouring's quantity.
@@ -609,8 +721,10 @@ fn colour_bar(
     ColourBar { label, bar, horizontal, ticks, limits }
 }
 
-/// The legend as a column (right of the plot) of at most `avail_h` pixels.
-fn legend_column(fig: &OutcomeMapFigure, m: &Metrics, avail_h: i32, max_w: i32) -> LegendParts {
+/// The legend as a column (right of the plot) of about `avail_h` pixels (the plot's height),
+/// `max_h` at most (to the figure's bottom): class entries move closer together, down to
+/// 1.2 lines apart, where they would not fit.
+fn legend_column(fig: &OutcomeMapFigure, m: &Metrics, avail_h: i32, max_h: i32, max_w: i32) -> LegendParts {
     let s = m.legend;
     let pitch = frac(s, 1.45);
     let mut parts = LegendParts::default();
@@ -619,15 +733,22 @@ fn legend_column(fig: &OutcomeMapFigure, m: &Metrics, avail_h: i32, max_w: i32) 
             let title = text_box("outcome", m.desc, 0, 0, Align::Left);
             let mut y = title.rect.y1 + frac(s, 0.6);
             parts.title = Some(title);
-            for e in class_entries(&fig.cells, s) {
+            let mut entries = class_entries(&fig.cells, s);
+            push_mark_entry(fig, &mut entries, s, max_w);
+            let extra: i32 = entries.iter().map(|e| entry_step(e, 0)).sum();
+            let gaps = (entries.len() as i32 - 1).max(1);
+            let pitch = ((max_h - y - extra - s as i32) / gaps).clamp(frac(s, 1.2), pitch);
+            for e in entries {
+                let step = entry_step(&e, pitch);
                 parts.entries.push(translate_entry(e, 0, y));
-                y += pitch;
+                y += step;
             }
         }
         Colouring::Scale(scale) => {
             let limits = scale.limits(fig.cells.iter().filter_map(done_value));
-            let entries = state_entries(&fig.cells, scale, s);
-            let entries_h = entries.len() as i32 * pitch;
+            let mut entries = state_entries(&fig.cells, scale, s);
+            push_mark_entry(fig, &mut entries, s, max_w);
+            let entries_h = entries.iter().map(|e| entry_step(e, pitch)).sum::<i32>();
             // Label (two lines at most, as wide as the entries below it), bar, then the entries.
             let label_room = entries.iter().map(|e| e.text.rect.x1).max().unwrap_or(0).max(max_w);
             let label_h = 2 * frac(s, 1.2) + frac(s, 0.3) + s as i32;
@@ -635,8 +756,9 @@ fn legend_column(fig: &OutcomeMapFigure, m: &Metrics, avail_h: i32, max_w: i32) 
             let bar = colour_bar(scale, limits, s, label_room, len, false);
             let mut y = bar.bar.y1 + s as i32 / 2 + frac(s, 0.8);
             for e in entries {
+                let step = entry_step(&e, pitch);
                 parts.entries.push(translate_entry(e, 0, y));
-                y += pitch;
+                y += step;
             }
             parts.bar = Some(bar);
         }
@@ -651,7 +773,9 @@ fn legend_rows(fig: &OutcomeMapFigure, m: &Metrics, avail_w: i32) -> Option<Lege
     let mut blocks: Vec<LegendParts> = Vec::new();
     match &fig.colouring {
         Colouring::Class => {
-            for e in class_entries(&fig.cells, s) {
+            let mut entries = class_entries(&fig.cells, s);
+            push_mark_entry(fig, &mut entries, s, avail_w);
+            for e in entries {
                 let mut p = LegendParts { entries: vec![e], ..Default::default() };
                 p.recompute_bounds();
                 blocks.push(p);
@@ -664,7 +788,9 @@ fn legend_rows(fig: &OutcomeMapFigure, m: &Metrics, avail_w: i32) -> Option<Lege
                 LegendParts { bar: Some(colour_bar(scale, limits, s, avail_w, len, true)), ..Default::default() };
             p.recompute_bounds();
             blocks.push(p);
-            for e in state_entries(&fig.cells, scale, s) {
+            let mut entries = state_entries(&fig.cells, scale, s);
+            push_mark_entry(fig, &mut entries, s, avail_w);
+            for e in entries {
                 let mut p = LegendParts { entries: vec![e], ..Default::default() };
                 p.recompute_bounds();
                 blocks.push(p);
@@ -694,6 +820,16 @@ fn legend_rows(fig: &OutcomeMapFigure, m: &Metrics, avail_w: i32) -> Option<Lege
     Some(all)
 }
 
+/// The marks' entry after the others, when the figure has marks: its label gets the room
+/// of the widest other entry, or `room` if that is more.
+fn push_mark_entry(fig: &OutcomeMapFigure, entries: &mut Vec<LegendEntry>, size: u32, room: i32) {
+    if fig.marks.is_empty() {
+        return;
+    }
+    let widest = entries.iter().map(|e| e.text.rect.x1).max().unwrap_or(0);
+    entries.push(mark_entry(&fig.mark_label, size, widest.max(room)));
+}
+
 /// The value of a computed cell (others have none).
 fn done_value(c: &MapCell) -> Option<f64> {
     match c.state {
@@ -712,14 +848,12 @@ fn widest_label(axis: &MapAxis, size: u32) -> i32 {
 pub fn layout(fig: &OutcomeMapFigure) -> Result<Layout> {
     fig.check()?;
     ensure_registered();
-    let nx = fig.x.values.len();
-    let ny = fig.y.as_ref().map_or(1, |y| y.values.len());
     let mut best: Option<(bool, f64, Layout)> = None;
     for place in [LegendPlace::Right, LegendPlace::Bottom] {
         let Some((lay, fits)) = layout_at(fig, place) else { continue };
         // A column legend is the usual figure: it wins unless rows leave 10 % larger cells.
         let bonus = if place == LegendPlace::Right { 1.1 } else { 1.0 };
-        let score = lay.cell_size(nx, ny) * bonus;
+        let score = lay.cell_px() * bonus;
         if best.as_ref().is_none_or(|(f, s, _)| (fits, score) > (*f, *s)) {
             best = Some((fits, score, lay));
         }
@@ -780,7 +914,9 @@ fn layout_at(fig: &OutcomeMapFigure, place: LegendPlace) -> Option<(Layout, bool
 
     // Right of the plot: the legend column, or the margin.
     let column = match place {
-        LegendPlace::Right => Some(legend_column(fig, &m, avail_h, (w / 4).max(frac(m.legend, 8.0)))),
+        LegendPlace::Right => {
+            Some(legend_column(fig, &m, avail_h, h - pad - plot_y0, (w / 4).max(frac(m.legend, 8.0))))
+        }
         LegendPlace::Bottom => None,
     };
     let right_reserved = column.as_ref().map_or(pad, |c| c.bounds.width() + frac(m.legend, 1.2) + pad);
@@ -894,11 +1030,40 @@ fn layout_at(fig: &OutcomeMapFigure, place: LegendPlace) -> Option<(Layout, bool
         entries: parts.entries,
         colour_bar: parts.bar,
         tick_size: m.tick,
+        grid: (nx, ny),
+        marks: Vec::new(),
     };
+    let lay = Layout { marks: mark_rings(fig, &lay), ..lay };
     let fits = lay.frame().contains(&lay.legend)
         && !lay.legend.overlaps(&lay.plot)
         && lay.plot.width() >= 2 * nx.min(8) as i32
         && lay.plot.height() >= 2 * ny.min(8) as i32
         && lay.texts().iter().all(|t| lay.frame().contains(&t.rect));
     Some((lay, fits))
+}
+
+/// The rings of the figure's marks on a laid-out plot. One radius for all: outside the
+/// largest disc of an unsettled cell (so a ring round such a point reads as a ring), at
+/// least 0.8 tick label sizes; near the plot's edge a ring shrinks so that it reaches at
+/// most a tick mark's length past the edge, never onto a tick label.
+fn mark_rings(fig: &OutcomeMapFigure, lay: &Layout) -> Vec<MarkRing> {
+    let s = lay.tick_size as i32;
+    let width = frac(lay.tick_size, 0.22).max(2);
+    let disc = fig.cells.iter().map(|c| lay.state_mark_radius(c, fig.y.is_none())).max().unwrap_or(2);
+    let radius = (disc + width / 2 + 3).max(frac(lay.tick_size, 0.8)).min(2 * s);
+    let p = lay.plot;
+    fig.marks
+        .iter()
+        .filter_map(|m| fig.mark_position(*m))
+        .map(|pos| {
+            let centre = lay.position_px(pos);
+            let edge = (centre.0 - p.x0).min(p.x1 - 1 - centre.0).min(centre.1 - p.y0).min(p.y1 - 1 - centre.1);
+            let mut ring = MarkRing { centre, radius, width };
+            let over = ring.reach() - edge - lay.tick_len;
+            if over > 0 {
+                ring.radius = (radius - over).max(width);
+            }
+            ring
+        })
+        .collect()
 }

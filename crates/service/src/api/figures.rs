@@ -2,18 +2,20 @@
 //! (axis labels with units, legend, title) in the dashboard's colours. The figure draws
 //! exactly what `/api/v1/sweeps/{id}/outcomes` returns for the same query (both are drawn
 //! from [`outcomes::outcome_map`]), so the two can never disagree about which points are
-//! shown or how they are classed.
+//! shown or how they are classed. `mark=X,Y` rings reference points on the map.
 
 use accrete_output::outcome_map::{self, ColourScale, Colouring, MapAxis, MapCell, OutcomeMapFigure, PointState};
-use axum::extract::{Path, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use super::outcomes::{self, OutcomeMap, OutcomeQuery};
-use super::query::{self, ApiQuery};
+use super::query;
+use super::refined::Refined;
 use super::{parse_id, views, AppState};
 use crate::error::{ApiError, ApiResult};
+use crate::refine::{RefineSpec, Scale};
 use crate::spec::Axis;
 use crate::storage::RunState;
 
@@ -46,13 +48,18 @@ enum Format {
     Png,
 }
 
-pub async fn svg(state: State<AppState>, id: Path<String>, q: ApiQuery<FigureQuery>) -> ApiResult<Response> {
+pub async fn svg(state: State<AppState>, id: Path<String>, q: RawQuery) -> ApiResult<Response> {
     figure(state, id, q, Format::Svg).await
 }
 
-pub async fn png(state: State<AppState>, id: Path<String>, q: ApiQuery<FigureQuery>) -> ApiResult<Response> {
+pub async fn png(state: State<AppState>, id: Path<String>, q: RawQuery) -> ApiResult<Response> {
     figure(state, id, q, Format::Png).await
 }
+
+/// Marks at most.
+pub const MAX_MARKS: usize = 50;
+/// Characters of `mark_label` at most.
+pub const MAX_MARK_LABEL: usize = 80;
 
 /// The query of a figure: its size in pixels, what the cells' colours show, and the map it
 /// draws (which is always a map: `x` and `y` default to the sweep's first two axes; the
@@ -68,9 +75,71 @@ pub struct FigureQuery {
     /// What the cells' colours show.
     #[serde(default)]
     pub colour: FigureColour,
+    /// Legend text of the marks.
+    #[serde(default)]
+    pub mark_label: Option<String>,
+    /// `?mark=X,Y`, repeatable: points to ring, in axis values (`X` alone on a map over one
+    /// axis). Taken from the query by [`parse_figure_query`] before the rest is read (serde
+    /// would take a repeated parameter for a duplicate).
+    #[serde(skip)]
+    pub marks: Vec<Vec<f64>>,
     /// The map drawn.
     #[serde(flatten)]
     pub map: OutcomeQuery,
+}
+
+/// The query of a figure: every `mark` parameter parsed (at most [`MAX_MARKS`], finite
+/// numbers), `mark_label` checked, the rest read as [`FigureQuery`].
+pub fn parse_figure_query(raw: &str) -> ApiResult<FigureQuery> {
+    let mut marks = Vec::new();
+    let mut rest = form_urlencoded::Serializer::new(String::new());
+    for (key, value) in form_urlencoded::parse(raw.as_bytes()) {
+        if key == "mark" {
+            marks.push(value.into_owned());
+        } else {
+            rest.append_pair(&key, &value);
+        }
+    }
+    let mut q: FigureQuery = query::parse(&rest.finish())?;
+    if marks.len() > MAX_MARKS {
+        return Err(ApiError::invalid("mark", format!("at most {MAX_MARKS} marks per figure (got {})", marks.len())));
+    }
+    q.marks = marks.iter().enumerate().map(|(k, text)| parse_mark(k, text)).collect::<ApiResult<_>>()?;
+    if let Some(label) = &q.mark_label {
+        let n = label.chars().count();
+        if n > MAX_MARK_LABEL {
+            return Err(ApiError::invalid(
+                "mark_label",
+                format!("must be at most {MAX_MARK_LABEL} characters (got {n})"),
+            ));
+        }
+        if label.trim().is_empty() || label.chars().any(char::is_control) {
+            return Err(ApiError::invalid("mark_label", "must be one line of text (not empty, no control characters)"));
+        }
+        if q.marks.is_empty() {
+            return Err(ApiError::invalid("mark_label", "needs `mark` as well (it labels the marks in the legend)"));
+        }
+    }
+    Ok(q)
+}
+
+/// Mark `k` (from 0) of the query: `X,Y` or `X`, finite numbers.
+fn parse_mark(k: usize, text: &str) -> ApiResult<Vec<f64>> {
+    let bad = |why: String| ApiError::invalid("mark", format!("mark {} (`{text}`): {why}", k + 1));
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() > 2 || parts.iter().any(|p| p.is_empty()) {
+        return Err(bad(
+            "must be `X,Y`, the point's values on the map's x and y axes (`X` on a map over one axis)".into()
+        ));
+    }
+    parts
+        .iter()
+        .map(|p| match p.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(bad(format!("`{p}` is not a finite number"))),
+            Err(_) => Err(bad(format!("`{p}` is not a number"))),
+        })
+        .collect()
 }
 
 /// `?colour=`: the dashboard's "colour by" choices, by the same names (`MEASURES` in
@@ -125,9 +194,10 @@ fn size_param(value: Option<u32>, name: &str, default: u32, max: u32, min: u32) 
 async fn figure(
     State(state): State<AppState>,
     Path(raw_id): Path<String>,
-    ApiQuery(q): ApiQuery<FigureQuery>,
+    RawQuery(raw): RawQuery,
     format: Format,
 ) -> ApiResult<Response> {
+    let q = parse_figure_query(raw.as_deref().unwrap_or_default())?;
     let id = parse_id(&raw_id, "sweep")?;
     let width = size_param(q.width, "width", 1100, 4000, outcome_map::MIN_WIDTH)?;
     let height = size_param(q.height, "height", 760, 4000, outcome_map::MIN_HEIGHT)?;
@@ -146,7 +216,10 @@ async fn figure(
         map_query.y = axes.get(1).filter(|a| !map_query.fixed.contains_key(&a.name)).map(|a| a.name.clone());
     }
     let map = outcomes::outcome_map(&state, id, &map_query).await?;
-    let fig = build(&map, &sweep.name, id, (width, height), q.colour)?;
+    let refined = Refined::of(&sweep, &axes)?;
+    let mut fig = build(&map, &sweep.name, id, (width, height), q.colour, refined.as_ref().map(|r| &r.spec))?;
+    fig.marks = place_marks(&fig, &q.marks)?;
+    fig.mark_label = q.mark_label.unwrap_or_else(|| outcome_map::DEFAULT_MARK_LABEL.to_string());
     let rendered = tokio::task::spawn_blocking(move || match format {
         Format::Svg => outcome_map::render_outcome_map_svg(&fig).map(String::into_bytes),
         Format::Png => outcome_map::render_outcome_map_png(&fig),
@@ -161,13 +234,71 @@ async fn figure(
     Ok(([(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, "no-cache")], rendered).into_response())
 }
 
-/// A refined axis (drawn at the map's deepest level) labels the values of its initial grid.
-fn map_axis(axis: &Axis, map: &OutcomeMap) -> MapAxis {
+/// The marks on the figure's axes: one number per axis, each within its axis's values.
+fn place_marks(fig: &OutcomeMapFigure, marks: &[Vec<f64>]) -> ApiResult<Vec<[f64; 2]>> {
+    let axes: Vec<(&str, &MapAxis)> = std::iter::once(("x", &fig.x)).chain(fig.y.as_ref().map(|y| ("y", y))).collect();
+    let names: Vec<&str> = axes.iter().map(|(_, a)| a.label.as_str()).collect();
+    marks
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let text = m.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",");
+            let bad = |why: String| ApiError::invalid("mark", format!("mark {} (`{text}`): {why}", k + 1));
+            if m.len() != axes.len() {
+                return Err(bad(match axes.len() {
+                    1 => format!("the map has one axis ({}): give `mark=X`", names[0]),
+                    _ => format!("the map has two axes: give `mark=X,Y` (x: {}; y: {})", names[0], names[1]),
+                }));
+            }
+            for ((which, axis), v) in axes.iter().zip(m) {
+                if axis.position(*v).is_none() {
+                    let (lo, hi) = axis.range();
+                    return Err(bad(format!("{v} is outside the {which} axis's range, {lo} to {hi} ({})", axis.label)));
+                }
+            }
+            Ok([m[0], m.get(1).copied().unwrap_or(0.0)])
+        })
+        .collect()
+}
+
+/// A refined axis (drawn at the map's deepest level) labels the values of its initial grid
+/// and is bisected in its refinement's scale; another axis is taken as logarithmic when its
+/// values are positive and more evenly spaced in the logarithm than in the value (two
+/// values: when they are a decade or more apart).
+fn map_axis(axis: &Axis, map: &OutcomeMap, refine: Option<&RefineSpec>) -> MapAxis {
     let tick_stride = match &map.refine {
         Some(r) if r.axes.contains(&axis.name) => 1 << r.level,
         _ => 0,
     };
-    MapAxis { label: axis_label(&axis.name), values: axis.values.clone(), tick_stride }
+    let refined = refine.and_then(|r| r.axes.iter().position(|a| *a == axis.name).map(|k| r.scale[k]));
+    let log = match refined {
+        Some(scale) => scale == Scale::Log,
+        None => looks_logarithmic(&axis.values),
+    };
+    MapAxis { label: axis_label(&axis.name), values: axis.values.clone(), tick_stride, log }
+}
+
+/// Whether values read as log-spaced: all positive and their steps more even in the
+/// logarithm than in the value (the ratio of the largest to the smallest step); two values
+/// when they are a decade apart or more.
+fn looks_logarithmic(values: &[f64]) -> bool {
+    if values.len() < 2 || values.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
+        return false;
+    }
+    let (lo, hi) = values.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if values.len() == 2 {
+        return hi / lo >= 10.0;
+    }
+    let unevenness = |f: fn(f64) -> f64| {
+        let steps: Vec<f64> = values.windows(2).map(|w| (f(w[1]) - f(w[0])).abs()).collect();
+        let (min, max) = steps.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &s| (a.min(s), b.max(s)));
+        if min > 0.0 {
+            max / min
+        } else {
+            f64::INFINITY
+        }
+    };
+    unevenness(f64::ln) < unevenness(|v| v)
 }
 
 fn build(
@@ -176,12 +307,19 @@ fn build(
     id: i64,
     (width, height): (u32, u32),
     colour: FigureColour,
+    refine: Option<&RefineSpec>,
 ) -> ApiResult<OutcomeMapFigure> {
     let corrupt =
         |what: &str| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", format!("outcome map: {what}"));
-    let x = map.x.as_ref().map(|a| map_axis(a, map)).ok_or_else(|| corrupt("no x axis"))?;
-    let y = map.y.as_ref().map(|a| map_axis(a, map));
+    let x = map.x.as_ref().map(|a| map_axis(a, map, refine)).ok_or_else(|| corrupt("no x axis"))?;
+    let y = map.y.as_ref().map(|a| map_axis(a, map, refine));
     let level = map.refine.as_ref().map_or(0, |r| r.level as i64);
+    // Only a refined axis has coarser cells: along another a point keeps one value's width.
+    let refined = |a: &Option<Axis>| match (a, &map.refine) {
+        (Some(a), Some(r)) => r.axes.contains(&a.name),
+        _ => false,
+    };
+    let (x_refined, y_refined) = (refined(&map.x), refined(&map.y));
     let mut cells = Vec::new();
     for c in &map.cells {
         let ix = c.ix.ok_or_else(|| corrupt("cell without ix"))?;
@@ -196,7 +334,8 @@ fn build(
             _ => PointState::Pending,
         };
         // A point of a coarser level than the map's stands for the cell around it.
-        let span = 1u32 << (level - c.level).clamp(0, 16);
+        let k = 1u32 << (level - c.level).clamp(0, 16);
+        let span = [if x_refined { k } else { 1 }, if y_refined { k } else { 1 }];
         cells.push(MapCell { ix, iy, state, span, value: colour.value(c) });
     }
     let done = cells.iter().filter(|c| matches!(c.state, PointState::Done { .. })).count();
@@ -217,6 +356,8 @@ fn build(
         width,
         height,
         colouring: colour.colouring(),
+        marks: Vec::new(),
+        mark_label: outcome_map::DEFAULT_MARK_LABEL.to_string(),
     })
 }
 
@@ -243,6 +384,163 @@ mod tests {
             assert!(e.message.contains(name), "the message lists {name}: {}", e.message);
         }
         assert!(matches!(FigureColour::Q.colouring(), Colouring::Scale(ColourScale { log: true, .. })));
+    }
+
+    /// `mark=X,Y` is repeatable; numbers that do not parse or are not finite, more than 50
+    /// marks and a label too long are 422s naming the parameter.
+    #[test]
+    fn marks_are_parsed_and_checked() {
+        let q =
+            parse_figure_query("x=sigma0&mark=600,6000&mark=%206e4%20,%206000&mark_label=study%20runs&t0=600").unwrap();
+        assert_eq!(q.marks, [vec![600.0, 6000.0], vec![60000.0, 6000.0]]);
+        assert_eq!((q.mark_label.as_deref(), q.map.x.as_deref()), (Some("study runs"), Some("sigma0")));
+        assert_eq!(q.map.fixed.len(), 1, "mark and mark_label fix no axis: {:?}", q.map.fixed);
+        assert_eq!(parse_figure_query("mark=1e3").unwrap().marks, [vec![1000.0]], "one axis: X alone");
+        assert!(parse_figure_query("width=800").unwrap().marks.is_empty());
+        let many = vec!["mark=1,2"; MAX_MARKS + 1].join("&");
+        assert_eq!(parse_figure_query(&many[..many.len() - 9]).unwrap().marks.len(), MAX_MARKS);
+        let long = "x".repeat(MAX_MARK_LABEL);
+        assert!(parse_figure_query(&format!("mark=1,2&mark_label={long}")).is_ok());
+        let long_unicode = "Σ".repeat(MAX_MARK_LABEL);
+        assert!(parse_figure_query(&format!("mark=1,2&mark_label={long_unicode}")).is_ok(), "characters, not bytes");
+        for (query, field, says) in [
+            ("mark=1,x", "mark", "`x` is not a number"),
+            ("mark=1,2&mark=inf,2", "mark", "mark 2 (`inf,2`): `inf` is not a finite number"),
+            ("mark=NaN,2", "mark", "not a finite number"),
+            ("mark=1e999,2", "mark", "not a finite number"),
+            ("mark=1,2,3", "mark", "`X,Y`"),
+            ("mark=", "mark", "`X,Y`"),
+            ("mark=1,", "mark", "`X,Y`"),
+            (many.as_str(), "mark", "at most 50 marks"),
+            (&format!("mark=1,2&mark_label={long}x"), "mark_label", "at most 80 characters (got 81)"),
+            ("mark=1,2&mark_label=%20", "mark_label", "not empty"),
+            ("mark=1,2&mark_label=a%0Ab", "mark_label", "control characters"),
+            ("mark_label=runs", "mark_label", "needs `mark`"),
+            ("mark=1,2&width=wide", "width", ""),
+        ] {
+            let e = parse_figure_query(query).unwrap_err();
+            assert_eq!((e.status.as_u16(), e.field.as_deref()), (422, Some(field)), "{query}: {}", e.message);
+            assert!(e.message.contains(says), "{query}: {}", e.message);
+        }
+    }
+
+    fn axis(values: &[f64], log: bool) -> MapAxis {
+        MapAxis { label: "compressive strength Σ₀ [Pa]".into(), values: values.to_vec(), tick_stride: 0, log }
+    }
+
+    #[test]
+    fn marks_must_lie_on_the_maps_axes() {
+        let mut fig = OutcomeMapFigure {
+            title: String::new(),
+            subtitle: String::new(),
+            x: axis(&[600.0, 6000.0, 60000.0], true),
+            y: Some(MapAxis { label: "tensile strength T₀ [Pa]".into(), ..axis(&[600.0, 6000.0], true) }),
+            cells: Vec::new(),
+            boundaries: Vec::new(),
+            width: 1100,
+            height: 760,
+            colouring: Colouring::Class,
+            marks: Vec::new(),
+            mark_label: String::new(),
+        };
+        let placed = place_marks(&fig, &[vec![600.0, 6000.0], vec![1897.0, 600.0]]).unwrap();
+        assert_eq!(placed, [[600.0, 6000.0], [1897.0, 600.0]]);
+        let e = place_marks(&fig, &[vec![600.0, 6000.0], vec![60000.0, 60000.0]]).unwrap_err();
+        assert_eq!((e.status.as_u16(), e.field.as_deref()), (422, Some("mark")));
+        assert!(
+            e.message.contains("mark 2 (`60000,60000`): 60000 is outside the y axis's range, 600 to 6000"),
+            "{}",
+            e.message
+        );
+        let e = place_marks(&fig, &[vec![100.0, 600.0]]).unwrap_err();
+        assert!(e.message.contains("outside the x axis's range, 600 to 60000"), "{}", e.message);
+        let e = place_marks(&fig, &[vec![600.0]]).unwrap_err();
+        assert!(e.message.contains("give `mark=X,Y`"), "{}", e.message);
+        fig.y = None;
+        assert_eq!(place_marks(&fig, &[vec![6000.0]]).unwrap(), [[6000.0, 0.0]]);
+        let e = place_marks(&fig, &[vec![6000.0, 1.0]]).unwrap_err();
+        assert!(e.message.contains("one axis") && e.message.contains("`mark=X`"), "{}", e.message);
+    }
+
+    #[test]
+    fn axes_know_their_scale() {
+        assert!(looks_logarithmic(&[200.0, 600.0, 2000.0, 6000.0, 20000.0, 60000.0, 200000.0]));
+        assert!(looks_logarithmic(&[0.1, 0.2, 0.5, 1.0, 2.0, 5.0]));
+        assert!(looks_logarithmic(&[600.0, 6000.0]), "a decade apart");
+        assert!(!looks_logarithmic(&[10.0, 20.0]));
+        assert!(!looks_logarithmic(&[0.0, 0.4, 0.8, 1.2]), "zero has no logarithm");
+        assert!(!looks_logarithmic(&[1.0, 2.0, 3.0, 4.0]));
+        assert!(!looks_logarithmic(&[5.0]));
+        // A refined axis takes its refinement's scale.
+        let spec = RefineSpec {
+            axes: vec!["b".into(), "v".into()],
+            budget: 1,
+            max_depth: 1,
+            scale: vec![Scale::Linear, Scale::Log],
+        };
+        let map = OutcomeMap {
+            sweep_id: 1,
+            axes: Vec::new(),
+            x: None,
+            y: None,
+            fixed: Default::default(),
+            cells: Vec::new(),
+            refine: None,
+            boundaries: Vec::new(),
+        };
+        let v = Axis { name: "v".into(), values: vec![10.0, 20.0] };
+        let b = Axis { name: "b".into(), values: vec![0.1, 1.0, 10.0] };
+        assert!(map_axis(&v, &map, Some(&spec)).log && !map_axis(&v, &map, None).log);
+        assert!(!map_axis(&b, &map, Some(&spec)).log && map_axis(&b, &map, None).log);
+    }
+
+    /// On a map over a refined axis and one that is not, a coarser point's cell is wider
+    /// along the refined axis only: along the other each value keeps its own row.
+    #[test]
+    fn coarser_cells_span_the_refined_axes_only() {
+        use crate::api::refined::RefineView;
+        let cell = |ix: usize, iy: usize, level: i64| outcomes::MapCellView {
+            run_id: 1,
+            point_index: 0,
+            params: Default::default(),
+            ix: Some(ix),
+            iy: Some(iy),
+            state: RunState::Succeeded,
+            class: Some("sticking".into()),
+            sub_label: None,
+            settled: Some(true),
+            q: None,
+            fragment_count: None,
+            largest_remnant_mass_fraction: None,
+            largest_remnant_density: None,
+            level,
+        };
+        let axis = |name: &str, n: usize| Axis { name: name.into(), values: (1..=n).map(|k| k as f64).collect() };
+        let mut map = OutcomeMap {
+            sweep_id: 1,
+            axes: Vec::new(),
+            x: Some(axis("sigma0", 5)),
+            y: Some(axis("b", 3)),
+            fixed: Default::default(),
+            cells: vec![cell(0, 0, 0), cell(1, 0, 1), cell(2, 1, 0)],
+            refine: Some(RefineView {
+                axes: vec!["sigma0".into(), "t0".into()],
+                budget: 1,
+                max_depth: 2,
+                added: 1,
+                finished: true,
+                level: 1,
+            }),
+            boundaries: Vec::new(),
+        };
+        let spans = |map: &OutcomeMap| -> Vec<[u32; 2]> {
+            build(map, "s", 1, (1100, 760), FigureColour::Class, None).unwrap().cells.iter().map(|c| c.span).collect()
+        };
+        assert_eq!(spans(&map), [[2, 1], [1, 1], [2, 1]]);
+        map.y = Some(axis("t0", 5));
+        assert_eq!(spans(&map), [[2, 2], [1, 1], [2, 2]], "both axes refined");
+        (map.x, map.y) = (Some(axis("b", 3)), Some(axis("sigma0", 5)));
+        assert_eq!(spans(&map), [[1, 2], [1, 1], [1, 2]]);
     }
 
     #[test]
