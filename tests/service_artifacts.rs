@@ -27,6 +27,34 @@ async fn bytes(server: &TestServer, path: &str, gzip: bool) -> (u16, reqwest::he
     (status, headers, r.bytes().await.unwrap().to_vec())
 }
 
+/// The plot of an outcome-map PNG, `(x0, y0, x1, y1)`, from its axis lines: the longest
+/// black row (the x axis, from `x0 - 1` to `x1` at `y1`) and column (the y axis at `x0 - 1`,
+/// from `y0` to `y1`).
+fn plot_from_axis_lines(img: &image::RgbImage) -> (u32, u32, u32, u32) {
+    let black = |x: u32, y: u32| img.get_pixel(x, y).0 == [0, 0, 0];
+    let longest = |n: u32, at: &dyn Fn(u32) -> bool| {
+        let (mut best, mut start, mut run) = ((0, 0), 0, 0);
+        for k in 0..n {
+            if at(k) {
+                if run == 0 {
+                    start = k;
+                }
+                run += 1;
+                if run > best.1 {
+                    best = (start, run);
+                }
+            } else {
+                run = 0;
+            }
+        }
+        best
+    };
+    let (w, h) = img.dimensions();
+    let (y1, (xs, xn)) = (0..h).map(|y| (y, longest(w, &|x| black(x, y)))).max_by_key(|(_, r)| r.1).unwrap();
+    let (_, (ys, _)) = (0..w).map(|x| (x, longest(h, &|y| black(x, y)))).max_by_key(|(_, r)| r.1).unwrap();
+    (xs + 1, ys, xs + xn - 1, y1)
+}
+
 fn names(list: &Value) -> Vec<String> {
     list["artifacts"].as_array().unwrap().iter().map(|a| a["name"].as_str().unwrap().to_string()).collect()
 }
@@ -198,6 +226,77 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
         assert!(n > 1000, "Q = {q}: its colour {c:?} covers only {n} pixels");
         assert_ne!(c, class_colour("sticking"));
     }
+    // Marks (`mark=X,Y`, repeatable): reference points ringed at their axis values, black
+    // with a white halo, the cell's colour left to be seen inside; one legend entry.
+    let plain_path = format!("/api/v1/sweeps/{id}/outcomes.png?x=v&y=b&width=640&height=480");
+    let (_, _, plain) = bytes(&server, &plain_path, false).await;
+    let marked_path = format!("{plain_path}&mark=10,0&mark=15,0.25&mark=20,0.5&mark_label=study%20runs");
+    let (status, headers, marked) = bytes(&server, &marked_path, false).await;
+    assert_eq!((status, headers["content-type"].to_str().unwrap()), (200, "image/png"));
+    let plain = image::load_from_memory(&plain).unwrap().to_rgb8();
+    let marked = image::load_from_memory(&marked).expect("a PNG that decodes").to_rgb8();
+    assert_eq!(marked.dimensions(), (640, 480));
+    let (x0, y0, x1, y1) = plot_from_axis_lines(&plain);
+    assert!(x1 - x0 > 200 && y1 - y0 > 200, "plot {x0}..{x1} × {y0}..{y1}");
+    // Cell (i, j) of the 2 × 2 map has its value at its centre; (15, 0.25) is halfway.
+    let at = |i: f64, j: f64| {
+        (x0 as f64 + (i + 0.5) * (x1 - x0) as f64 / 2.0, y1 as f64 - (j + 0.5) * (y1 - y0) as f64 / 2.0)
+    };
+    for (i, j) in [(0.0, 0.0), (0.5, 0.5), (1.0, 1.0)] {
+        let (cx, cy) = at(i, j);
+        let near = |x: u32, y: u32| (x as f64 - cx).abs() < 45.0 && (y as f64 - cy).abs() < 45.0;
+        let ring: Vec<(u32, u32)> = marked
+            .enumerate_pixels()
+            .filter(|(x, y, p)| near(*x, *y) && p.0 == [0, 0, 0] && plain.get_pixel(*x, *y).0 != [0, 0, 0])
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        assert!(ring.len() > 30, "black ring pixels round ({cx}, {cy}): {}", ring.len());
+        let (lo_x, hi_x) = (ring.iter().map(|p| p.0).min().unwrap(), ring.iter().map(|p| p.0).max().unwrap());
+        let (lo_y, hi_y) = (ring.iter().map(|p| p.1).min().unwrap(), ring.iter().map(|p| p.1).max().unwrap());
+        let centre = ((lo_x + hi_x) as f64 / 2.0, (lo_y + hi_y) as f64 / 2.0);
+        assert!(
+            (centre.0 - cx).abs() <= 2.0 && (centre.1 - cy).abs() <= 2.0,
+            "ring at {centre:?}, expected ({cx}, {cy})"
+        );
+        assert!(hi_x - lo_x >= 12, "a ring large enough to see: {lo_x}..{hi_x}");
+        let middle = (cx.round() as u32, cy.round() as u32);
+        assert_eq!(marked.get_pixel(middle.0, middle.1), plain.get_pixel(middle.0, middle.1), "open inside");
+    }
+    let halo = marked
+        .enumerate_pixels()
+        .filter(|(x, y, p)| p.0 == [255, 255, 255] && plain.get_pixel(*x, *y).0 != [255, 255, 255])
+        .count();
+    assert!(halo > 30, "a white halo: {halo} pixels");
+    let (status, _, svg) =
+        bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?mark=15,0.25&mark_label=study%20runs"), false).await;
+    let svg = String::from_utf8(svg).unwrap();
+    assert!(status == 200 && svg.contains("study runs") && svg.contains("<circle"), "the SVG has the marks' entry");
+    let (status, _, svg) =
+        bytes(&server, &format!("/api/v1/sweeps/{id}/outcomes.svg?x=v&b=0.5&mark=12.5"), false).await;
+    assert!(
+        status == 200 && String::from_utf8(svg).unwrap().contains("marked points"),
+        "one axis: mark=X, default label"
+    );
+    let fifty_one = vec!["mark=10,0"; 51].join("&");
+    let long_label = format!("mark=10,0&mark_label={}", "x".repeat(81));
+    for (query, field, says) in [
+        ("mark=30,0.25", "mark", "outside the x axis's range, 10 to 20"),
+        ("mark=15,-1", "mark", "outside the y axis's range, 0 to 0.5"),
+        ("mark=15,abc", "mark", "not a number"),
+        ("mark=nan,0", "mark", "not a finite number"),
+        ("mark=15", "mark", "give `mark=X,Y`"),
+        ("x=v&b=0.5&mark=15,0", "mark", "give `mark=X`"),
+        (fifty_one.as_str(), "mark", "at most 50"),
+        (long_label.as_str(), "mark_label", "at most 80 characters"),
+        ("mark_label=runs", "mark_label", "needs `mark`"),
+    ] {
+        for ext in ["png", "svg"] {
+            let (status, err) = server.get(&format!("/api/v1/sweeps/{id}/outcomes.{ext}?{query}")).await;
+            assert_eq!((status, err["field"].as_str()), (422, Some(field)), "{query}: {err}");
+            assert!(err["message"].as_str().unwrap().contains(says), "{query}: {err}");
+        }
+    }
+
     // With ACCRETE_FIGURE_DIR set, this sweep's figures at a column's and a page's size go
     // there, to be looked at.
     if let Some(dir) = std::env::var_os("ACCRETE_FIGURE_DIR") {
@@ -208,6 +307,9 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
                 let path = format!("/api/v1/sweeps/{id}/outcomes.png?colour={colour}&width={w}&height={h}");
                 let (_, _, png) = bytes(&server, &path, false).await;
                 std::fs::write(dir.join(format!("service-{colour}-{w}x{h}.png")), png).unwrap();
+                let (_, _, png) =
+                    bytes(&server, &format!("{path}&mark=10,0&mark=15,0.25&mark_label=study%20runs"), false).await;
+                std::fs::write(dir.join(format!("service-{colour}-{w}x{h}-marked.png")), png).unwrap();
             }
         }
     }
