@@ -116,13 +116,8 @@ impl<'a> Sampler<'a> {
     }
 }
 
-impl Observer for Sampler<'_> {
-    fn on_progress(&mut self, p: &Progress) {
-        self.inner.on_progress(p);
-    }
-
-    fn on_step(&mut self, sim: &Simulation) {
-        self.inner.on_step(sim);
+impl Sampler<'_> {
+    fn sample_and_check(&mut self, sim: &Simulation) {
         let Some(contact) = sim.contact_time() else { return };
         let after = sim.time() - contact;
         let due = |k: usize| self.t_end * k as f64 / MOTION_SAMPLES as f64;
@@ -133,6 +128,20 @@ impl Observer for Sampler<'_> {
             }
             self.check_settled(sim, after);
         }
+    }
+}
+
+impl Observer for Sampler<'_> {
+    fn on_progress(&mut self, p: &Progress) {
+        self.inner.on_progress(p);
+    }
+
+    fn on_step(&mut self, sim: &Simulation) {
+        self.sample_and_check(sim);
+        // After the check: on the step that asks the kernel to stop, the caller's observer
+        // already sees `stop_was_requested()`, so it knows this step is the last one (and
+        // keeps the final state for the run's figures and snapshot).
+        self.inner.on_step(sim);
     }
 }
 

@@ -54,6 +54,31 @@ fn stop_when_settled_agrees_with_the_classifier() {
     assert_eq!(early.analysis.settle.energy_change_fraction, SettledStop::default().energy_change_fraction);
 }
 
+/// The service's and the command line's observers keep the final state (for the density
+/// figures and the final snapshot) when the run ends; a run stopped as settled ends on the
+/// step that asked for the stop, and the observer must know that step is the last.
+#[test]
+fn a_run_stopped_as_settled_keeps_its_final_state() {
+    struct Keeper(accrete_runner::files::Collector);
+    impl accrete_sph::Observer for Keeper {
+        fn on_step(&mut self, sim: &accrete_sph::Simulation) {
+            self.0.on_step(sim, sim.is_finished() || sim.stop_was_requested());
+        }
+    }
+    let mut scenario = presets::resolve("study-v20-b1.2", Some(300), None).unwrap();
+    scenario.stop = StopRule::Settled(SettledStop::default());
+    let mut keeper = Keeper(accrete_runner::files::Collector::new(&scenario));
+    let result = run(&scenario, &RunOptions { threads: Some(2) }, &mut keeper, &AtomicBool::new(false)).unwrap();
+    assert_eq!(result.ended.reason, EndReason::Settled);
+    let state = keeper.0.final_state.expect("the final state of a run stopped as settled");
+    assert!(
+        (state.time - result.diagnostics.final_time).abs() < 1e-12,
+        "{} vs {}",
+        state.time,
+        result.diagnostics.final_time
+    );
+}
+
 /// Still approaching at t_end: nothing settles, so the rule changes nothing.
 #[test]
 fn a_run_that_cannot_settle_runs_to_t_end() {
