@@ -276,7 +276,7 @@ pub fn render_outcome_map_svg(fig: &OutcomeMapFigure) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (fig.width, fig.height)).into_drawing_area();
-        draw(&root, fig, &lay, SVG_TEXT_DROP).map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
+        draw(&root, fig, &lay, SVG_TEXT_DROP, false).map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
         root.present().map_err(|e| OutputError::draw("outcome map (SVG)", e))?;
     }
     Ok(svg)
@@ -289,7 +289,7 @@ pub fn render_outcome_map_png(fig: &OutcomeMapFigure) -> Result<Vec<u8>> {
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw(&root, fig, &lay, PNG_TEXT_DROP).map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
+        draw(&root, fig, &lay, PNG_TEXT_DROP, true).map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
         root.present().map_err(|e| OutputError::draw("outcome map (PNG)", e))?;
     }
     let mut png = Vec::new();
@@ -383,13 +383,48 @@ fn line<DB: DrawingBackend>(
     root.draw(&PathElement::new(vec![a, b], c.stroke_width(w)))
 }
 
-/// An open black ring of line width `w` centred on radius `r`, lined by a white halo a
-/// pixel wide either side, so that it shows on every cell colour and leaves the colour
-/// inside it to be seen.
-fn ring<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, at: (i32, i32), r: i32, w: i32) -> DrawResult<DB> {
-    let (r, w) = (r.max(1) as u32, w.max(1) as u32);
-    root.draw(&Circle::new(at, r, WHITE.stroke_width(w + 2)))?;
-    root.draw(&Circle::new(at, r, BLACK.stroke_width(w)))
+/// An open black ring of line width `w` centred on radius `r` round the middle of pixel
+/// `at`, lined by a white halo `halo` pixels wide either side, so that it shows on every cell
+/// colour and leaves the colour inside it to be seen. Circles in an SVG; in a bitmap drawn
+/// pixel by pixel with 4 × 4 samples (plotters' thick circles leave seams and blend a thin
+/// halo away).
+fn ring<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    at: (i32, i32),
+    r: i32,
+    w: i32,
+    halo: f64,
+    raster: bool,
+) -> DrawResult<DB> {
+    let (r, w) = (r.max(1), w.max(1));
+    if !raster {
+        let outer = w as u32 + (2.0 * halo).round() as u32;
+        root.draw(&Circle::new(at, r as u32, WHITE.stroke_width(outer)))?;
+        return root.draw(&Circle::new(at, r as u32, BLACK.stroke_width(w as u32)));
+    }
+    const N: i32 = 4;
+    let (cx, cy) = (at.0 as f64 + 0.5, at.1 as f64 + 0.5);
+    let (radius, half) = (r as f64, w as f64 / 2.0);
+    let reach = (radius + half + halo).ceil() as i32 + 1;
+    for y in at.1 - reach..=at.1 + reach {
+        for x in at.0 - reach..=at.0 + reach {
+            let (mut black, mut inked) = (0, 0);
+            for k in 0..N * N {
+                let sx = x as f64 + ((k % N) as f64 + 0.5) / N as f64;
+                let sy = y as f64 + ((k / N) as f64 + 0.5) / N as f64;
+                let d = ((sx - cx).hypot(sy - cy) - radius).abs();
+                black += i32::from(d <= half);
+                inked += i32::from(d <= half + halo);
+            }
+            if inked > 0 {
+                root.draw_pixel((x, y), &WHITE.mix(inked as f64 / (N * N) as f64))?;
+            }
+            if black > 0 {
+                root.draw_pixel((x, y), &BLACK.mix(black as f64 / inked as f64))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 fn draw_text<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, t: &TextBox, drop: f64) -> DrawResult<DB> {
@@ -410,11 +445,13 @@ fn draw_text<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, t: &TextBox, dro
     root.draw(&Text::new(t.text.clone(), pos, style))
 }
 
+/// The figure; `raster` for a bitmap (marks' rings are then drawn pixel by pixel).
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &OutcomeMapFigure,
     lay: &Layout,
     drop: f64,
+    raster: bool,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let p = lay.plot;
@@ -463,7 +500,7 @@ fn draw<DB: DrawingBackend>(
     }
     // Reference points (`marks`): open rings over everything on the plot.
     for m in &lay.marks {
-        ring(root, m.centre, m.radius, m.width)?;
+        ring(root, m.centre, m.radius, m.width, MarkRing::HALO, raster)?;
     }
 
     // Axis lines and tick marks, just outside the plot.
@@ -489,8 +526,8 @@ fn draw<DB: DrawingBackend>(
             Mark::Target => {
                 // On a grey swatch, so that the halo and the open middle show as on a cell.
                 fill(root, sw, e.rgb)?;
-                let w = (sw.height() / 8).max(2);
-                ring(root, centre, sw.height() / 2 - w / 2 - 1, w)?;
+                let w = (sw.height() / 10).max(2);
+                ring(root, centre, sw.height() / 2 - w / 2 - 1, w, 1.0, raster)?;
             }
             Mark::Ring => {
                 let r = sw.height() / 2;
@@ -973,7 +1010,7 @@ mod tests {
                 let (r, out) = (m.radius, m.radius + m.width / 2 + 1);
                 assert_eq!(at(dx * r, dy * r), [0, 0, 0], "{w} × {h}: black on the ring {m:?}");
                 assert_eq!(at(dx * out, dy * out), [255, 255, 255], "{w} × {h}: the white halo {m:?}");
-                let inside = m.radius - m.width / 2 - 2;
+                let inside = m.radius - (m.width as f64 / 2.0 + MarkRing::HALO).ceil() as i32 - 1;
                 assert_eq!(at(dx * inside, dy * inside), colour, "{w} × {h}: the colour inside {m:?}");
             }
             assert!(m.radius >= 6, "{w} × {h}: {m:?} is large enough to see");

@@ -107,8 +107,9 @@ pub struct LegendEntry {
     pub more: Vec<TextBox>,
 }
 
-/// The ring of a marked point: its centre in figure pixels, the radius of the middle of its
-/// black line and the line's width; a white halo a pixel wide lines it on either side.
+/// The ring of a marked point: its centre in figure pixels (the middle of that pixel), the
+/// radius of the middle of its black line and the line's width; a white halo
+/// [`MarkRing::HALO`] pixels wide lines it on either side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MarkRing {
     pub centre: (i32, i32),
@@ -117,6 +118,9 @@ pub struct MarkRing {
 }
 
 impl MarkRing {
+    /// Width of the white halo either side of the black line, in pixels.
+    pub const HALO: f64 = 1.5;
+
     /// The box of every pixel it may ink (halo and anti-aliasing included).
     pub fn bounds(&self) -> Rect {
         let e = self.reach();
@@ -125,7 +129,7 @@ impl MarkRing {
 
     /// How far from the centre its ink reaches.
     fn reach(&self) -> i32 {
-        self.radius + self.width / 2 + 2
+        (self.radius as f64 + self.width as f64 / 2.0 + Self::HALO).ceil() as i32 + 1
     }
 }
 
@@ -524,15 +528,22 @@ fn entry(text: &str, rgb: [u8; 3], mark: Mark, size: u32) -> LegendEntry {
 }
 
 /// The entry of the figure's marks at (0, 0): the ring and its label, which wraps onto a
-/// second line, shrinks, or is cut with an ellipsis to keep within `room` pixels (swatch
-/// included).
+/// second line, then shrinks, and is cut with an ellipsis as the last resort to keep within
+/// `room` pixels (swatch included).
 fn mark_entry(label: &str, size: u32, room: i32) -> LegendEntry {
     let mut e = entry("", MARK_SWATCH_RGB, Mark::Target, size);
-    // Taller than the others (a tenth of a line above and below its line), for a ring with
-    // an open middle.
-    e.swatch = Rect::new(e.swatch.x0, -frac(size, 0.1), e.swatch.x1, frac(size, 1.1));
+    // Square, as wide as the others and taller (it reaches a fifth of a line above and
+    // below its line; entries are at least 1.2 lines apart), for a ring with an open middle.
+    let side = e.swatch.width();
+    let top = (size as i32 - side) / 2;
+    e.swatch = Rect::new(e.swatch.x0, top, e.swatch.x1, top + side);
     let left = e.text.rect.x0;
-    let (ls, lines) = fit(label, size, MIN_FONT, (room - left).max(size as i32), 2);
+    // At the legend's size on one or two lines if it can, else smaller or cut.
+    let room = (room - left).max(size as i32);
+    let (mut ls, mut lines) = fit(label, size, size, room, 2);
+    if lines.last().is_some_and(|l| l.ends_with('…')) {
+        (ls, lines) = fit(label, size, MIN_FONT, room, 2);
+    }
     let (mut boxes, _) = stack_lines(&lines, ls, left, 0, Align::Left);
     if boxes.is_empty() {
         return e;
@@ -1042,15 +1053,15 @@ fn layout_at(fig: &OutcomeMapFigure, place: LegendPlace) -> Option<(Layout, bool
     Some((lay, fits))
 }
 
-/// The rings of the figure's marks on a laid-out plot. One radius for all: outside the
+/// The rings of the figure's marks on a laid-out plot. One radius for all: well outside the
 /// largest disc of an unsettled cell (so a ring round such a point reads as a ring), at
 /// least 0.8 tick label sizes; near the plot's edge a ring shrinks so that it reaches at
 /// most a tick mark's length past the edge, never onto a tick label.
 fn mark_rings(fig: &OutcomeMapFigure, lay: &Layout) -> Vec<MarkRing> {
     let s = lay.tick_size as i32;
-    let width = frac(lay.tick_size, 0.22).max(2);
+    let width = frac(lay.tick_size, 0.25).max(2);
     let disc = fig.cells.iter().map(|c| lay.state_mark_radius(c, fig.y.is_none())).max().unwrap_or(2);
-    let radius = (disc + width / 2 + 3).max(frac(lay.tick_size, 0.8)).min(2 * s);
+    let radius = (disc + width / 2 + 5).max(frac(lay.tick_size, 0.8)).min(2 * s);
     let p = lay.plot;
     fig.marks
         .iter()
