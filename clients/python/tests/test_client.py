@@ -45,6 +45,12 @@ def test_submit_wait_outcomes_and_run(client, capsys, tmp_path):
     png = client.figure(sub["id"], x="v", y="b", format="png", width=640, height=480)
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "map.svg").read_bytes() == svg
+    # Reference points ringed, with their legend entry; one outside the axes is refused.
+    marked = client.figure(sub["id"], x="v", y="b", marks=[(10, 0), (15, 0.25)], mark_label="study runs")
+    assert b"study runs" in marked and b"<circle" in marked
+    with pytest.raises(AccreteError) as e:
+        client.figure(sub["id"], x="v", y="b", marks=[(30, 0)])
+    assert (e.value.status, e.value.field) == (422, "mark") and "10 to 20" in e.value.message
 
     # Each row agrees with the run it names; the run carries its full result.
     for row in df.to_dict("records"):

@@ -259,19 +259,30 @@ class Client:
         height: Optional[int] = None,
         path: Optional[str] = None,
         colour: Optional[str] = None,
+        marks: Optional[Sequence[Union[float, Sequence[float]]]] = None,
+        mark_label: Optional[str] = None,
         **fixed: float,
     ) -> bytes:
         """The outcome map as a paper-ready figure: ``format`` ``"svg"`` or ``"png"``, the same
         axes and fixed values as :meth:`outcomes`, ``width``/``height`` in pixels (at least
         320 × 240; a paper column, 85 mm at 100 dpi, is 340 × 255), ``colour`` ``"class"``
-        (default), ``"q"``, ``"density"`` or ``"m1"`` as the dashboard's "colour by". Returns
-        the bytes; also written to ``path`` when given."""
+        (default), ``"q"``, ``"density"`` or ``"m1"`` as the dashboard's "colour by".
+        ``marks`` rings reference points, each ``(x, y)`` in the map's axis values (a number
+        alone on a map over one axis; at most 50, within the axes' values), with one legend
+        entry ``mark_label`` (default "marked points", at most 80 characters). Returns the
+        bytes; also written to ``path`` when given."""
         if format not in ("svg", "png"):
             raise ValueError('format must be "svg" or "png"')
         params: Dict[str, Any] = dict(fixed)
-        for key, value in (("x", x), ("y", y), ("width", width), ("height", height), ("colour", colour)):
+        for key, value in (
+            ("x", x), ("y", y), ("width", width), ("height", height), ("colour", colour), ("mark_label", mark_label),
+        ):
             if value is not None:
                 params[key] = value
+        if marks is not None:
+            params["mark"] = [
+                str(float(m)) if isinstance(m, (int, float)) else ",".join(str(float(v)) for v in m) for m in marks
+            ]
         url = f"/api/v1/sweeps/{_sweep_id(sweep_id)}/outcomes.{format}"
         data = self._request("GET", url, params=params).content
         if path is not None:
