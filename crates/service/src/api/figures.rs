@@ -113,7 +113,7 @@ pub fn parse_figure_query(raw: &str) -> ApiResult<FigureQuery> {
                 format!("must be at most {MAX_MARK_LABEL} characters (got {n})"),
             ));
         }
-        if label.trim().is_empty() || label.chars().any(char::is_control) {
+        if label.chars().all(char::is_whitespace) || label.chars().any(char::is_control) {
             return Err(ApiError::invalid("mark_label", "must be one line of text (not empty, no control characters)"));
         }
         if q.marks.is_empty() {
@@ -123,10 +123,11 @@ pub fn parse_figure_query(raw: &str) -> ApiResult<FigureQuery> {
     Ok(q)
 }
 
-/// Mark `k` (from 0) of the query: `X,Y` or `X`, finite numbers.
+/// Mark `k` (from 0) of the query: `X,Y` or `X`, finite numbers (spaces round them are
+/// allowed, as the document's pattern allows them).
 fn parse_mark(k: usize, text: &str) -> ApiResult<Vec<f64>> {
     let bad = |why: String| ApiError::invalid("mark", format!("mark {} (`{text}`): {why}", k + 1));
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let parts: Vec<&str> = text.split(',').map(|p| p.trim_matches(' ')).collect();
     if parts.len() > 2 || parts.iter().any(|p| p.is_empty()) {
         return Err(bad(
             "must be `X,Y`, the point's values on the map's x and y axes (`X` on a map over one axis)".into()
