@@ -360,16 +360,19 @@ function drawMap(box, legend, map, colour) {
     const span = hi > lo ? hi - lo : 1;
     scale = v => ((m.log ? Math.log10(v) : v) - lo) / span;
   }
-  // A refined map: a point of a coarser level stands for the cell around it; finer points
-  // are drawn over it (coarse first).
+  // A refined map: a point of a coarser level stands for the cell around it along the
+  // refined axes (along another it keeps its own value's width); finer points are drawn
+  // over it (coarse first), as in the figures (outcomes.svg).
   const level = map.refine ? map.refine.level : 0;
-  const span = c => 2 ** Math.max(0, level - (c.level || 0));
-  const cells = [...map.cells].sort((a, b) => span(b) - span(a));
+  const refinedAxis = a => !!(a && map.refine && map.refine.axes.includes(a.name));
+  const span = (c, a) => refinedAxis(a) ? 2 ** Math.max(0, level - (c.level || 0)) : 1;
+  const area = c => span(c, map.x) * span(c, map.y);
+  const cells = [...map.cells].sort((a, b) => area(b) - area(a));
   for (const c of cells) {
-    const ix = c.ix, iy = map.y ? c.iy : 0, k = span(c);
-    const x0 = Math.max(left, left + (ix + 0.5 - k / 2) * cellW), x1 = Math.min(left + xs.length * cellW, left + (ix + 0.5 + k / 2) * cellW);
-    const y0 = Math.max(top, top + (ys.length - 1 - iy + 0.5 - (map.y ? k / 2 : 0.5)) * cellH);
-    const y1 = Math.min(top + ys.length * cellH, top + (ys.length - 1 - iy + 0.5 + (map.y ? k / 2 : 0.5)) * cellH);
+    const ix = c.ix, iy = map.y ? c.iy : 0, kx = span(c, map.x), ky = span(c, map.y);
+    const x0 = Math.max(left, left + (ix + 0.5 - kx / 2) * cellW), x1 = Math.min(left + xs.length * cellW, left + (ix + 0.5 + kx / 2) * cellW);
+    const y0 = Math.max(top, top + (ys.length - 1 - iy + 0.5 - (map.y ? ky / 2 : 0.5)) * cellH);
+    const y1 = Math.min(top + ys.length * cellH, top + (ys.length - 1 - iy + 0.5 + (map.y ? ky / 2 : 0.5)) * cellH);
     const x = left + ix * cellW, y = top + (ys.length - 1 - iy) * cellH;
     const rect = svgEl("rect", { x: x0 + 1, y: y0 + 1, width: x1 - x0 - 2, height: y1 - y0 - 2, class: "cell",
       fill: cellColour(c, colour, scale), "data-run": c.run_id, "data-class": c.class || c.state, "data-state": c.state });
