@@ -697,9 +697,9 @@ mod tests {
     /// as cells of 2 × 2 under the refined points (some not computed yet), and the study's
     /// five runs marked.
     fn refined(colouring: Colouring, width: u32, height: u32) -> OutcomeMapFigure {
-        let initial = [200.0, 600.0, 2000.0, 6000.0, 20000.0, 60000.0, 200000.0];
+        let initial: [f64; 7] = [200.0, 600.0, 2000.0, 6000.0, 20000.0, 60000.0, 200000.0];
         let values: Vec<f64> = (0..13)
-            .map(|i| if i % 2 == 0 { initial[i / 2] } else { (initial[i / 2] * initial[i / 2 + 1] as f64).sqrt() })
+            .map(|i| if i % 2 == 0 { initial[i / 2] } else { (initial[i / 2] * initial[i / 2 + 1]).sqrt() })
             .collect();
         let lattice = |label: &str| MapAxis { label: label.into(), values: values.clone(), tick_stride: 2, log: true };
         let classes = ["sticking", "bouncing", "fragmentation", "at_rest"];
