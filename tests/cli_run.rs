@@ -85,6 +85,36 @@ fn run_preset_writes_result_snapshots_figures_and_series() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A run the skips profile stops as settled still ends with its final density figures
+/// (at 300 particles per body the b = 1.2 m case settles after about 0.23 s of 0.662 s).
+#[test]
+fn a_run_stopped_as_settled_writes_its_final_figures() {
+    let dir = temp_dir("settled");
+    let out = dir.join("out");
+    let o = accrete(&[
+        "run",
+        "--preset",
+        "study-v20-b1.2",
+        "--particles",
+        "300",
+        "--profile",
+        "skips",
+        "--threads",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(result["ended"]["reason"], "settled", "{}", result["ended"]);
+    for name in ["final_density.png", "final_density_y.png", "final_density.svg"] {
+        assert!(out.join(name).exists(), "{name} missing after a settled stop");
+    }
+    assert!(is_png(&out.join("final_density.png")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_scenario_file_names_the_file_and_the_field() {
     let dir = temp_dir("bad");

@@ -167,7 +167,8 @@ impl Observer for CliObserver<'_> {
             let planned = sim.contact_time().map(|tc| tc + self.t_end);
             self.stopped = Some((signal, sim.time(), planned));
         }
-        let finished = sim.is_finished() || self.stopped.is_some();
+        // A settled stop is asked for by the runner before this observer sees the step.
+        let finished = sim.is_finished() || sim.stop_was_requested() || self.stopped.is_some();
         self.collected.on_step(sim, finished);
         // The t = 0 state is written by `write_initial` before the run; the cadence goes on
         // from there.
