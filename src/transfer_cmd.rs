@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use accrete_service::config::database_url;
 use accrete_service::storage::{self, now_millis};
 use accrete_service::transfer;
 
@@ -30,15 +31,6 @@ pub struct ImportArgs {
     pub database_url: String,
 }
 
-fn url(raw: &str) -> String {
-    let raw = raw.trim();
-    if raw.contains("://") || raw.starts_with("sqlite:") {
-        raw.to_string()
-    } else {
-        format!("sqlite://{raw}")
-    }
-}
-
 fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_current_thread().enable_all().build()
 }
@@ -46,7 +38,7 @@ fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
 pub fn export(args: ExportArgs) -> ExitCode {
     let done = runtime().map_err(|e| e.to_string()).and_then(|rt| {
         rt.block_on(async {
-            let store = storage::connect(&url(&args.database_url)).await.map_err(|e| e.to_string())?;
+            let store = storage::connect(&database_url(&args.database_url)).await.map_err(|e| e.to_string())?;
             let (sweep, runs) = store
                 .export_sweep(args.sweep)
                 .await
@@ -84,7 +76,7 @@ pub fn export(args: ExportArgs) -> ExitCode {
 pub fn import(args: ImportArgs) -> ExitCode {
     let done = runtime().map_err(|e| e.to_string()).and_then(|rt| {
         rt.block_on(async {
-            let store = storage::connect(&url(&args.database_url)).await.map_err(|e| e.to_string())?;
+            let store = storage::connect(&database_url(&args.database_url)).await.map_err(|e| e.to_string())?;
             for path in &args.files {
                 let files = transfer::files_in(path).map_err(|e| format!("{}: {e}", path.display()))?;
                 if files.is_empty() {

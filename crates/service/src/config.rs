@@ -268,12 +268,7 @@ impl WorkConfig {
 
     /// The database URL with a plain path turned into `sqlite://PATH`.
     pub fn database_url(&self) -> String {
-        let url = self.database_url.trim();
-        if url.contains("://") || url.starts_with("sqlite:") {
-            url.to_string()
-        } else {
-            format!("sqlite://{url}")
-        }
+        database_url(&self.database_url)
     }
 
     /// Threads each run computes with: `--threads-per-run`, or the cores shared among
@@ -354,6 +349,17 @@ impl WorkConfig {
 
 fn secs(s: f64) -> Duration {
     Duration::from_secs_f64(s.max(0.0))
+}
+
+/// `raw` as a database URL: a plain file path becomes `sqlite://PATH` (what `--database-url`
+/// accepts everywhere: `serve`, `work`, `export`, `import`).
+pub fn database_url(raw: &str) -> String {
+    let url = raw.trim();
+    if url.contains("://") || url.starts_with("sqlite:") {
+        url.to_string()
+    } else {
+        format!("sqlite://{url}")
+    }
 }
 
 #[cfg(test)]

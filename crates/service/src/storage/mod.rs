@@ -7,12 +7,14 @@
 
 mod model;
 pub mod postgres;
+mod records;
 mod sql;
 pub mod sqlite;
 
 use std::sync::Arc;
 
 pub use model::*;
+pub use records::*;
 pub use sql::{Dialect, SqlStore};
 
 /// Why a storage operation failed. Only database trouble: "not found" and state conflicts
