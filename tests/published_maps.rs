@@ -5,12 +5,14 @@
 //! same number of cells.
 
 mod browser_support;
+mod service_support;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use browser_support::{find_program, Browser, Guard};
 use serde_json::Value;
+use service_support::spawn_serve;
 
 fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs").join("maps")
@@ -45,31 +47,13 @@ fn published() -> Vec<(String, Vec<String>, BTreeMap<String, Option<String>>)> {
         .collect()
 }
 
-/// `accrete serve --import DIR` with no workers (nothing is computed: the maps are shown as
-/// published) on a fresh SQLite file; returns it with its base URL.
-fn serve_only(db: &std::path::Path, import: &str) -> (std::process::Child, String) {
-    use std::io::BufRead;
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_accrete"))
-        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "0", "--import", import])
-        .arg("--database-url")
-        .arg(format!("sqlite://{}", db.display()))
-        .env("RUST_LOG", "error")
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("the accrete binary starts");
-    let mut line = String::new();
-    std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("server prints its address");
-    let base = line.trim().rsplit(' ').next().expect("address on the line").to_string();
-    assert!(base.starts_with("http://127.0.0.1:"), "unexpected first line {line:?}");
-    (child, base)
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn published_maps_load_and_show_as_computed() {
     let maps = published();
     let dir = tempfile::tempdir().unwrap();
     let import = maps_dir().display().to_string();
-    let (child, base) = serve_only(&dir.path().join("fresh.db"), &import);
+    // No workers: nothing is computed, the maps are shown as published.
+    let (child, base) = spawn_serve(&dir.path().join("fresh.db"), &["--workers", "0", "--import", &import], "error");
     let _server = Guard(child);
     let client = reqwest::Client::new();
 

@@ -124,11 +124,13 @@ pub fn is_terminal(sweep: &Value) -> bool {
 }
 
 /// `accrete serve` as a child process on a random loopback port with the SQLite file `db`,
-/// fast heartbeats and polls, one worker, and `extra` flags; returns it with its base URL
-/// (the address it prints first).
+/// fast heartbeats and polls, one worker (unless `extra` sets `--workers`), and `extra`
+/// flags; returns it with its base URL (the address it prints first).
 pub fn spawn_serve(db: &Path, extra: &[&str], rust_log: &str) -> (Child, String) {
+    let workers: &[&str] = if extra.contains(&"--workers") { &[] } else { &["--workers", "1"] };
     let mut child = Command::new(env!("CARGO_BIN_EXE_accrete"))
-        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "1"])
+        .args(["serve", "--bind", "127.0.0.1:0"])
+        .args(workers)
         .args(["--heartbeat-seconds", "0.2", "--poll-seconds", "0.2"])
         .args(extra)
         .arg("--database-url")
