@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use accrete_bench::convergence::{self, Measurement};
-use accrete_bench::{profiles, report, stability};
+use accrete_bench::{profiles, report, stability, time_bins};
 use accrete_runner::profiles::Profile;
 use accrete_sph::{SettledStop, StopRule};
 
@@ -28,6 +28,31 @@ pub enum BenchCommand {
     /// The run profiles (skips, screening) against the full settings on the study setups:
     /// class agreement, errors in Q and remnant density, wall time.
     Profiles(ProfilesArgs),
+    /// What individual (block) time steps would save: the particles' own stable steps in
+    /// power-of-two bins, sampled over whole runs of the given presets.
+    TimeBins(TimeBinsArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TimeBinsArgs {
+    /// Presets to run, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "study-v20-b0,study-v20-b0.8")]
+    pub presets: Vec<String>,
+    /// Particles per body.
+    #[arg(long, default_value_t = 4000)]
+    pub particles: u64,
+    /// Run profile of the runs (full, skips, screening).
+    #[arg(long, default_value = "full")]
+    pub profile: Profile,
+    /// Sample the bins every this many steps.
+    #[arg(long, default_value_t = 50)]
+    pub every: u64,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (time-bins.md, time-bins.json).
+    #[arg(long, default_value = "bench-time-bins")]
+    pub out: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -129,6 +154,7 @@ pub fn bench(args: BenchArgs) -> ExitCode {
         BenchCommand::Stability(a) => stability_cmd(&a),
         BenchCommand::Throughput(a) => throughput_cmd(&a),
         BenchCommand::Profiles(a) => profiles_cmd(&a),
+        BenchCommand::TimeBins(a) => time_bins_cmd(&a),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -242,6 +268,23 @@ fn throughput_cmd(a: &ThroughputArgs) -> Result<(), String> {
         return Err(format!("a run failed: {failed}"));
     }
     println!("{}", profiles::throughput_markdown(&runs));
+    Ok(())
+}
+
+fn time_bins_cmd(a: &TimeBinsArgs) -> Result<(), String> {
+    let mut reports = Vec::new();
+    for preset in &a.presets {
+        let base = accrete_runner::presets::resolve(preset, None, None).map_err(|e| e.to_string())?;
+        eprintln!("time bins {preset} N={}", a.particles);
+        let run = profiles::spec(&base, preset, a.particles, a.profile);
+        reports.push(time_bins::measure(&run, a.every, a.threads)?);
+    }
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
+    let json = serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?;
+    write(&a.out.join("time-bins.json"), &json)?;
+    let md = time_bins::markdown(&reports);
+    write(&a.out.join("time-bins.md"), &md)?;
+    println!("{md}");
     Ok(())
 }
 

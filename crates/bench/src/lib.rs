@@ -9,6 +9,7 @@
 //!   a grid of extreme inputs) with the numbers they reach;
 //! - [`profiles`]: the run profiles (skips, screening) against the full settings, and the
 //!   kernel's throughput;
+//! - [`time_bins`]: what individual (block) time steps would save on a run;
 //! - [`report`]: CSV and markdown tables of the above (plots through `accrete-output`).
 //!
 //! The command line (`accrete bench ...`) is a thin layer over this crate; the numbers it
@@ -19,3 +20,4 @@ pub mod profiles;
 pub mod report;
 pub mod richardson;
 pub mod stability;
+pub mod time_bins;

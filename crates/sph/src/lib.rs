@@ -30,5 +30,5 @@ pub use diagnostics::StepLimit;
 pub use material::{Branch, Material, MaterialSpec};
 pub use particles::Particles;
 pub use scenario::{Scenario, ScenarioError};
-pub use simulation::{FailureKind, Observer, Progress, RunSummary, Simulation, SimulationError};
+pub use simulation::{FailureKind, Observer, Progress, RunSummary, Simulation, SimulationError, TimeBins};
 pub use skips::{SettledStop, StopRule, Symmetry};

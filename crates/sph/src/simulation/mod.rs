@@ -1,7 +1,10 @@
 //! The simulation: state, run loop, progress, cancellation and failure detection.
 
 mod integrator;
+mod time_bins;
 mod time_step;
+
+pub use time_bins::TimeBins;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
