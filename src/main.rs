@@ -29,7 +29,9 @@ enum Command {
     Run(run::RunArgs),
     /// List the named scenarios that `run --preset` accepts.
     Presets,
-    /// Benchmarks: `bench convergence` (run time against error), `bench stability`.
+    /// Benchmarks: `bench convergence` (run time against error), `bench stability` (long
+    /// stress cases), `bench throughput` (particle-steps/s), `bench profiles` (skips and
+    /// screening against full runs), `bench time-bins` (what block time steps would save).
     Bench(bench::BenchArgs),
     /// Start the sweep service: HTTP API and workers (see crates/service/README.md).
     Serve(serve::ServeArgs),
