@@ -180,8 +180,8 @@ impl RunFailure {
     }
 }
 
-/// The kinds of failure, of a run and of an attempt at it in the service's queue. Written
-/// as their snake_case names (`result.json`, the service's `error_kind` column, the API).
+/// The kinds of failure of a run. Written as their snake_case names (`result.json`; the
+/// service stores them under the same names, beside the kinds only its queue produces).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureKind {
@@ -197,27 +197,17 @@ pub enum FailureKind {
     Cancelled,
     /// The run's code panicked, or its thread pool could not be built.
     Panic,
-    /// The service's rescuer: the worker stopped heartbeating before its lease ran out.
-    LeaseExpired,
-    /// The service at start-up: the previous process of this node left the attempt running.
-    WorkerLost,
-    /// The run finished, but its result cannot be stored (a value the database refuses,
-    /// such as an undefined Q): deterministic, so not retried.
-    InvalidResult,
 }
 
 impl FailureKind {
     /// Every kind.
-    pub const ALL: [FailureKind; 9] = [
+    pub const ALL: [FailureKind; 6] = [
         FailureKind::InvalidScenario,
         FailureKind::NonFinite,
         FailureKind::TimeStepCollapse,
         FailureKind::RunawayDensity,
         FailureKind::Cancelled,
         FailureKind::Panic,
-        FailureKind::LeaseExpired,
-        FailureKind::WorkerLost,
-        FailureKind::InvalidResult,
     ];
 
     /// The snake_case name.
@@ -229,23 +219,12 @@ impl FailureKind {
             FailureKind::RunawayDensity => "runaway_density",
             FailureKind::Cancelled => "cancelled",
             FailureKind::Panic => "panic",
-            FailureKind::LeaseExpired => "lease_expired",
-            FailureKind::WorkerLost => "worker_lost",
-            FailureKind::InvalidResult => "invalid_result",
         }
     }
 
     /// The kind of a name, if it is one.
     pub fn parse(s: &str) -> Option<FailureKind> {
         FailureKind::ALL.into_iter().find(|k| k.as_str() == s)
-    }
-
-    /// Worth another attempt: the run did not fail on its own physics. Kernel failures
-    /// (non-finite values, step collapse, runaway density) and invalid scenarios are
-    /// deterministic, so they fail at once (a person can still retry them); a cancelled run
-    /// was meant to stop.
-    pub fn is_retryable(self) -> bool {
-        matches!(self, FailureKind::Panic | FailureKind::LeaseExpired | FailureKind::WorkerLost)
     }
 }
 

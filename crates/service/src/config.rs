@@ -217,7 +217,8 @@ pub struct WorkConfig {
     #[arg(long, env = "ACCRETE_POLL_SECONDS", default_value_t = 2.0)]
     pub poll_seconds: f64,
 
-    /// How often the rescuer looks for expired leases [s].
+    /// How often the rescuer looks for expired leases, and the refinement sweep-up for
+    /// steps left untaken [s].
     #[arg(long, env = "ACCRETE_RESCUE_SECONDS", default_value_t = 10.0)]
     pub rescue_seconds: f64,
 

@@ -5,6 +5,7 @@ use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
+use crate::plan::PlanError;
 use crate::storage::StoreError;
 
 /// An error as the API answers it.
@@ -61,6 +62,13 @@ impl ApiError {
     /// A mutating request without the service's token (401).
     pub fn unauthorized() -> Self {
         ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", "this endpoint needs `Authorization: Bearer TOKEN`")
+    }
+}
+
+/// A request planning refused: 422, the field named.
+impl From<PlanError> for ApiError {
+    fn from(e: PlanError) -> Self {
+        ApiError::invalid(e.field, e.problem)
     }
 }
 

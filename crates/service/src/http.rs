@@ -30,7 +30,7 @@ const RESERVED_FILES: u64 = 64;
 
 /// What the accept loop enforces on connections.
 #[derive(Clone, Copy, Debug)]
-pub struct HttpLimits {
+pub struct ConnectionLimits {
     /// Open connections at most; at the cap the longest-idle one is closed for a new one.
     pub max_connections: usize,
     /// How long a client may take to send its request headers.
@@ -92,7 +92,7 @@ impl Connections {
 
 /// Serve `app` until `shutdown` turns true, then stop accepting and wait for open
 /// connections to finish their requests (idle ones close at once).
-pub async fn serve(listener: TcpListener, app: Router, limits: HttpLimits, mut shutdown: watch::Receiver<bool>) {
+pub async fn serve(listener: TcpListener, app: Router, limits: ConnectionLimits, mut shutdown: watch::Receiver<bool>) {
     let connections = Arc::new(Mutex::new(Connections::default()));
     let graceful = GracefulShutdown::new();
     let mut builder = Builder::new(TokioExecutor::new());

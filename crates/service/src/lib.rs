@@ -3,38 +3,47 @@
 //! several machines), and workers run every point through the SPH kernel via
 //! `accrete-runner`, reporting results and outcome maps.
 //!
-//! Layout: [`config`] (every setting), [`artifacts`] (figures and snapshot kept per run),
-//! [`storage`] (all SQL, behind the [`storage::Store`] trait), [`queue`] (claim, heartbeat,
-//! rescue, retry), [`worker`], [`node`] (a process's workers and rescuer, also alone for
-//! `accrete work`), [`engine`] (the only caller of the runner), [`spec`] (sweep requests),
-//! [`bounds`] and [`ranges`] (what a run may cost, and
-//! the physical range of every field), `api` (one module per resource), [`http`] (connection
-//! limits and timeouts) and [`server`] (start-up and shutdown).
+//! Layers, each using only those below it:
+//! - HTTP, on top: `api` (one module per resource, the router, request limits, the views),
+//!   [`error`] (how every failure answers), [`http`] (the accept loop: connection cap and
+//!   header timeout);
+//! - processes: [`server`] (`accrete serve`: the HTTP server beside this process's workers)
+//!   and [`node`] (`accrete work`: workers alone), both on `lifecycle` (start-up errors,
+//!   spawning the workers, signals, drain at shutdown);
+//! - work: [`work`] (the queue's claim, heartbeat, rescue and retry; the workers; the
+//!   engine, the only module that runs a simulation; artifacts; the refinement step);
+//! - [`transfer`] (the export file of a sweep) and [`metrics`] (the `/metrics` text and
+//!   this process's counters);
+//! - storage: [`storage`] (all SQL, behind the [`storage::Store`] trait);
+//! - planning, pure: [`plan`] (sweep requests, what a run may cost, the physical range of
+//!   every field, the logic of adaptive refinement; errors are [`plan::PlanError`]);
+//! - below everything: [`config`] (every setting) and two helpers for messages (`numbers`,
+//!   `words`).
 
 mod api;
-pub mod artifacts;
-pub mod bounds;
 pub mod config;
-pub mod engine;
 pub mod error;
 pub mod http;
+mod lifecycle;
 pub mod metrics;
 pub mod node;
 pub mod numbers;
-pub mod queue;
-pub mod ranges;
-pub mod refine;
-pub mod refiner;
+pub mod plan;
 pub mod server;
-pub mod spec;
 pub mod storage;
 pub mod transfer;
 mod words;
-pub mod worker;
+pub mod work;
 
 pub use config::{Config, WorkConfig};
+pub use lifecycle::StartError;
 pub use node::{work, WorkerNode};
-pub use server::{router, serve, Service, StartError};
+pub use server::{router, serve, Service};
+
+// The paths `api/figures.rs` still names; it belongs to branch issue-21-files, so its `use`
+// lines move to `plan::` when the two branches are merged, and these go.
+use plan as spec;
+use plan::refinement as refine;
 
 /// The OpenAPI description served at `/api/openapi.json`.
 pub const OPENAPI_JSON: &str = api::OPENAPI_JSON;

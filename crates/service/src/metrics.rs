@@ -111,7 +111,7 @@ pub fn render(database: Option<&MetricsSnapshot>, stats: &WorkerStats) -> String
         out,
         "accrete_build_info{{version=\"{}\",code_version=\"{}\"}} 1",
         env!("CARGO_PKG_VERSION"),
-        label(crate::engine::code_version())
+        label(accrete_runner::code_version())
     );
     stats.with(|c| {
         out.push_str("# HELP accrete_runs_finished_total Runs computed by this process, by outcome.\n");

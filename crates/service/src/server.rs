@@ -1,43 +1,21 @@
-//! Starting and stopping the service: database, start-up recovery, workers and rescuer
-//! (`node`), and the HTTP server, with an orderly shutdown that gives running claims back.
+//! Starting and stopping the service (`accrete serve`): database, imports, start-up
+//! recovery and this process's workers (`lifecycle`), and the HTTP server, with an orderly
+//! shutdown that gives running claims back.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
 
 use tokio::net::TcpListener;
-use tokio::sync::{watch, Notify, Semaphore};
+use tokio::sync::{watch, Notify};
 use tokio::task::JoinSet;
 
-use crate::api::{self, ApiLimits, AppState};
-use crate::artifacts::ArtifactSettings;
+use crate::api::{self, AppState};
 use crate::config::Config;
-use crate::http::{self, HttpLimits};
+use crate::http::{self, ConnectionLimits};
+use crate::lifecycle::{drain, spawn_workers, wait_for_signal, StartError};
 use crate::metrics::WorkerStats;
-use crate::node;
-use crate::spec::Limits;
-use crate::storage::{self, DynStore, StoreError};
-
-/// Why the service did not start.
-#[derive(Debug, thiserror::Error)]
-pub enum StartError {
-    /// A setting is out of range or contradicts another.
-    #[error("configuration: {0}")]
-    Config(String),
-    /// The database could not be opened or migrated.
-    #[error("{0}")]
-    Store(#[from] StoreError),
-    /// A file given to `--import` could not be read or stored.
-    #[error("import: {0}")]
-    Import(String),
-    /// The listening address is taken or not ours.
-    #[error("cannot listen on {addr}: {source}")]
-    Bind {
-        /// The address from `--bind`.
-        addr: SocketAddr,
-        /// What the operating system said.
-        source: std::io::Error,
-    },
-}
+use crate::storage::{self, DynStore};
+use crate::work::artifacts::ArtifactSettings;
 
 /// A running service.
 pub struct Service {
@@ -67,7 +45,7 @@ impl Service {
         let mut tasks = JoinSet::new();
         let artifacts = Arc::new(ArtifactSettings::of(&config.work));
 
-        node::spawn_workers(
+        spawn_workers(
             &config.work,
             &store,
             wake.clone(),
@@ -80,7 +58,7 @@ impl Service {
 
         let app = router(&config, store.clone(), wake, stats);
         let open_files = http::raise_open_file_limit();
-        let limits = HttpLimits {
+        let limits = ConnectionLimits {
             max_connections: http::connection_cap(config.max_connections, open_files),
             header_timeout: config.header_timeout(),
         };
@@ -105,40 +83,14 @@ impl Service {
     /// leases expire and start-up recovery or the rescuer takes over).
     pub async fn shutdown(mut self) {
         let _ = self.shutdown.send(true);
-        node::drain(&mut self.tasks, self.grace).await;
+        drain(&mut self.tasks, self.grace).await;
     }
 }
 
 /// The HTTP API on `store` with the configuration's limits, without workers or a listener:
 /// what [`Service::start`] serves, and what in-process tests call with `oneshot`.
 pub fn router(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<WorkerStats>) -> axum::Router {
-    api::router(app_state(config, store, wake, stats))
-}
-
-/// What every handler of [`router`] can reach.
-pub(crate) fn app_state(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<WorkerStats>) -> AppState {
-    AppState {
-        store,
-        limits: Limits {
-            max_points: config.max_points,
-            max_particles_per_run: config.max_particles_per_run,
-            max_steps_per_run: config.max_steps_per_run,
-            max_particle_steps_per_run: config.max_particle_steps_per_run,
-            default_max_attempts: config.max_attempts,
-        },
-        token: config.token.as_deref().map(Arc::from),
-        wake,
-        stats,
-        api: ApiLimits {
-            request_timeout: config.request_timeout(),
-            body_timeout: config.body_timeout(),
-            in_flight: Arc::new(Semaphore::new(config.max_concurrent_requests)),
-            heavy: Arc::new(Semaphore::new(config.max_concurrent_heavy_requests)),
-            allowed_origins: config.allowed_origins.iter().map(|o| o.trim().to_string()).collect(),
-        },
-        database_metrics: config.database_metrics,
-        artifact_dir: config.work.artifact_dir.clone().map(Arc::from),
-    }
+    api::router(AppState::new(config, store, wake, stats))
 }
 
 /// Load every export named by `--import` (a directory: its `*.jsonl[.gz]` files).
@@ -170,25 +122,4 @@ pub async fn serve(config: Config) -> Result<(), StartError> {
     tracing::info!("shutting down");
     service.shutdown().await;
     Ok(())
-}
-
-pub(crate) async fn wait_for_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
-    #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
-        }
-    };
-    #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {}
-        _ = term => {}
-    }
 }

@@ -10,9 +10,9 @@ use serde::Serialize;
 
 use super::views::ComputedBy;
 use super::{parse_id, AppState};
-use crate::artifacts::{self, JSON};
 use crate::error::{ApiError, ApiResult};
 use crate::storage::{ArtifactInfo, ResultRow, RunRow};
+use crate::work::artifacts::{self, JSON};
 
 const RESULT_JSON: &str = "result.json";
 

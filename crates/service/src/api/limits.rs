@@ -22,9 +22,9 @@ use crate::error::ApiError;
 /// Largest request body: what axum's `Bytes` extractor allows by default.
 pub const MAX_BODY_BYTES: usize = 2 * 1024 * 1024;
 
-/// Limits of the HTTP API (from the configuration).
+/// What the API serves at once and how long it waits (from the configuration).
 #[derive(Clone)]
-pub struct ApiLimits {
+pub struct RequestLimits {
     pub request_timeout: Duration,
     /// Time a client has to send the whole body once its headers are in.
     pub body_timeout: Duration,
@@ -62,7 +62,7 @@ pub async fn shed_load(State(state): State<AppState>, request: Request, next: Ne
     if path == "/healthz" {
         return next.run(request).await;
     }
-    let pool = if is_heavy(path) { &state.api.heavy } else { &state.api.in_flight };
+    let pool = if is_heavy(path) { &state.requests.heavy } else { &state.requests.in_flight };
     let Ok(permit) = pool.clone().try_acquire_owned() else {
         let mut response = ApiError::new(
             StatusCode::SERVICE_UNAVAILABLE,
@@ -81,7 +81,7 @@ pub async fn shed_load(State(state): State<AppState>, request: Request, next: Ne
 /// A request that takes longer than the limit (a stuck database) is answered 408 and its
 /// work dropped.
 pub async fn time_limit(State(state): State<AppState>, request: Request, next: Next) -> Response {
-    let limit = state.api.request_timeout;
+    let limit = state.requests.request_timeout;
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,
         Err(_) => timeout_error(format!("the request was not complete within {} s", limit.as_secs_f64())),
@@ -101,7 +101,7 @@ pub async fn read_body(State(state): State<AppState>, request: Request, next: Ne
         return next.run(request).await;
     }
     let (parts, body) = request.into_parts();
-    let limit = state.api.body_timeout;
+    let limit = state.requests.body_timeout;
     let bytes = match tokio::time::timeout(limit, axum::body::to_bytes(body, MAX_BODY_BYTES)).await {
         Err(_) => return timeout_error(format!("the request body was not complete within {} s", limit.as_secs_f64())),
         Ok(Err(_)) => {
@@ -123,7 +123,7 @@ pub async fn read_body(State(state): State<AppState>, request: Request, next: Ne
 pub async fn browser_checks(State(state): State<AppState>, request: Request, next: Next) -> Response {
     if mutating(request.method()) {
         let headers = request.headers();
-        if let Err(problem) = origin_check(headers, &state.api.allowed_origins) {
+        if let Err(problem) = origin_check(headers, &state.requests.allowed_origins) {
             let mut e = ApiError::new(
                 StatusCode::FORBIDDEN,
                 "forbidden_origin",

@@ -7,7 +7,7 @@ pub use docs::OPENAPI_JSON;
 mod figures;
 mod health;
 mod limits;
-pub use limits::ApiLimits;
+pub use limits::RequestLimits;
 mod outcomes;
 mod query;
 mod refined;
@@ -26,27 +26,57 @@ use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
-use tokio::sync::Notify;
+use tokio::sync::{Notify, Semaphore};
 
+use crate::config::Config;
 use crate::error::{ApiError, ApiResult};
 use crate::metrics::WorkerStats;
-use crate::spec::Limits;
+use crate::plan::SweepLimits;
 use crate::storage::DynStore;
 
 /// What every handler can reach.
 #[derive(Clone)]
 pub struct AppState {
     pub store: DynStore,
-    pub limits: Limits,
+    /// What a sweep may ask for.
+    pub sweep_limits: SweepLimits,
     pub token: Option<Arc<str>>,
     /// Poked after a submission or retry so idle workers look at once.
     pub wake: Arc<Notify>,
     pub stats: Arc<WorkerStats>,
     /// Where file artifacts are read from (`--artifact-dir`).
     pub artifact_dir: Option<Arc<std::path::Path>>,
-    pub api: ApiLimits,
+    pub requests: RequestLimits,
     /// Export the database-wide gauges on `/metrics` (one node of several should).
     pub database_metrics: bool,
+}
+
+impl AppState {
+    /// The state of [`router`] from the configuration.
+    pub fn new(config: &Config, store: DynStore, wake: Arc<Notify>, stats: Arc<WorkerStats>) -> AppState {
+        AppState {
+            store,
+            sweep_limits: SweepLimits {
+                max_points: config.max_points,
+                max_particles_per_run: config.max_particles_per_run,
+                max_steps_per_run: config.max_steps_per_run,
+                max_particle_steps_per_run: config.max_particle_steps_per_run,
+                default_max_attempts: config.max_attempts,
+            },
+            token: config.token.as_deref().map(Arc::from),
+            wake,
+            stats,
+            requests: RequestLimits {
+                request_timeout: config.request_timeout(),
+                body_timeout: config.body_timeout(),
+                in_flight: Arc::new(Semaphore::new(config.max_concurrent_requests)),
+                heavy: Arc::new(Semaphore::new(config.max_concurrent_heavy_requests)),
+                allowed_origins: config.allowed_origins.iter().map(|o| o.trim().to_string()).collect(),
+            },
+            database_metrics: config.database_metrics,
+            artifact_dir: config.work.artifact_dir.clone().map(Arc::from),
+        }
+    }
 }
 
 /// Every route of the service. `api/openapi.json` describes exactly these (a test checks).

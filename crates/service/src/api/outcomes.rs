@@ -15,7 +15,7 @@ use super::query::ApiQuery;
 use super::refined::{BoundaryView, RefineView, Refined};
 use super::{parse_id, views, AppState};
 use crate::error::{ApiError, ApiResult};
-use crate::spec::Axis;
+use crate::plan::Axis;
 use crate::storage::{OutcomeCell, RunState};
 
 /// The query of an outcome map. Every parameter other than `x`, `y` and `format` fixes an

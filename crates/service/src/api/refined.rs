@@ -1,6 +1,6 @@
 //! The outcome map of a sweep with refinement: its refined axes are drawn on the lattice
 //! of the finest level reached (so every point has a place, `ix`/`iy` as on any map), and
-//! the boundaries between classes come with it (`refine::boundary`, when both map axes are
+//! the boundaries between classes come with it (`plan::refinement::boundary`, when both map axes are
 //! refined). Sweeps without refinement never come here.
 
 use std::collections::BTreeMap;
@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::error::{ApiError, ApiResult};
-use crate::refine::{boundary, Lattice, PointId, RefineSpec};
-use crate::spec::Axis;
+use crate::plan::refinement::{boundary, Lattice, PointId, RefineSpec};
+use crate::plan::Axis;
 use crate::storage::{OutcomeCell, RunState, SweepRow};
 
 /// What a refined map says about its refinement (`Refinement` in `api/openapi.json`).

@@ -17,7 +17,7 @@ fn app() -> (axum::Router, super::AppState) {
     let runtime = tokio::runtime::Handle::current();
     let store = tokio::task::block_in_place(|| runtime.block_on(crate::storage::connect("sqlite::memory:")))
         .expect("in-memory database");
-    let state = crate::server::app_state(&config, store, Arc::default(), Arc::default());
+    let state = super::AppState::new(&config, store, Arc::default(), Arc::default());
     (super::router(state.clone()), state)
 }
 
@@ -39,7 +39,7 @@ const SWEEP: &str = r#"{"name": "s", "base": {"preset": "study-v20-b0", "particl
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_pool_is_shed_at_once_but_healthz_answers() {
     let (app, state) = app();
-    let held = state.api.in_flight.clone().acquire_many_owned(3).await.unwrap();
+    let held = state.requests.in_flight.clone().acquire_many_owned(3).await.unwrap();
     assert_eq!(status(&app, "GET", "/api/v1/sweeps", "").await, (StatusCode::SERVICE_UNAVAILABLE, Some("1".into())));
     assert_eq!(status(&app, "POST", "/api/v1/sweeps", SWEEP).await.0, StatusCode::SERVICE_UNAVAILABLE);
     assert_eq!(status(&app, "GET", "/healthz", "").await.0, StatusCode::OK, "liveness is never shed");
@@ -53,7 +53,7 @@ async fn a_full_pool_is_shed_at_once_but_healthz_answers() {
 async fn a_flood_of_heavy_reads_leaves_writes_and_small_reads_served() {
     let (app, state) = app();
     assert_eq!(status(&app, "POST", "/api/v1/sweeps", SWEEP).await.0, StatusCode::CREATED);
-    let held = state.api.heavy.clone().acquire_many_owned(2).await.unwrap();
+    let held = state.requests.heavy.clone().acquire_many_owned(2).await.unwrap();
     for uri in ["/api/v1/sweeps/1/outcomes", "/api/v1/sweeps/1/outcomes.png", "/api/v1/runs/1/artifacts/final.vtu"] {
         assert_eq!(status(&app, "GET", uri, "").await.0, StatusCode::SERVICE_UNAVAILABLE, "{uri}");
     }

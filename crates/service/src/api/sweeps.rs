@@ -13,7 +13,8 @@ use super::query::{self, ApiQuery, SweepPageQuery};
 use super::views::{SweepPage, SweepView};
 use super::{parse_id, AppState};
 use crate::error::{ApiError, ApiResult};
-use crate::spec::{self, Plan};
+use crate::plan::axis::params_json;
+use crate::plan::{Plan, SweepRequest};
 use crate::storage::{now_millis, Created, NewRun, NewSweep};
 
 const IDEMPOTENCY_HEADER: &str = "idempotency-key";
@@ -50,8 +51,8 @@ pub struct FailedRequeued {
 
 pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Bytes) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
-    let request = spec::parse(&body)?;
-    let limits = state.limits;
+    let request = parse(&body)?;
+    let limits = state.sweep_limits;
     // Expanding and hashing a large grid is CPU work: keep it off the async threads.
     let plan = tokio::task::spawn_blocking(move || request.plan(&limits))
         .await
@@ -62,7 +63,7 @@ pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Byt
         Created::New { sweep_id, runs, reused } => {
             // A grid answered wholly from stored results refines at once.
             if reused == runs {
-                crate::refiner::advance(&state.store, sweep_id).await?;
+                crate::work::refinement_step::advance(&state.store, sweep_id).await?;
             }
             state.wake.notify_waiters();
             (StatusCode::CREATED, SweepCreated { id: sweep_id, runs, reused: Some(reused), replayed: false })
@@ -81,6 +82,27 @@ pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Byt
     };
     let location = format!("/api/v1/sweeps/{}", body.id);
     Ok((status, [(header::LOCATION, location)], Json(body)).into_response())
+}
+
+/// The body as a sweep request; errors name the JSON path of the problem.
+fn parse(body: &[u8]) -> ApiResult<SweepRequest> {
+    let de = &mut serde_json::Deserializer::from_slice(body);
+    let parsed: Result<SweepRequest, _> = serde_path_to_error::deserialize(&mut *de);
+    let request = parsed.map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.inner();
+        // `?`: where reading stopped has no path (the text is not JSON there).
+        let field = if path == "." || path == "?" || path.is_empty() { "body".to_string() } else { path };
+        if inner.is_syntax() || inner.is_eof() {
+            let place = format!("line {}, column {}", inner.line(), inner.column());
+            ApiError::bad_json(field, format!("malformed JSON: the body is not valid JSON at {place}"))
+        } else {
+            ApiError::invalid(field, crate::words::plain(&inner.to_string()))
+        }
+    })?;
+    // One JSON document: `{...}{}` or `{...} x` is not a request.
+    de.end().map_err(|_| ApiError::bad_json("body", "the body has more after the request object"))?;
+    Ok(request)
 }
 
 fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
@@ -102,7 +124,7 @@ fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
 fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiResult<NewSweep> {
     let internal = |e: serde_json::Error| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string());
     // Canonical form (sorted keys, no whitespace): the same request hashes the same however
-    // it was formatted. `spec::parse` accepted the body, so this only fails on a client's
+    // it was formatted. [`parse`] accepted the body, so this only fails on a client's
     // oddity (a number out of f64 range in an ignored spot): a 400, never a 500.
     let canonical: Value = serde_json::from_slice(body)
         .map_err(|_| ApiError::bad_json("body", "the body holds a number JSON allows but this service cannot read"))?;
@@ -125,7 +147,7 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
             };
             Ok(NewRun {
                 point_index: k as u32,
-                params_json: spec::params_json(&plan.axes, &p.values).to_string(),
+                params_json: params_json(&plan.axes, &p.values).to_string(),
                 scenario_json: serde_json::to_string(&p.scenario).map_err(internal)?,
                 scenario_hash: p.hash.clone(),
                 level: 0,
@@ -185,7 +207,7 @@ pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>)
 }
 
 pub async fn presets() -> Json<Value> {
-    Json(json!({ "presets": crate::engine::presets() }))
+    Json(json!({ "presets": accrete_runner::presets::list() }))
 }
 
 #[cfg(test)]
@@ -204,5 +226,22 @@ mod tests {
         assert_eq!(key(b" run 1 "), Ok(Some("run 1".into())));
         assert!(key(b"a\tb").is_err());
         assert!(key(b"   ").is_err());
+    }
+
+    /// Found by schemathesis: a field beside `"when": "end_time"` was silently ignored.
+    #[test]
+    fn end_time_takes_no_other_fields() {
+        let body = |stop: &str| {
+            format!(
+                r#"{{"name": "s", "base": {{"preset": "study-v20-b0", "stop": {stop}}}, "axes": [{{"name": "v", "values": [10]}}]}}"#
+            )
+        };
+        let err = super::parse(body(r#"{"when": "end_time", "x": 42}"#).as_bytes()).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
+        assert!(err.message.contains("unknown field `x`"), "{}", err.message);
+        assert!(super::parse(body(r#"{"when": "end_time"}"#).as_bytes()).is_ok());
+        assert!(super::parse(body(r#"{"when": "settled", "min_fraction": 0.5}"#).as_bytes()).is_ok());
+        let err = super::parse(body(r#"{"when": "settled", "y": 1}"#).as_bytes()).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
     }
 }

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::spec::Axis;
+use crate::plan::Axis;
 use crate::storage::{now_millis, Millis, RunRow, RunState, StateCounts, SweepRow};
 
 /// ISO 8601 UTC with milliseconds, e.g. `2026-05-01T12:00:00.250Z`.

@@ -5,6 +5,7 @@
 //! backend); `sqlite.rs` and `postgres.rs` only open the pools. [`connect`] picks one by
 //! URL scheme.
 
+mod attempts;
 mod model;
 pub mod postgres;
 mod records;
@@ -13,6 +14,7 @@ pub mod sqlite;
 
 use std::sync::Arc;
 
+pub use attempts::*;
 pub use model::*;
 pub use records::*;
 pub use sql::{Dialect, SqlStore};

@@ -1,6 +1,5 @@
 //! Plain data passed across the [`Store`](super::Store) interface.
 
-pub use accrete_runner::FailureKind;
 use serde::{Deserialize, Serialize};
 
 /// Milliseconds since the Unix epoch.
@@ -90,7 +89,7 @@ pub struct NewSweep {
     pub created_at: Millis,
     /// One per grid point.
     pub runs: Vec<NewRun>,
-    /// The validated refinement (`refine::RefineSpec`), as JSON; `None`: no refinement.
+    /// The validated refinement (`plan::refinement::RefineSpec`), as JSON; `None`: no refinement.
     pub refine_json: Option<String>,
 }
 
@@ -107,7 +106,7 @@ pub struct NewRun {
     pub scenario_hash: String,
     /// Refinement level: 0 for the initial grid.
     pub level: u32,
-    /// The lattice point (`refine::PointId::key`) on a sweep with refinement: unique per sweep.
+    /// The lattice point (`plan::refinement::PointId::key`) on a sweep with refinement: unique per sweep.
     pub point_key: Option<String>,
 }
 
@@ -208,7 +207,7 @@ pub struct SweepRow {
     pub first_started_at: Option<Millis>,
     /// When its last run finished.
     pub last_finished_at: Option<Millis>,
-    /// Its refinement (`refine::RefineSpec` as JSON), if it has one.
+    /// Its refinement (`plan::refinement::RefineSpec` as JSON), if it has one.
     pub refine_json: Option<String>,
     /// When refinement found nothing more to add.
     pub refined_at: Option<Millis>,
@@ -280,7 +279,7 @@ pub struct RunRow {
     pub finished_at: Option<Millis>,
     /// Its result was computed by another run with the same scenario hash.
     pub reused: bool,
-    /// The kind of the last failure ([`FailureKind::as_str`]).
+    /// The kind of the last failure ([`FailureKind::as_str`](super::FailureKind::as_str)).
     pub error_kind: Option<String>,
     /// What the last failure said.
     pub error_message: Option<String>,
@@ -345,67 +344,6 @@ pub enum RetryOutcome {
     Requeued,
 }
 
-/// A run handed to a worker.
-#[derive(Clone, Debug, sqlx::FromRow)]
-pub struct Claim {
-    /// The run claimed.
-    pub run_id: i64,
-    /// Its sweep.
-    pub sweep_id: i64,
-    /// This claim's attempt: the fencing token.
-    pub attempt: i64,
-    /// Retryable failures before this attempt.
-    pub failures: i64,
-    /// Attempts the run may take.
-    pub max_attempts: i64,
-    /// The scenario to compute.
-    pub scenario_json: String,
-    /// Its content hash.
-    pub scenario_hash: String,
-}
-
-impl Claim {
-    /// The lease this claim holds.
-    pub fn lease(&self) -> Lease {
-        Lease { run_id: self.run_id, attempt: self.attempt }
-    }
-}
-
-/// The fencing pair: a run and the attempt that holds it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, sqlx::FromRow)]
-pub struct Lease {
-    /// The run.
-    pub run_id: i64,
-    /// The attempt that holds it.
-    pub attempt: i64,
-}
-
-/// A running run found by the rescuer or start-up recovery.
-#[derive(Clone, Debug, sqlx::FromRow)]
-pub struct LeaseInfo {
-    /// The run and the attempt seen running.
-    #[sqlx(flatten)]
-    pub lease: Lease,
-    /// Retryable failures before this attempt.
-    pub failures: i64,
-    /// Attempts the run may take.
-    pub max_attempts: i64,
-    /// The worker that held it.
-    pub worker_id: Option<String>,
-}
-
-/// The answer to a heartbeat.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum HeartbeatReply {
-    /// The lease is still ours and was extended.
-    Held {
-        /// The run's sweep was cancelled: stop at the next step.
-        cancel_requested: bool,
-    },
-    /// Another attempt owns the run now (or it is no longer running): stop writing.
-    Lost,
-}
-
 /// A computed result: the typed columns that outcome maps read, plus the full JSON. What a
 /// worker stores, and what a [`ResultRow`] carries.
 #[derive(Clone, Debug, sqlx::FromRow)]
@@ -446,18 +384,6 @@ pub enum Completion {
         /// That run's result.
         result_id: i64,
     },
-}
-
-/// A failed attempt, as the queue records it (the kind goes into the text column
-/// `error_kind`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct FailureRecord {
-    /// What kind of failure.
-    pub kind: FailureKind,
-    /// What went wrong, for a person.
-    pub message: String,
-    /// The kernel's diagnostics (step, time, last state), as JSON.
-    pub diagnostics_json: Option<String>,
 }
 
 /// The database-wide gauges of `/metrics`.

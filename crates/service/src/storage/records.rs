@@ -1,12 +1,12 @@
 //! What an export holds and an import writes: the stored columns of a sweep and its runs as
-//! they are ([`crate::transfer`] is the file format around them).
+//! they are (the `transfer` module above storage is the file format around them).
 
 use super::{Millis, ResultRecord, RunState};
 
 /// A sweep as [`SweepStore::export_sweep`](super::SweepStore::export_sweep) reads it and
 /// [`SweepStore::import_sweep`](super::SweepStore::import_sweep) writes it: the stored
-/// columns as they are, so that an import reproduces the sweep exactly (`crate::transfer`
-/// is the file format around it).
+/// columns as they are, so that an import reproduces the sweep exactly (`transfer` is
+/// the file format around it).
 #[derive(Clone, Debug, PartialEq, sqlx::FromRow)]
 pub struct SweepRecord {
     /// As submitted.

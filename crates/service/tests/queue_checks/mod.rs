@@ -13,8 +13,8 @@ mod races;
 
 use std::time::Duration;
 
-use accrete_service::queue::{self, RetryPolicy};
 use accrete_service::storage::*;
+use accrete_service::work::queue::{self, RetryPolicy};
 
 pub use artifacts::*;
 pub use races::*;

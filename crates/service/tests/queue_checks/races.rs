@@ -3,8 +3,8 @@
 
 use std::collections::{HashMap, HashSet};
 
-use accrete_service::queue;
 use accrete_service::storage::*;
+use accrete_service::work::queue;
 
 use super::{result, sweep, POLICY};
 

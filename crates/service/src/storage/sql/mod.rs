@@ -16,7 +16,7 @@
 //! condition on the newest row version, so the fence holds across machines too.
 
 mod queue;
-mod refine;
+mod refined_points;
 mod rows;
 mod sweeps;
 mod transfer;

@@ -1,4 +1,4 @@
-//! Export and import of whole sweeps (the statements; `crate::transfer` is the file format).
+//! Export and import of whole sweeps (the statements; the `transfer` module above storage is the file format).
 //!
 //! An import matches a sweep by what identifies it everywhere: its request hash and its
 //! submission time. Runs are matched by lattice key on sweeps with refinement, else by grid
@@ -79,109 +79,10 @@ where
         now: Millis,
     ) -> StoreResult<ImportReport> {
         let mut tx = self.begin_write().await?;
-        let mut report = ImportReport::default();
-        let known: Option<i64> =
-            sqlx::query_scalar("SELECT id FROM sweeps WHERE request_hash = $1 AND created_at = $2")
-                .bind(&sweep.request_hash)
-                .bind(sweep.created_at)
-                .fetch_optional(&mut *tx)
-                .await?;
-        let sweep_id = match known {
-            Some(id) => id,
-            None => {
-                // The key travels with the sweep unless this database already uses it.
-                let key_taken = match &sweep.idempotency_key {
-                    Some(key) => sqlx::query_scalar::<_, i64>("SELECT id FROM sweeps WHERE idempotency_key = $1")
-                        .bind(key)
-                        .fetch_optional(&mut *tx)
-                        .await?
-                        .is_some(),
-                    None => false,
-                };
-                report.created = true;
-                sqlx::query_scalar(
-                    "INSERT INTO sweeps (name, request_json, base_json, axes_json, idempotency_key, request_hash, \
-                     max_attempts, created_at, cancelled_at, refine_json, refined_at) \
-                     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) RETURNING id",
-                )
-                .bind(&sweep.name)
-                .bind(&sweep.request_json)
-                .bind(&sweep.base_json)
-                .bind(&sweep.axes_json)
-                .bind(if key_taken { None } else { sweep.idempotency_key.clone() })
-                .bind(&sweep.request_hash)
-                .bind(sweep.max_attempts as i64)
-                .bind(sweep.created_at)
-                .bind(sweep.cancelled_at)
-                .bind(&sweep.refine_json)
-                .bind(sweep.refined_at)
-                .fetch_one(&mut *tx)
-                .await?
-            }
-        };
-        report.sweep_id = sweep_id;
+        let (sweep_id, created) = find_or_insert_sweep(&mut tx, sweep).await?;
+        let mut report = ImportReport { sweep_id, created, ..ImportReport::default() };
         for run in runs {
-            let (result_id, fresh) = match &run.result {
-                Some(r) => {
-                    let (id, fresh) = store_result(&mut tx, r, now).await?;
-                    report.results_added += fresh as u64;
-                    (Some(id), fresh)
-                }
-                None => (None, false),
-            };
-            // The stored run at the same point, if any: by lattice key where there is one.
-            let existing: Option<(i64, Option<i64>)> = match &run.point_key {
-                Some(key) => {
-                    sqlx::query_as("SELECT id, result_id FROM runs WHERE sweep_id = $1 AND point_key = $2")
-                        .bind(sweep_id)
-                        .bind(key)
-                        .fetch_optional(&mut *tx)
-                        .await?
-                }
-                None => {
-                    sqlx::query_as("SELECT id, result_id FROM runs WHERE sweep_id = $1 AND point_index = $2")
-                        .bind(sweep_id)
-                        .bind(run.point_index)
-                        .fetch_optional(&mut *tx)
-                        .await?
-                }
-            };
-            let owner = match (existing, result_id) {
-                (Some((id, None)), Some(result_id)) => {
-                    // Computed elsewhere: the run here (pending, failed, cancelled, or even
-                    // running, whose worker will find its lease gone) takes the result.
-                    sqlx::query(
-                        "UPDATE runs SET state = 'succeeded', result_id = $1, reused = $2, progress = 1.0, \
-                         finished_at = $3, lease_until = NULL, error_kind = NULL, error_message = NULL, \
-                         error_json = NULL, attempt = attempt + 1 WHERE id = $4",
-                    )
-                    .bind(result_id)
-                    .bind(!fresh)
-                    .bind(now)
-                    .bind(id)
-                    .execute(&mut *tx)
-                    .await?;
-                    report.runs_completed += 1;
-                    Some(id)
-                }
-                (Some(_), _) => {
-                    report.runs_unchanged += 1;
-                    None
-                }
-                (None, _) => {
-                    report.runs_added += 1;
-                    Some(insert_imported_run(&mut tx, sweep_id, sweep.max_attempts, run, result_id, fresh, now).await?)
-                }
-            };
-            // A result new to this database is credited to the run that brought it, with
-            // attempt 0: "computed elsewhere, imported".
-            if let (true, Some(result_id), Some(run_id)) = (fresh, result_id, owner) {
-                sqlx::query("UPDATE results SET run_id = $1, attempt = 0 WHERE id = $2")
-                    .bind(run_id)
-                    .bind(result_id)
-                    .execute(&mut *tx)
-                    .await?;
-            }
+            import_run(&mut tx, sweep_id, sweep.max_attempts, run, now, &mut report).await?;
         }
         // A result that completed a run may want more points: refinement looks again.
         if report.runs_completed > 0 {
@@ -193,6 +94,166 @@ where
         tx.commit().await?;
         Ok(report)
     }
+}
+
+/// The sweep here that `sweep` is (same request hash and submission time), or a new one;
+/// `true`: created now.
+async fn find_or_insert_sweep<DB: Dialect>(
+    tx: &mut sqlx::Transaction<'static, DB>,
+    sweep: &SweepRecord,
+) -> StoreResult<(i64, bool)>
+where
+    for<'c> &'c mut DB::Connection: Executor<'c, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    usize: ColumnIndex<DB::Row>,
+    i64: Column<DB>,
+    f64: Column<DB>,
+    bool: Column<DB>,
+    String: Column<DB>,
+    Option<i64>: Column<DB>,
+    Option<bool>: Column<DB>,
+    Option<String>: Column<DB>,
+{
+    let known: Option<i64> = sqlx::query_scalar("SELECT id FROM sweeps WHERE request_hash = $1 AND created_at = $2")
+        .bind(&sweep.request_hash)
+        .bind(sweep.created_at)
+        .fetch_optional(&mut **tx)
+        .await?;
+    if let Some(id) = known {
+        return Ok((id, false));
+    }
+    // The key travels with the sweep unless this database already uses it.
+    let key_taken = match &sweep.idempotency_key {
+        Some(key) => sqlx::query_scalar::<_, i64>("SELECT id FROM sweeps WHERE idempotency_key = $1")
+            .bind(key)
+            .fetch_optional(&mut **tx)
+            .await?
+            .is_some(),
+        None => false,
+    };
+    let id = sqlx::query_scalar(
+        "INSERT INTO sweeps (name, request_json, base_json, axes_json, idempotency_key, request_hash, \
+         max_attempts, created_at, cancelled_at, refine_json, refined_at) \
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) RETURNING id",
+    )
+    .bind(&sweep.name)
+    .bind(&sweep.request_json)
+    .bind(&sweep.base_json)
+    .bind(&sweep.axes_json)
+    .bind(if key_taken { None } else { sweep.idempotency_key.clone() })
+    .bind(&sweep.request_hash)
+    .bind(sweep.max_attempts as i64)
+    .bind(sweep.created_at)
+    .bind(sweep.cancelled_at)
+    .bind(&sweep.refine_json)
+    .bind(sweep.refined_at)
+    .fetch_one(&mut **tx)
+    .await?;
+    Ok((id, true))
+}
+
+/// One run of an import: matched to the stored run at its point, which takes its result
+/// when it has none, or stored as new; counted in `report`.
+async fn import_run<DB: Dialect>(
+    tx: &mut sqlx::Transaction<'static, DB>,
+    sweep_id: i64,
+    max_attempts: u32,
+    run: &RunRecord,
+    now: Millis,
+    report: &mut ImportReport,
+) -> StoreResult<()>
+where
+    for<'c> &'c mut DB::Connection: Executor<'c, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    usize: ColumnIndex<DB::Row>,
+    i64: Column<DB>,
+    f64: Column<DB>,
+    bool: Column<DB>,
+    String: Column<DB>,
+    Option<i64>: Column<DB>,
+    Option<bool>: Column<DB>,
+    Option<String>: Column<DB>,
+{
+    let (result_id, fresh) = match &run.result {
+        Some(r) => {
+            let (id, fresh) = store_result(tx, r, now).await?;
+            report.results_added += fresh as u64;
+            (Some(id), fresh)
+        }
+        None => (None, false),
+    };
+    let existing = stored_run_at(tx, sweep_id, run).await?;
+    let owner = match (existing, result_id) {
+        (Some((id, None)), Some(result_id)) => {
+            // Computed elsewhere: the run here (pending, failed, cancelled, or even
+            // running, whose worker will find its lease gone) takes the result.
+            sqlx::query(
+                "UPDATE runs SET state = 'succeeded', result_id = $1, reused = $2, progress = 1.0, \
+                 finished_at = $3, lease_until = NULL, error_kind = NULL, error_message = NULL, \
+                 error_json = NULL, attempt = attempt + 1 WHERE id = $4",
+            )
+            .bind(result_id)
+            .bind(!fresh)
+            .bind(now)
+            .bind(id)
+            .execute(&mut **tx)
+            .await?;
+            report.runs_completed += 1;
+            Some(id)
+        }
+        (Some(_), _) => {
+            report.runs_unchanged += 1;
+            None
+        }
+        (None, _) => {
+            report.runs_added += 1;
+            Some(insert_imported_run(tx, sweep_id, max_attempts, run, result_id, fresh, now).await?)
+        }
+    };
+    // A result new to this database is credited to the run that brought it, with
+    // attempt 0: "computed elsewhere, imported".
+    if let (true, Some(result_id), Some(run_id)) = (fresh, result_id, owner) {
+        sqlx::query("UPDATE results SET run_id = $1, attempt = 0 WHERE id = $2")
+            .bind(run_id)
+            .bind(result_id)
+            .execute(&mut **tx)
+            .await?;
+    }
+    Ok(())
+}
+
+/// The stored run at the point of `run`, if any (its id and result): by lattice key where
+/// there is one, else by grid index.
+async fn stored_run_at<DB: Dialect>(
+    tx: &mut sqlx::Transaction<'static, DB>,
+    sweep_id: i64,
+    run: &RunRecord,
+) -> StoreResult<Option<(i64, Option<i64>)>>
+where
+    for<'c> &'c mut DB::Connection: Executor<'c, Database = DB>,
+    for<'q> DB::Arguments<'q>: IntoArguments<'q, DB>,
+    usize: ColumnIndex<DB::Row>,
+    i64: Column<DB>,
+    String: Column<DB>,
+    Option<i64>: Column<DB>,
+{
+    let found = match &run.point_key {
+        Some(key) => {
+            sqlx::query_as("SELECT id, result_id FROM runs WHERE sweep_id = $1 AND point_key = $2")
+                .bind(sweep_id)
+                .bind(key)
+                .fetch_optional(&mut **tx)
+                .await?
+        }
+        None => {
+            sqlx::query_as("SELECT id, result_id FROM runs WHERE sweep_id = $1 AND point_index = $2")
+                .bind(sweep_id)
+                .bind(run.point_index)
+                .fetch_optional(&mut **tx)
+                .await?
+        }
+    };
+    Ok(found)
 }
 
 /// The id of the result for `r.scenario_hash`, storing `r` if the database has none

@@ -1,5 +1,5 @@
 //! The two statements of a refinement step: which sweeps may take one, and the guarded
-//! write of its points (the points themselves are chosen by `crate::refine`).
+//! write of its points (the points themselves are chosen by `plan::refinement`).
 
 use sqlx::{ColumnIndex, Executor, IntoArguments};
 

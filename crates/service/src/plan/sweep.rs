@@ -1,14 +1,15 @@
-//! A sweep request: parsing, validation and expansion into grid points. Everything is
-//! checked here, before anything is stored; every error names the offending field.
+//! A sweep request: its fields, validation and expansion into grid points. Everything is
+//! checked here, before anything is stored; every error names the offending request field.
 
 use accrete_runner::profiles::Profile;
 use accrete_runner::Scenario;
 use accrete_sph::StopRule;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
-use crate::bounds::{self, RunLimits};
-use crate::engine;
-use crate::error::ApiError;
+use super::axis::Axis;
+use super::bounds::{self, RunLimits};
+use super::refinement::{RefineRequest, RefineSpec};
+use super::{whole, PlanError};
 use crate::numbers::show;
 
 /// The body of `POST /api/v1/sweeps`.
@@ -24,9 +25,9 @@ pub struct SweepRequest {
     /// Attempts per run before a crash or panic is final (default: the server's setting).
     #[serde(default, deserialize_with = "whole::option")]
     pub max_attempts: Option<u32>,
-    /// Adaptive refinement over some of the axes (`crate::refine`).
+    /// Adaptive refinement over some of the axes ([`super::refinement`]).
     #[serde(default)]
-    pub refine: Option<crate::refine::RefineRequest>,
+    pub refine: Option<RefineRequest>,
 }
 
 /// The base scenario: a preset (as `accrete run` knows them) or a full scenario, with
@@ -97,37 +98,6 @@ fn stop_rule<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<StopRule>,
     serde_json::from_value(value).map(Some).map_err(D::Error::custom)
 }
 
-/// Integer fields take any JSON number with no fractional part (`9` and `9.0`), as JSON
-/// Schema's `integer` (and so the OpenAPI document) defines them; `null` is "not given".
-pub(crate) mod whole {
-    use serde::de::Error;
-    use serde::{Deserialize, Deserializer};
-
-    fn convert<T: TryFrom<u64>, E: Error>(x: f64) -> Result<T, E> {
-        if x.fract() != 0.0 || x < 0.0 || x > u64::MAX as f64 {
-            return Err(E::custom(format!("expected a whole non-negative number, got {x}")));
-        }
-        T::try_from(x as u64).map_err(|_| E::custom(format!("{x} is too large")))
-    }
-
-    pub fn required<'de, D: Deserializer<'de>, T: TryFrom<u64>>(d: D) -> Result<T, D::Error> {
-        convert(f64::deserialize(d)?)
-    }
-
-    pub fn option<'de, D: Deserializer<'de>, T: TryFrom<u64>>(d: D) -> Result<Option<T>, D::Error> {
-        Option::<f64>::deserialize(d)?.map(convert).transpose()
-    }
-}
-
-/// An axis after expansion: its name and its values in order.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Axis {
-    /// As requested.
-    pub name: String,
-    /// In order.
-    pub values: Vec<f64>,
-}
-
 /// One grid point: the axis values (in axis order) and the scenario to run.
 #[derive(Clone, Debug)]
 pub struct Point {
@@ -153,12 +123,12 @@ pub struct Plan {
     /// Attempts per run.
     pub max_attempts: u32,
     /// The validated refinement, if one was asked for.
-    pub refine: Option<crate::refine::RefineSpec>,
+    pub refine: Option<RefineSpec>,
 }
 
-/// Limits that protect the service from requests it cannot serve.
+/// What a sweep may ask for: limits that protect the service from requests it cannot serve.
 #[derive(Clone, Copy, Debug)]
-pub struct Limits {
+pub struct SweepLimits {
     /// Grid points a sweep may have.
     pub max_points: u64,
     /// Particles a run may have.
@@ -174,56 +144,35 @@ pub struct Limits {
 const MAX_ATTEMPTS_LIMIT: u32 = 20;
 const MAX_NAME_LEN: usize = 200;
 
-/// Parse the body; errors name the JSON path of the problem.
-pub fn parse(body: &[u8]) -> Result<SweepRequest, ApiError> {
-    let de = &mut serde_json::Deserializer::from_slice(body);
-    let parsed: Result<SweepRequest, _> = serde_path_to_error::deserialize(&mut *de);
-    let request = parsed.map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.inner();
-        // `?`: where reading stopped has no path (the text is not JSON there).
-        let field = if path == "." || path == "?" || path.is_empty() { "body".to_string() } else { path };
-        if inner.is_syntax() || inner.is_eof() {
-            let place = format!("line {}, column {}", inner.line(), inner.column());
-            ApiError::bad_json(field, format!("malformed JSON: the body is not valid JSON at {place}"))
-        } else {
-            ApiError::invalid(field, crate::words::plain(&inner.to_string()))
-        }
-    })?;
-    // One JSON document: `{...}{}` or `{...} x` is not a request.
-    de.end().map_err(|_| ApiError::bad_json("body", "the body has more after the request object"))?;
-    Ok(request)
-}
-
 impl SweepRequest {
     /// Check everything and expand the grid.
-    pub fn plan(&self, limits: &Limits) -> Result<Plan, ApiError> {
+    pub fn plan(&self, limits: &SweepLimits) -> Result<Plan, PlanError> {
         let name = self.name.trim();
         // Characters, not bytes (as the OpenAPI document's maxLength counts them); control
         // characters (a NUL, a newline) make a name no one can read or type.
         if name.is_empty() || name.chars().count() > MAX_NAME_LEN {
-            return Err(ApiError::invalid("name", format!("must be 1 to {MAX_NAME_LEN} characters")));
+            return Err(PlanError::new("name", format!("must be 1 to {MAX_NAME_LEN} characters")));
         }
         if name.chars().any(char::is_control) {
-            return Err(ApiError::invalid("name", "must not contain control characters"));
+            return Err(PlanError::new("name", "must not contain control characters"));
         }
         let max_attempts = self.max_attempts.unwrap_or(limits.default_max_attempts);
         if !(1..=MAX_ATTEMPTS_LIMIT).contains(&max_attempts) {
-            return Err(ApiError::invalid("max_attempts", format!("must be 1 to {MAX_ATTEMPTS_LIMIT}")));
+            return Err(PlanError::new("max_attempts", format!("must be 1 to {MAX_ATTEMPTS_LIMIT}")));
         }
         let base = self.base.resolve()?;
         let axes = self.expand_axes(limits)?;
         // A name that sets nothing is the name's fault, not a value's.
         for (k, axis) in axes.iter().enumerate() {
             accrete_runner::axes::check_name(&base, &axis.name)
-                .map_err(|e| ApiError::invalid(format!("axes[{k}].name"), format!("{}: {}", e.field, e.problem)))?;
+                .map_err(|e| PlanError::new(format!("axes[{k}].name"), format!("{}: {}", e.field, e.problem)))?;
         }
         let mut points = Vec::new();
         for values in grid(&axes) {
             let mut scenario = base.clone();
             for (k, (axis, &value)) in axes.iter().zip(&values).enumerate() {
-                engine::apply_axis(&mut scenario, &axis.name, value).map_err(|e| {
-                    ApiError::invalid(
+                accrete_runner::axes::apply(&mut scenario, &axis.name, value).map_err(|e| {
+                    PlanError::new(
                         self.value_field(k, &axes[k], value),
                         format!("{} = {}: {}: {}", axis.name, show(value), e.field, e.problem),
                     )
@@ -241,13 +190,13 @@ impl SweepRequest {
                     .position(|a| axis_field(&a.name) == p.field)
                     .map_or_else(|| base_field(&self.base, &p.field), |k| self.value_field(k, &axes[k], values[k]));
                 let message = if axes.len() == 1 && field.starts_with("base") {
-                    format!("{}: {}", p.field, p.message)
+                    format!("{}: {}", p.field, p.problem)
                 } else {
-                    format!("grid point {}: {}: {}", describe(&axes, &values), p.field, p.message)
+                    format!("grid point {}: {}: {}", describe(&axes, &values), p.field, p.problem)
                 };
-                return Err(ApiError::invalid(field, message));
+                return Err(PlanError::new(field, message));
             }
-            let hash = engine::scenario_hash(&scenario);
+            let hash = accrete_runner::scenario_hash(&scenario);
             points.push(Point { values, scenario, hash });
         }
         let refine = match &self.refine {
@@ -269,9 +218,9 @@ impl SweepRequest {
         }
     }
 
-    fn expand_axes(&self, limits: &Limits) -> Result<Vec<Axis>, ApiError> {
+    fn expand_axes(&self, limits: &SweepLimits) -> Result<Vec<Axis>, PlanError> {
         if self.axes.is_empty() {
-            return Err(ApiError::invalid("axes", "must list at least one axis"));
+            return Err(PlanError::new("axes", "must list at least one axis"));
         }
         let mut axes: Vec<Axis> = Vec::with_capacity(self.axes.len());
         let mut points: u64 = 1;
@@ -286,11 +235,11 @@ impl SweepRequest {
                 } else {
                     format!("axis `{}` sets the same field as axes[{j}] (`{}`): `{field}`", axis.name, axes[j].name)
                 };
-                return Err(ApiError::invalid(format!("axes[{k}].name"), same));
+                return Err(PlanError::new(format!("axes[{k}].name"), same));
             }
             points = points.saturating_mul(axis.values.len() as u64);
             if points > limits.max_points {
-                return Err(ApiError::invalid(
+                return Err(PlanError::new(
                     "axes",
                     format!("the grid has more than {} points (the limit per sweep)", limits.max_points),
                 ));
@@ -302,26 +251,25 @@ impl SweepRequest {
 }
 
 impl BaseSpec {
-    fn resolve(&self) -> Result<Scenario, ApiError> {
+    fn resolve(&self) -> Result<Scenario, PlanError> {
         let prefixed =
-            |prefix: &str, e: accrete_sph::ScenarioError| ApiError::invalid(format!("{prefix}.{}", e.field), e.problem);
+            |prefix: &str, e: accrete_sph::ScenarioError| PlanError::new(format!("{prefix}.{}", e.field), e.problem);
         let mut scenario = match (&self.preset, &self.scenario) {
-            (Some(_), Some(_)) => {
-                return Err(ApiError::invalid("base", "give either `preset` or `scenario`, not both"))
-            }
-            (None, None) => return Err(ApiError::invalid("base", "give a `preset` name or a full `scenario`")),
+            (Some(_), Some(_)) => return Err(PlanError::new("base", "give either `preset` or `scenario`, not both")),
+            (None, None) => return Err(PlanError::new("base", "give a `preset` name or a full `scenario`")),
             (Some(name), None) => {
-                engine::resolve_preset(name, self.particles, self.t_end).map_err(|e| prefixed("base", e))?
+                accrete_runner::presets::resolve(name, self.particles, self.t_end).map_err(|e| prefixed("base", e))?
             }
             (None, Some(s)) => {
                 let mut s = (**s).clone();
                 s.validate().map_err(|e| prefixed("base.scenario", e))?;
                 if let Some(n) = self.particles {
-                    engine::apply_axis(&mut s, "particles", n as f64)
-                        .map_err(|e| ApiError::invalid("base.particles", e.problem))?;
+                    accrete_runner::axes::apply(&mut s, "particles", n as f64)
+                        .map_err(|e| PlanError::new("base.particles", e.problem))?;
                 }
                 if let Some(t) = self.t_end {
-                    engine::apply_axis(&mut s, "t_end", t).map_err(|e| ApiError::invalid("base.t_end", e.problem))?;
+                    accrete_runner::axes::apply(&mut s, "t_end", t)
+                        .map_err(|e| PlanError::new("base.t_end", e.problem))?;
                 }
                 s
             }
@@ -342,29 +290,29 @@ impl BaseSpec {
 }
 
 impl AxisSpec {
-    fn expand(&self, field: &str, max_points: u64) -> Result<Axis, ApiError> {
+    fn expand(&self, field: &str, max_points: u64) -> Result<Axis, PlanError> {
         let name = self.name.trim();
         if name.is_empty() {
-            return Err(ApiError::invalid(format!("{field}.name"), "must not be empty"));
+            return Err(PlanError::new(format!("{field}.name"), "must not be empty"));
         }
         let given = [self.values.is_some(), self.linear.is_some(), self.log.is_some()];
         if given.iter().filter(|&&g| g).count() != 1 {
-            return Err(ApiError::invalid(field, "give exactly one of `values`, `linear` or `log`"));
+            return Err(PlanError::new(field, "give exactly one of `values`, `linear` or `log`"));
         }
         let values = if let Some(values) = &self.values {
             let f = format!("{field}.values");
             if values.is_empty() {
-                return Err(ApiError::invalid(f, "must not be empty"));
+                return Err(PlanError::new(f, "must not be empty"));
             }
             if values.len() as u64 > max_points {
-                return Err(ApiError::invalid(f, format!("has more than {max_points} values")));
+                return Err(PlanError::new(f, format!("has more than {max_points} values")));
             }
             for (i, v) in values.iter().enumerate() {
                 if !v.is_finite() {
-                    return Err(ApiError::invalid(format!("{f}[{i}]"), "must be a finite number"));
+                    return Err(PlanError::new(format!("{f}[{i}]"), "must be a finite number"));
                 }
                 if values[..i].contains(v) {
-                    return Err(ApiError::invalid(format!("{f}[{i}]"), format!("value {} is listed twice", show(*v))));
+                    return Err(PlanError::new(format!("{f}[{i}]"), format!("value {} is listed twice", show(*v))));
                 }
             }
             values.clone()
@@ -386,23 +334,23 @@ impl AxisSpec {
 }
 
 impl RangeSpec {
-    fn check(&self, field: &str, max_points: u64, log: bool) -> Result<(), ApiError> {
+    fn check(&self, field: &str, max_points: u64, log: bool) -> Result<(), PlanError> {
         for (part, v) in [("start", self.start), ("stop", self.stop)] {
             if !v.is_finite() {
-                return Err(ApiError::invalid(format!("{field}.{part}"), "must be a finite number"));
+                return Err(PlanError::new(format!("{field}.{part}"), "must be a finite number"));
             }
             if log && v <= 0.0 {
-                return Err(ApiError::invalid(format!("{field}.{part}"), "must be > 0 for a log range"));
+                return Err(PlanError::new(format!("{field}.{part}"), "must be > 0 for a log range"));
             }
         }
         if self.count == 0 {
-            return Err(ApiError::invalid(format!("{field}.count"), "must be at least 1"));
+            return Err(PlanError::new(format!("{field}.count"), "must be at least 1"));
         }
         if self.count as u64 > max_points {
-            return Err(ApiError::invalid(format!("{field}.count"), format!("must be at most {max_points}")));
+            return Err(PlanError::new(format!("{field}.count"), format!("must be at most {max_points}")));
         }
         if self.count > 1 && self.start == self.stop {
-            return Err(ApiError::invalid(format!("{field}.stop"), "must differ from start when count > 1"));
+            return Err(PlanError::new(format!("{field}.stop"), "must differ from start when count > 1"));
         }
         Ok(())
     }
@@ -449,30 +397,4 @@ fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
 fn describe(axes: &[Axis], values: &[f64]) -> String {
     let parts: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={}", a.name, show(*v))).collect();
     parts.join(", ")
-}
-
-/// The grid point's axis values as a JSON object.
-pub fn params_json(axes: &[Axis], values: &[f64]) -> serde_json::Value {
-    let map = axes.iter().zip(values).map(|(a, &v)| (a.name.clone(), serde_json::json!(v))).collect();
-    serde_json::Value::Object(map)
-}
-
-#[cfg(test)]
-mod tests {
-    /// Found by schemathesis: a field beside `"when": "end_time"` was silently ignored.
-    #[test]
-    fn end_time_takes_no_other_fields() {
-        let body = |stop: &str| {
-            format!(
-                r#"{{"name": "s", "base": {{"preset": "study-v20-b0", "stop": {stop}}}, "axes": [{{"name": "v", "values": [10]}}]}}"#
-            )
-        };
-        let err = super::parse(body(r#"{"when": "end_time", "x": 42}"#).as_bytes()).unwrap_err();
-        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
-        assert!(err.message.contains("unknown field `x`"), "{}", err.message);
-        assert!(super::parse(body(r#"{"when": "end_time"}"#).as_bytes()).is_ok());
-        assert!(super::parse(body(r#"{"when": "settled", "min_fraction": 0.5}"#).as_bytes()).is_ok());
-        let err = super::parse(body(r#"{"when": "settled", "y": 1}"#).as_bytes()).unwrap_err();
-        assert_eq!(err.field.as_deref(), Some("base.stop"), "{err:?}");
-    }
 }

@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use tokio::sync::watch;
 
-use crate::engine::ProgressCell;
 use crate::storage::{now_millis, DynStore, HeartbeatReply, Lease};
+use crate::work::engine::ProgressCell;
 
 /// Why a run was told to stop (the first reason wins).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

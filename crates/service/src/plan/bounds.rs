@@ -1,6 +1,6 @@
 //! What one grid point would cost, and values no real run can have. `Scenario::validate`
 //! checks signs and consistency; this adds the checks that protect the service: every
-//! numeric field within its physical range (`ranges`), a result that can be defined (Q
+//! numeric field within its physical range ([`super::ranges`]), a result that can be defined (Q
 //! needs relative motion), every body resolved by enough particles, every estimate a
 //! finite number (`inf / inf` is NaN, and `NaN > limit` is false, so a plain comparison
 //! lets it through), and the estimated particles, steps and particle-steps within the
@@ -11,6 +11,7 @@ use std::f64::consts::{PI, SQRT_2};
 use accrete_runner::Scenario;
 use accrete_sph::scenario::{MaterialSpec, Setup};
 
+use super::PlanError;
 use crate::numbers::show;
 
 /// Fewest particles a body may have: fewer cannot make a resolved fragment (the analysis
@@ -33,23 +34,14 @@ pub struct RunLimits {
     pub max_particle_steps: f64,
 }
 
-/// A problem with one field of the scenario.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
-    /// The field, as a dotted scenario path.
-    pub field: String,
-    /// What is wrong with it.
-    pub message: String,
-}
-
-fn problem(field: impl Into<String>, message: impl Into<String>) -> Problem {
-    Problem { field: field.into(), message: message.into() }
+fn problem(field: impl Into<String>, message: impl Into<String>) -> PlanError {
+    PlanError::new(field, message)
 }
 
 /// Check a validated scenario against the physical bounds and the run limits.
-pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
+pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), PlanError> {
     let json = serde_json::to_value(s).map_err(|e| problem("scenario", format!("cannot be read back: {e}")))?;
-    crate::ranges::check(&json)?;
+    super::ranges::check(&json)?;
     check_sizes_and_speeds(s)?;
     check_motion(s)?;
     let particles = s.particle_count_estimate();
@@ -117,7 +109,7 @@ pub fn check(s: &Scenario, limits: &RunLimits) -> Result<(), Problem> {
 
 /// Q is the ratio of kinetic energies in the centre-of-mass frame: without relative
 /// motion at the start it is 0/0, and the run's result cannot be stored.
-fn check_motion(s: &Scenario) -> Result<(), Problem> {
+fn check_motion(s: &Scenario) -> Result<(), PlanError> {
     let still = match &s.setup {
         Setup::Collision(c) => no_motion(c.relative_speed).then(|| "setup.relative_speed".to_string()),
         Setup::Bodies { bodies } => {
@@ -165,7 +157,7 @@ fn particles_per_body(s: &Scenario, total: f64) -> Vec<f64> {
     radii.iter().map(|r| total * r.powi(3) / volume).collect()
 }
 
-fn check_sizes_and_speeds(s: &Scenario) -> Result<(), Problem> {
+fn check_sizes_and_speeds(s: &Scenario) -> Result<(), PlanError> {
     let too_big = |field: String, v: f64| {
         (v > MAX_SIZE).then(|| problem(field, format!("must be at most {MAX_SIZE} m, got {v}")))
     };

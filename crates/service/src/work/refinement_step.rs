@@ -1,20 +1,22 @@
-//! The refinement step, the I/O around `crate::refine`: once every run of a sweep with
-//! refinement has finished, read its runs and results, ask [`refine::next_points`] for
+//! The refinement step, the I/O around `plan::refinement`: once every run of a sweep with
+//! refinement has finished, read its runs and results, ask [`refinement::next_points`] for
 //! the next points and store them as runs of the sweep, all in one guarded write
 //! ([`SweepStore::add_refined_points`]). Nothing else is stored: a step is derived from
 //! the stored results alone, so after a crash the step is simply taken again (the
 //! points' lattice keys are unique per sweep, so nothing is stored twice). Called by the
 //! workers when a run ends, by the API when a submission was answered from stored
-//! results, and by every process's rescuer as a periodic sweep-up (a crash between a
-//! run's end and its step).
+//! results, and by every process's [`SweepUp`] task periodically (a crash between a run's
+//! end and its step).
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Duration;
 
 use accrete_runner::Scenario;
+use tokio::sync::{watch, Notify};
 
-use crate::engine;
-use crate::refine::{self, PointId, RefineSpec, Status};
-use crate::spec::{self, Axis};
+use crate::plan::axis::{params_json, Axis};
+use crate::plan::refinement::{self, PointId, RefineSpec, Status};
 use crate::storage::{now_millis, DynStore, NewRun, OutcomeCell, RefineWrite, RunState, StoreError, StoreResult};
 
 /// Take the refinement steps sweep `id` is ready for. Returns how many runs were queued
@@ -42,7 +44,7 @@ pub async fn advance(store: &DynStore, id: i64) -> StoreResult<u64> {
             return Ok(0);
         }
         let added = cells.iter().filter(|c| c.level > 0).count() as u64;
-        let next = refine::next_points(&lattice, &known, spec.budget.saturating_sub(added));
+        let next = refinement::next_points(&lattice, &known, spec.budget.saturating_sub(added));
         let mut runs = Vec::with_capacity(next.len());
         for (k, point) in next.iter().enumerate() {
             match new_run(&spec, &axes, &base, point, cells.len() + k) {
@@ -80,6 +82,32 @@ pub async fn advance_all(store: &DynStore) -> StoreResult<u64> {
     Ok(queued)
 }
 
+/// The periodic sweep-up: every process takes the steps a crash (or a node that stopped)
+/// left untaken.
+pub struct SweepUp {
+    /// Where the sweeps are.
+    pub store: DynStore,
+    /// Time between looks.
+    pub interval: Duration,
+}
+
+impl SweepUp {
+    /// Look every `interval` until shutdown; wake the workers when runs were queued.
+    pub async fn run(self, wake: Arc<Notify>, mut shutdown: watch::Receiver<bool>) {
+        loop {
+            tokio::select! {
+                _ = tokio::time::sleep(self.interval) => {}
+                _ = shutdown.wait_for(|s| *s) => return,
+            }
+            match advance_all(&self.store).await {
+                Ok(0) => {}
+                Ok(_) => wake.notify_waiters(),
+                Err(e) => tracing::warn!("refinement sweep-up: {e}"),
+            }
+        }
+    }
+}
+
 /// Each run's status by lattice point; `None` if a run has no (readable) lattice key.
 fn statuses(cells: &[OutcomeCell]) -> Option<BTreeMap<PointId, Status>> {
     cells
@@ -108,21 +136,21 @@ fn new_run(
     spec: &RefineSpec,
     axes: &[Axis],
     base: &Scenario,
-    point: &refine::NewPoint,
+    point: &refinement::NewPoint,
     index: usize,
 ) -> Result<NewRun, String> {
     let values = spec.values(axes, &point.id).ok_or("point outside the lattice")?;
     let mut scenario = base.clone();
     for (axis, &v) in axes.iter().zip(&values) {
-        engine::apply_axis(&mut scenario, &axis.name, v)
+        accrete_runner::axes::apply(&mut scenario, &axis.name, v)
             .map_err(|e| format!("{} = {v}: {}: {}", axis.name, e.field, e.problem))?;
     }
     scenario.validate().map_err(|e| format!("{}: {}", e.field, e.problem))?;
     Ok(NewRun {
         point_index: u32::try_from(index).map_err(|_| "too many points")?,
-        params_json: spec::params_json(axes, &values).to_string(),
+        params_json: params_json(axes, &values).to_string(),
         scenario_json: serde_json::to_string(&scenario).map_err(|e| e.to_string())?,
-        scenario_hash: engine::scenario_hash(&scenario),
+        scenario_hash: accrete_runner::scenario_hash(&scenario),
         level: point.level,
         point_key: Some(point.id.key()),
     })

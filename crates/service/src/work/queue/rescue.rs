@@ -83,12 +83,6 @@ impl Rescuer {
                 Ok(_) => wake.notify_waiters(),
                 Err(e) => tracing::warn!("rescuer: {e}"),
             }
-            // Refinement steps a crash (or a node that stopped) left untaken.
-            match crate::refiner::advance_all(&self.store).await {
-                Ok(0) => {}
-                Ok(_) => wake.notify_waiters(),
-                Err(e) => tracing::warn!("refinement sweep-up: {e}"),
-            }
         }
     }
 }

@@ -7,7 +7,7 @@
 
 use serde_json::Value;
 
-use crate::bounds::Problem;
+use super::PlanError;
 use crate::numbers::show;
 
 /// One row: a field pattern (`[]` stands for any index), its inclusive range, unit and why.
@@ -143,14 +143,14 @@ fn walk(value: &Value, path: String, out: &mut Vec<(String, f64)>) {
 }
 
 /// Check every numeric field of `scenario` (as JSON) against its range.
-pub fn check(scenario: &Value) -> Result<(), Problem> {
+pub fn check(scenario: &Value) -> Result<(), PlanError> {
     for (path, v) in numeric_leaves(scenario) {
         let Some(range) = range_of(&path) else { continue };
         if !(v >= range.min && v <= range.max) {
             let unit = if range.unit == "1" { String::new() } else { format!(" {}", range.unit) };
-            return Err(Problem {
+            return Err(PlanError {
                 field: path,
-                message: format!(
+                problem: format!(
                     "must be between {} and {}{unit} ({}), got {}",
                     show(range.min),
                     show(range.max),
@@ -188,8 +188,8 @@ mod tests {
         let s = serde_json::json!({ "t_end": 0.1, "numerics": { "artificial_viscosity": { "alpha": 1e300 } } });
         let p = check(&s).unwrap_err();
         assert_eq!(p.field, "numerics.artificial_viscosity.alpha");
-        assert!(p.message.contains("between 0 and 10"), "{}", p.message);
-        assert!(p.message.contains("got 1e300"), "{}", p.message);
+        assert!(p.problem.contains("between 0 and 10"), "{}", p.problem);
+        assert!(p.problem.contains("got 1e300"), "{}", p.problem);
         assert!(check(&serde_json::json!({ "setup": { "radii": [1.0, 1e-103] } })).is_err());
     }
 }
@@ -199,7 +199,7 @@ mod documented {
     /// The service README prints the table as it is here.
     #[test]
     fn the_readme_lists_every_range() {
-        let readme = include_str!("../README.md");
+        let readme = include_str!("../../README.md");
         assert!(
             readme.contains(&super::markdown_table()),
             "crates/service/README.md lacks the current table:\n{}",

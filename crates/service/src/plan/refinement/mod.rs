@@ -1,8 +1,8 @@
 //! Adaptive refinement of classification boundaries, the pure part (no I/O): the request
 //! and its validation, the lattice of points a refinement may add ([`lattice`]), which
 //! cells to split next ([`split`]) and the boundaries between classes ([`boundary`]).
-//! `crate::refiner` reads the stored results, calls [`split::next_points`] and stores
-//! the points it returns.
+//! The work layer's refinement step reads the stored results, calls
+//! [`split::next_points`] and stores the points it returns.
 
 pub mod boundary;
 pub mod lattice;
@@ -14,8 +14,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ApiError;
-use crate::spec::Axis;
+use super::axis::Axis;
+use super::PlanError;
 pub use lattice::{Lattice, LatticeAxis, PointId};
 pub use split::{next_points, NewPoint, Status};
 
@@ -31,10 +31,10 @@ pub struct RefineRequest {
     /// Names of the sweep axes to refine over (two or three).
     pub axes: Vec<String>,
     /// Points refinement may add, at most.
-    #[serde(deserialize_with = "crate::spec::whole::required")]
+    #[serde(deserialize_with = "super::whole::required")]
     pub budget: u64,
     /// Levels of splitting, at most.
-    #[serde(deserialize_with = "crate::spec::whole::required")]
+    #[serde(deserialize_with = "super::whole::required")]
     pub max_depth: u32,
     /// `linear` (default) or `log` per refined axis: where bisection happens.
     #[serde(default)]
@@ -67,27 +67,27 @@ pub struct RefineSpec {
 impl RefineRequest {
     /// Check against the sweep's expanded axes; `grid_points` counts against `max_points`
     /// together with the budget.
-    pub fn validate(&self, axes: &[Axis], grid_points: u64, max_points: u64) -> Result<RefineSpec, ApiError> {
+    pub fn validate(&self, axes: &[Axis], grid_points: u64, max_points: u64) -> Result<RefineSpec, PlanError> {
         if !(2..=MAX_AXES).contains(&self.axes.len()) {
-            return Err(ApiError::invalid("refine.axes", format!("must name 2 to {MAX_AXES} axes of the sweep")));
+            return Err(PlanError::new("refine.axes", format!("must name 2 to {MAX_AXES} axes of the sweep")));
         }
         let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
         for (i, name) in self.axes.iter().enumerate() {
             let field = format!("refine.axes[{i}]");
             let Some(axis) = axes.iter().find(|a| &a.name == name) else {
-                return Err(ApiError::invalid(
+                return Err(PlanError::new(
                     field,
                     format!("`{name}` is not an axis of this sweep (axes: {})", names.join(", ")),
                 ));
             };
             if self.axes[..i].contains(name) {
-                return Err(ApiError::invalid(field, format!("`{name}` is listed twice")));
+                return Err(PlanError::new(field, format!("`{name}` is listed twice")));
             }
             if accrete_runner::axes::canonical_path(name) == "resolution.particles" {
-                return Err(ApiError::invalid(field, "the particle count is a whole number and cannot be bisected"));
+                return Err(PlanError::new(field, "the particle count is a whole number and cannot be bisected"));
             }
             if axis.values.len() < 2 {
-                return Err(ApiError::invalid(
+                return Err(PlanError::new(
                     field,
                     format!("axis `{name}` needs at least two values to refine between"),
                 ));
@@ -96,17 +96,17 @@ impl RefineRequest {
         for (name, scale) in &self.scale {
             let field = format!("refine.scale.{name}");
             let Some(axis) = axes.iter().find(|a| &a.name == name).filter(|_| self.axes.contains(name)) else {
-                return Err(ApiError::invalid(field, "is not one of refine.axes"));
+                return Err(PlanError::new(field, "is not one of refine.axes"));
             };
             if *scale == Scale::Log && axis.values.iter().any(|&v| v <= 0.0) {
-                return Err(ApiError::invalid(field, "log needs every value of the axis to be > 0"));
+                return Err(PlanError::new(field, "log needs every value of the axis to be > 0"));
             }
         }
         if self.budget == 0 {
-            return Err(ApiError::invalid("refine.budget", "must be at least 1"));
+            return Err(PlanError::new("refine.budget", "must be at least 1"));
         }
         if grid_points.saturating_add(self.budget) > max_points {
-            return Err(ApiError::invalid(
+            return Err(PlanError::new(
                 "refine.budget",
                 format!(
                     "the grid's {grid_points} points plus a budget of {} exceed {max_points} (the limit per sweep)",
@@ -115,7 +115,7 @@ impl RefineRequest {
             ));
         }
         if !(1..=MAX_DEPTH).contains(&self.max_depth) {
-            return Err(ApiError::invalid("refine.max_depth", format!("must be 1 to {MAX_DEPTH}")));
+            return Err(PlanError::new("refine.max_depth", format!("must be 1 to {MAX_DEPTH}")));
         }
         let scale = self.axes.iter().map(|a| self.scale.get(a).copied().unwrap_or(Scale::Linear)).collect();
         Ok(RefineSpec { axes: self.axes.clone(), budget: self.budget, max_depth: self.max_depth, scale })

@@ -30,8 +30,16 @@ impl RetryPolicy {
         now: Millis,
     ) -> Option<Millis> {
         let failures = failures_before + 1;
-        (kind.is_retryable() && failures < max_attempts).then(|| now + self.delay(failures).as_millis() as Millis)
+        (is_retryable(kind) && failures < max_attempts).then(|| now + self.delay(failures).as_millis() as Millis)
     }
+}
+
+/// Worth another attempt: the run did not fail on its own physics. Kernel failures
+/// (non-finite values, step collapse, runaway density), invalid scenarios and results that
+/// cannot be stored are deterministic, so they fail at once (a person can still retry
+/// them); a cancelled run was meant to stop.
+pub fn is_retryable(kind: FailureKind) -> bool {
+    matches!(kind, FailureKind::Panic | FailureKind::LeaseExpired | FailureKind::WorkerLost)
 }
 
 #[cfg(test)]
@@ -54,5 +62,7 @@ mod tests {
         assert_eq!(p.next_attempt(FailureKind::Panic, 2, 3, 1000), None, "third failure of three is final");
         assert_eq!(p.next_attempt(FailureKind::NonFinite, 0, 3, 1000), None, "kernel failures are deterministic");
         assert_eq!(p.next_attempt(FailureKind::InvalidScenario, 0, 3, 1000), None);
+        assert_eq!(p.next_attempt(FailureKind::InvalidResult, 0, 3, 1000), None);
+        assert_eq!(p.next_attempt(FailureKind::WorkerLost, 0, 3, 1000), Some(2000));
     }
 }

@@ -8,7 +8,7 @@ use accrete_runner::{Observer, Progress, RunFailure, RunOptions, RunResult, Scen
 
 use accrete_runner::files::Collector;
 
-use crate::artifacts::{self, ArtifactSettings};
+use super::artifacts::{self, ArtifactSettings};
 use crate::storage::{FailureKind, FailureRecord, NewArtifact, ResultRecord};
 
 /// Latest progress fraction of a run, written by the simulation thread every step and read
@@ -136,26 +136,8 @@ fn check_storable(result: &RunResult) -> Result<(), FailureRecord> {
 /// A runner failure as the queue records it.
 pub fn failure_record(failure: &RunFailure) -> FailureRecord {
     FailureRecord {
-        kind: failure.kind,
+        kind: failure.kind.into(),
         message: failure.message.clone(),
         diagnostics_json: failure.diagnostics.as_ref().map(|d| d.to_string()),
     }
 }
-
-/// The content hash under which a scenario's result is stored.
-pub fn scenario_hash(scenario: &Scenario) -> String {
-    accrete_runner::scenario_hash(scenario)
-}
-
-/// The code version that hash covers.
-pub fn code_version() -> &'static str {
-    accrete_runner::code_version()
-}
-
-/// How many particles the scenario will have, before building it.
-pub fn estimated_particles(scenario: &Scenario) -> f64 {
-    scenario.particle_count_estimate()
-}
-
-pub use accrete_runner::axes::apply as apply_axis;
-pub use accrete_runner::presets::{list as presets, resolve as resolve_preset};

@@ -8,11 +8,14 @@ use std::time::Duration;
 use tokio::sync::{watch, Notify};
 use tracing::Instrument;
 
-use crate::artifacts::ArtifactSettings;
-use crate::engine::{self, Executed, ProgressCell};
-use crate::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
-use crate::refiner;
-use crate::storage::{now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, StoreError, StoreResult};
+use super::artifacts::ArtifactSettings;
+use super::engine::{self, Executed, ProgressCell};
+use super::queue::{self, Heartbeat, RetryPolicy, RunControl, StopReason};
+use super::refinement_step;
+use crate::storage::{
+    now_millis, Claim, Completion, DynStore, FailureKind, FailureRecord, Lease, Millis, NewArtifact, ResultRecord,
+    StoreError, StoreResult,
+};
 
 /// What every worker of this process shares.
 #[derive(Clone)]
@@ -62,7 +65,7 @@ pub async fn run_worker(ctx: WorkerContext, index: usize) {
                     tokio::time::sleep(ctx.poll).await;
                 }
                 // The sweep's last run may have ended: its refinement's next step.
-                match refiner::advance(&ctx.store, sweep_id).await {
+                match refinement_step::advance(&ctx.store, sweep_id).await {
                     Ok(0) => {}
                     Ok(_) => ctx.wake.notify_waiters(),
                     Err(e) => tracing::warn!(sweep = sweep_id, "refinement step failed: {e}"),
@@ -99,7 +102,40 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
             return Ok(());
         }
     };
+    let (Executed { outcome, artifacts }, control) = compute(ctx, lease, scenario).await;
+    let now = now_millis();
+    match outcome {
+        Ok(result) => store_result(ctx, lease, now, result, artifacts).await,
+        Err(failure) if failure.kind == FailureKind::Cancelled => {
+            match control.reason() {
+                StopReason::Cancelled => {
+                    ctx.store.mark_cancelled(lease, now).await?;
+                    tracing::info!("cancelled");
+                }
+                StopReason::LeaseLost => tracing::info!("stopped: another attempt owns the run"),
+                StopReason::Shutdown | StopReason::None => {
+                    ctx.store.release(lease, now).await?;
+                    tracing::info!("claim given back for shutdown");
+                }
+            }
+            Ok(())
+        }
+        Err(failure) => {
+            let retry_at = ctx.policy.next_attempt(failure.kind, claim.failures, claim.max_attempts, now);
+            ctx.store.fail(lease, now, &failure, retry_at).await?;
+            ctx.stats.run_failed(failure.kind);
+            tracing::warn!(kind = %failure.kind, retry = retry_at.is_some(), "failed: {}", failure.message);
+            if retry_at.is_some() {
+                ctx.wake.notify_waiters();
+            }
+            Ok(())
+        }
+    }
+}
 
+/// Run the simulation on a blocking thread while a heartbeat keeps the lease; returns its
+/// outcome and the stop flag (why it stopped, if it was stopped).
+async fn compute(ctx: &WorkerContext, lease: Lease, scenario: accrete_runner::Scenario) -> (Executed, Arc<RunControl>) {
     let progress = Arc::new(ProgressCell::default());
     let control = Arc::new(RunControl::default());
     let (finished_tx, finished_rx) = watch::channel(false);
@@ -116,14 +152,12 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
     tracing::info!("started");
     let _busy = ctx.stats.busy();
     let threads = ctx.threads_per_run;
-    let (p, c, settings) = (progress.clone(), control.clone(), ctx.artifacts.clone());
+    let (p, c, settings) = (progress, control.clone(), ctx.artifacts.clone());
     let executed =
         tokio::task::spawn_blocking(move || engine::execute(&scenario, threads, p, &c.cancel, &settings)).await;
     let _ = finished_tx.send(true);
     let _ = heartbeat.await;
-
-    let now = now_millis();
-    let Executed { outcome, artifacts } = executed.unwrap_or_else(|join| Executed {
+    let executed = executed.unwrap_or_else(|join| Executed {
         outcome: Err(FailureRecord {
             kind: FailureKind::Panic,
             message: format!("the run's thread died: {join}"),
@@ -131,60 +165,47 @@ async fn process(ctx: &WorkerContext, claim: Claim) -> StoreResult<()> {
         }),
         artifacts: Vec::new(),
     });
-    match outcome {
-        Ok(result) => {
-            let seconds = result.wall_seconds;
-            let (class, rate) = (result.class.clone(), result.particle_steps_per_second);
-            let stored = match ctx.store.complete(lease, now, Completion::Computed(result)).await {
-                Err(StoreError::Database(sqlx::Error::Database(refused))) => {
-                    // The database refused the result itself: every attempt would, so fail
-                    // now with the real reason instead of holding the run until its lease ends.
-                    let failure = FailureRecord {
-                        kind: FailureKind::InvalidResult,
-                        message: format!("the database refused the run's result: {refused}"),
-                        diagnostics_json: None,
-                    };
-                    ctx.store.fail(lease, now_millis(), &failure, None).await?;
-                    ctx.stats.run_failed(failure.kind);
-                    tracing::warn!("failed: {}", failure.message);
-                    return Ok(());
-                }
-                other => other?,
+    (executed, control)
+}
+
+/// Store a computed result, then its artifacts.
+async fn store_result(
+    ctx: &WorkerContext,
+    lease: Lease,
+    now: Millis,
+    result: ResultRecord,
+    artifacts: Vec<NewArtifact>,
+) -> StoreResult<()> {
+    let seconds = result.wall_seconds;
+    let (class, rate) = (result.class.clone(), result.particle_steps_per_second);
+    let stored = match ctx.store.complete(lease, now, Completion::Computed(result)).await {
+        Err(StoreError::Database(sqlx::Error::Database(refused))) => {
+            // The database refused the result itself: every attempt would, so fail
+            // now with the real reason instead of holding the run until its lease ends.
+            let failure = FailureRecord {
+                kind: FailureKind::InvalidResult,
+                message: format!("the database refused the run's result: {refused}"),
+                diagnostics_json: None,
             };
-            if stored {
-                ctx.stats.run_finished(&class, seconds, rate);
-                tracing::info!(seconds, "succeeded");
-                // After the result, not with it: a result never waits on (or is lost with)
-                // its figures. Only the attempt that wrote the result attaches them.
-                if !artifacts.is_empty() {
-                    let bytes: u64 = artifacts.iter().map(|a| a.size()).sum();
-                    let stored = ctx.store.put_artifacts(lease, &artifacts, now_millis()).await?;
-                    tracing::info!(stored, bytes, "artifacts kept");
-                }
-            } else {
-                tracing::warn!("finished, but the lease was lost meanwhile: result discarded");
-            }
-        }
-        Err(failure) if failure.kind == FailureKind::Cancelled => match control.reason() {
-            StopReason::Cancelled => {
-                ctx.store.mark_cancelled(lease, now).await?;
-                tracing::info!("cancelled");
-            }
-            StopReason::LeaseLost => tracing::info!("stopped: another attempt owns the run"),
-            StopReason::Shutdown | StopReason::None => {
-                ctx.store.release(lease, now).await?;
-                tracing::info!("claim given back for shutdown");
-            }
-        },
-        Err(failure) => {
-            let retry_at = ctx.policy.next_attempt(failure.kind, claim.failures, claim.max_attempts, now);
-            ctx.store.fail(lease, now, &failure, retry_at).await?;
+            ctx.store.fail(lease, now_millis(), &failure, None).await?;
             ctx.stats.run_failed(failure.kind);
-            tracing::warn!(kind = %failure.kind, retry = retry_at.is_some(), "failed: {}", failure.message);
-            if retry_at.is_some() {
-                ctx.wake.notify_waiters();
-            }
+            tracing::warn!("failed: {}", failure.message);
+            return Ok(());
         }
+        other => other?,
+    };
+    if !stored {
+        tracing::warn!("finished, but the lease was lost meanwhile: result discarded");
+        return Ok(());
+    }
+    ctx.stats.run_finished(&class, seconds, rate);
+    tracing::info!(seconds, "succeeded");
+    // After the result, not with it: a result never waits on (or is lost with) its
+    // figures. Only the attempt that wrote the result attaches them.
+    if !artifacts.is_empty() {
+        let bytes: u64 = artifacts.iter().map(|a| a.size()).sum();
+        let stored = ctx.store.put_artifacts(lease, &artifacts, now_millis()).await?;
+        tracing::info!(stored, bytes, "artifacts kept");
     }
     Ok(())
 }
