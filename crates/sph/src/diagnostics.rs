@@ -31,11 +31,13 @@ pub enum StepLimit {
 /// State of the whole system after a step.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Diagnostics {
+    /// Steps taken so far (0 for the initial state).
     pub step: u64,
     /// Simulated time since the start [s].
     pub time: f64,
     /// The step that was just taken [s].
     pub dt: f64,
+    /// Σ m [kg]; constant unless particles are lost.
     pub total_mass: f64,
     /// Σ m v [kg m/s].
     pub momentum: [f64; 3],
@@ -43,12 +45,17 @@ pub struct Diagnostics {
     pub angular_momentum: [f64; 3],
     /// Σ ½ m |v − v_cm|² [J].
     pub kinetic_energy: f64,
+    /// Lowest particle density ρ [kg/m³] (≤ 0 fails the run).
     pub density_min: f64,
+    /// Highest particle density ρ [kg/m³] (the runaway check).
     pub density_max: f64,
     /// Largest ‖S‖ (Frobenius) [Pa].
     pub deviatoric_stress_max: f64,
+    /// Fewest neighbours inside the support 2h of any particle (0: an isolated particle).
     pub neighbours_min: u32,
+    /// Mean neighbours inside 2h (in the bulk at the default h: 56 for hcp, 54 for fcc).
     pub neighbours_mean: f64,
+    /// Most neighbours inside 2h of any particle (high values: compaction).
     pub neighbours_max: u32,
     /// Which limit set the next step.
     pub next_dt_limit: StepLimit,

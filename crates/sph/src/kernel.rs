@@ -36,7 +36,9 @@ pub trait SmoothingKernel: Sync + Send {
 /// Smoothing-length dependent constants of a kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelScale {
+    /// Smoothing length h [m].
     pub h: f64,
+    /// 1/h [1/m], so the pair loops multiply instead of divide.
     pub inv_h: f64,
     /// Normalisation of the gradient (for the cubic spline 1/(π h⁴)).
     pub gradient_norm: f64,

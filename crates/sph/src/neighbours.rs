@@ -28,6 +28,7 @@ pub struct CellList {
 }
 
 impl CellList {
+    /// Sort `positions` into cubic cells of edge `cell_size` [m] (the search radius).
     pub fn build(positions: &[Vector3<f64>], cell_size: f64) -> Self {
         let inv = 1.0 / cell_size;
         let mut keyed: Vec<(CellKey, u32)> =
@@ -48,6 +49,7 @@ impl CellList {
         CellList { order, start, keys, lookup }
     }
 
+    /// Number of occupied cells.
     pub fn cell_count(&self) -> usize {
         self.keys.len()
     }
@@ -77,7 +79,9 @@ impl CellList {
 /// Neighbour lists in compressed rows: the neighbours of `i` are
 /// `indices[offsets[i]..offsets[i + 1]]`, sorted, without `i` itself.
 pub struct NeighbourList {
+    /// Row starts: `n + 1` entries, the last one the total number of pairs.
     pub offsets: Vec<u32>,
+    /// Neighbour indices of all particles, row after row.
     pub indices: Vec<u32>,
     /// Search radius used (kernel support plus skin).
     pub radius: f64,
@@ -145,15 +149,18 @@ impl NeighbourList {
         NeighbourList { offsets, indices, radius, anchor: positions.to_vec() }
     }
 
+    /// The neighbours of particle `i` within the search radius, sorted.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
         &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
 
+    /// Number of particles the list was built for (mirror ghosts included).
     pub fn len(&self) -> usize {
         self.anchor.len()
     }
 
+    /// Whether the list was built for no particle at all.
     pub fn is_empty(&self) -> bool {
         self.anchor.is_empty()
     }

@@ -60,7 +60,10 @@ pub enum BodyInterface {
     Compressive,
     /// A cross-body pair interacts while ½(p_i + p_j) ≥ −`tension_fraction` · T₀: the
     /// interface carries tension up to a fraction of the material's tensile strength T₀.
-    LimitedTension { tension_fraction: f64 },
+    LimitedTension {
+        /// The bond strength as a fraction of T₀ (0 is `compressive`).
+        tension_fraction: f64,
+    },
     /// As `compressive` where the bodies merely touch; where their material has flowed
     /// into a common region the interface is gone and the pair is an ordinary continuum
     /// pair. A particle counts as merged (a history flag, never reset) once the SPH
@@ -71,6 +74,7 @@ pub enum BodyInterface {
     /// space on either side, below ½ on each body's own side, so the default ½ marks a
     /// particle that has crossed into the other body's material.
     Merging {
+        /// Other-body volume fraction at which a particle counts as merged (default ½).
         #[serde(default = "default_merge_fraction")]
         merge_fraction: f64,
     },
@@ -89,8 +93,11 @@ fn default_merge_fraction() -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArtificialViscosity {
+    /// Whether Π_ij is applied at all (and its signal speed enters the time step).
     pub enabled: bool,
+    /// α: weight of the term linear in μ_ij (bulk viscosity, damps oscillations).
     pub alpha: f64,
+    /// β: weight of the term quadratic in μ_ij (von Neumann–Richtmyer, stops interpenetration).
     pub beta: f64,
     /// Sirono's switch: apply only to pairs approaching faster than the sound speed.
     pub sirono_switch: bool,
@@ -121,6 +128,7 @@ pub struct Numerics {
     pub dt_max: f64,
     /// The run fails when any density exceeds this multiple of the initial density.
     pub density_runaway_factor: f64,
+    /// The time integrator (leapfrog or Heun's RK2).
     pub integrator: IntegratorKind,
     /// Use the correction tensor C = B⁻¹ in the velocity gradient.
     pub correction_tensor: bool,
@@ -134,9 +142,13 @@ pub struct Numerics {
     /// `auto`: mirror symmetry wherever it is exact ([`Scenario::uses_mirror_symmetry`]).
     #[serde(skip_serializing_if = "Symmetry::is_off")]
     pub symmetry: Symmetry,
+    /// Monaghan–Gingold artificial viscosity and Sirono's switch.
     pub artificial_viscosity: ArtificialViscosity,
+    /// Which J₂ the von Mises limiter compares with Y² / 3.
     pub j2_convention: J2Convention,
+    /// How a yielding deviator is scaled back (inside or onto the yield surface).
     pub plastic_return: PlasticReturn,
+    /// How particles of different bodies interact (docs/model.md §3).
     pub body_interface: BodyInterface,
     /// Extra neighbour-list radius as a fraction of 2h (Verlet skin).
     pub neighbour_skin: f64,

@@ -8,9 +8,13 @@ use crate::material::Branch;
 /// changes when particles are re-sorted by cell, `id` keeps the index at creation.
 #[derive(Clone, Debug, Default)]
 pub struct Particles {
+    /// Position x [m].
     pub position: Vec<Vector3<f64>>,
+    /// Velocity v [m/s].
     pub velocity: Vec<Vector3<f64>>,
+    /// Mass m [kg], fixed at creation (initial density × lattice cell volume).
     pub mass: Vec<f64>,
+    /// Density ρ [kg/m³], integrated by the continuity equation.
     pub density: Vec<f64>,
     /// Deviatoric stress S (symmetric, trace free) [Pa].
     pub deviatoric_stress: Vec<Matrix3<f64>>,
@@ -34,10 +38,12 @@ pub struct Particles {
 }
 
 impl Particles {
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.position.len()
     }
 
+    /// Whether there is no particle.
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }

@@ -23,10 +23,14 @@ pub struct Scenario {
     pub name: String,
     /// Simulated time after first contact at which the run ends [s].
     pub t_end: f64,
+    /// The bodies' material (all bodies share one).
     pub material: MaterialSpec,
+    /// Which bodies are built, where, and how they move.
     pub setup: Setup,
+    /// How finely the bodies are resolved into particles.
     #[serde(default)]
     pub resolution: Resolution,
+    /// Integrator, time-step factors and the other numerical choices.
     #[serde(default)]
     pub numerics: Numerics,
     /// When the run ends (default: at `t_end`). Not written when default, so existing
@@ -42,7 +46,10 @@ pub enum Setup {
     /// Two spheres approaching each other along x.
     Collision(Collision),
     /// Any number of lattice spheres with given positions and motions.
-    Bodies { bodies: Vec<SphereBody> },
+    Bodies {
+        /// The spheres, body index in list order.
+        bodies: Vec<SphereBody>,
+    },
     /// A rectangular bar (for wave tests), optionally with an initial velocity pulse.
     Bar(Bar),
 }
@@ -71,9 +78,12 @@ fn default_gap() -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereBody {
+    /// Radius [m].
     pub radius: f64,
+    /// Position of the centre [m].
     #[serde(default)]
     pub centre: [f64; 3],
+    /// Velocity of the centre [m/s].
     #[serde(default)]
     pub velocity: [f64; 3],
     /// Rigid-body angular velocity about the sphere's centre [rad/s].
@@ -90,6 +100,7 @@ pub struct Bar {
     /// Particles with x < −size/2 + pulse_length get velocity `pulse_velocity` along x.
     #[serde(default)]
     pub pulse_length: f64,
+    /// Speed of the pulse along x [m/s].
     #[serde(default)]
     pub pulse_velocity: f64,
 }
@@ -115,6 +126,7 @@ pub struct Resolution {
     /// Nearest-neighbour lattice spacing [m]; overrides `particles` when given.
     #[serde(default)]
     pub spacing: Option<f64>,
+    /// The close-packed lattice the bodies are cut from.
     #[serde(default)]
     pub lattice: Lattice,
     /// Random displacement of every lattice site, as a fraction of the spacing (each
@@ -138,12 +150,16 @@ fn is_zero(x: &f64) -> bool {
 /// Why a scenario document could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum ParseError {
+    /// The TOML is malformed or does not match the scenario's fields.
     #[error("TOML: {0}")]
     Toml(#[from] toml::de::Error),
+    /// The JSON is malformed or does not match the scenario's fields.
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// The document parsed, but a value is out of range.
     #[error(transparent)]
     Invalid(#[from] ScenarioError),
+    /// The file could not be read.
     #[error("cannot read the file: {0}")]
     Read(#[from] std::io::Error),
 }

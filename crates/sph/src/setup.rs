@@ -89,9 +89,13 @@ pub fn scenario_spacing(s: &Scenario) -> f64 {
 /// Particles of a scenario at rest density, and the time the bodies need to close their
 /// initial gap (zero where there is no approach).
 pub struct Built {
+    /// All particles, unstressed at the initial density.
     pub particles: Particles,
+    /// Nearest-neighbour lattice spacing [m].
     pub spacing: f64,
+    /// Number of bodies (with mirror symmetry including the image body, which is not built).
     pub body_count: usize,
+    /// Time until the surfaces would touch at the initial speeds [s].
     pub approach_time: f64,
 }
 

@@ -24,6 +24,7 @@ pub enum Symmetry {
 }
 
 impl Symmetry {
+    /// Whether every body is simulated (the default, left out of a written scenario).
     pub fn is_off(&self) -> bool {
         *self == Symmetry::Off
     }
@@ -42,10 +43,12 @@ pub enum StopRule {
 }
 
 impl StopRule {
+    /// Whether the run goes on to `t_end` (the default, left out of a written scenario).
     pub fn is_end_time(&self) -> bool {
         *self == StopRule::EndTime
     }
 
+    /// The settledness test's tolerances, if the run stops once settled.
     pub fn settled(&self) -> Option<&SettledStop> {
         match self {
             StopRule::Settled(s) => Some(s),
@@ -63,9 +66,13 @@ impl StopRule {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SettledStop {
+    /// Length of the window as a fraction of the time since contact (at most ½).
     pub window_fraction: f64,
+    /// Largest change of the parts' relative speed over the window, over the impact speed.
     pub speed_change_fraction: f64,
+    /// Largest change of the two largest fragments' mass fractions over the window.
     pub mass_change_fraction: f64,
+    /// Largest fall of the kinetic energy over the window, over the initial kinetic energy.
     pub energy_change_fraction: f64,
     /// Never stop before this fraction of `t_end` after contact.
     pub min_fraction: f64,

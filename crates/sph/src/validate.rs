@@ -10,10 +10,12 @@ use serde::{Deserialize, Serialize};
 pub struct ScenarioError {
     /// Dotted path of the offending field, e.g. `setup.radii[1]`.
     pub field: String,
+    /// What is wrong with the value, e.g. `must be > 0, got -1`.
     pub problem: String,
 }
 
 impl ScenarioError {
+    /// The error for the field at dotted path `field`.
     pub fn new(field: impl Into<String>, problem: impl Into<String>) -> Self {
         ScenarioError { field: field.into(), problem: problem.into() }
     }

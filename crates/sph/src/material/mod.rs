@@ -29,10 +29,13 @@ pub enum Branch {
 /// Result of evaluating the equation of state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EosState {
+    /// Pressure p [Pa]; positive in compression.
     pub pressure: f64,
+    /// Bulk sound speed c [m/s] on the branch the state is on.
     pub sound_speed: f64,
     /// Reference density after this evaluation (moved by plastic compaction or dilation).
     pub reference_density: f64,
+    /// Whether the state is elastic or on the compressive or tensile cap.
     pub branch: Branch,
 }
 

@@ -1,16 +1,18 @@
-//! The simulation: state, run loop, progress, cancellation and failure detection.
+//! The simulation: state, run loop, cancellation and failure detection (what it reports
+//! lives in `report`).
 
 mod integrator;
+mod report;
 mod time_bins;
 mod time_step;
 
+pub use report::{FailureKind, Observer, Progress, RunSummary, SimulationError, StageTimings};
 pub use time_bins::TimeBins;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use crate::diagnostics::{self, Diagnostics, StepLimit};
 use crate::kernel::{CubicSpline, SmoothingKernel};
@@ -21,76 +23,6 @@ use crate::scenario::{BodyInterface, Numerics, Scenario, ScenarioError};
 use crate::setup;
 use crate::symmetry::{self, MirrorGhosts};
 use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
-
-/// Why a run stopped early.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum FailureKind {
-    /// NaN or infinity in the state.
-    NonFinite,
-    /// The adaptive step fell below `numerics.dt_floor`.
-    TimeStepCollapse,
-    /// A density left the admissible range (≤ 0 or beyond the runaway factor).
-    RunawayDensity,
-    /// The caller's cancellation flag was set.
-    Cancelled,
-}
-
-/// A run that stopped early, with the diagnostics of the last state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, thiserror::Error)]
-#[error("{kind:?} at step {step} (t = {time:.6e} s): {message}")]
-pub struct SimulationError {
-    pub kind: FailureKind,
-    pub message: String,
-    pub step: u64,
-    pub time: f64,
-    pub diagnostics: Diagnostics,
-}
-
-/// Reported after every step.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Progress {
-    pub step: u64,
-    /// Simulated time since the start [s].
-    pub time: f64,
-    /// Time of first contact, once it happened [s].
-    pub contact_time: Option<f64>,
-    /// Simulated time after contact at which the run ends [s].
-    pub t_end: f64,
-    /// Fraction of `t_end` done after contact (0 before contact).
-    pub fraction: f64,
-    pub dt: f64,
-}
-
-/// Hooks a driver passes to [`Simulation::run`]; both are called after every step.
-pub trait Observer {
-    fn on_progress(&mut self, _progress: &Progress) {}
-    fn on_step(&mut self, _simulation: &Simulation) {}
-}
-
-/// An observer that ignores everything.
-impl Observer for () {}
-
-/// How a completed run went.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
-    pub steps: u64,
-    pub final_time: f64,
-    pub contact_time: Option<f64>,
-    pub initial: Diagnostics,
-    pub last: Diagnostics,
-    pub timings: StageTimings,
-}
-
-/// Wall time spent per stage [s].
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct StageTimings {
-    pub neighbours: f64,
-    pub rates: f64,
-    pub integration: f64,
-    pub diagnostics: f64,
-    pub neighbour_rebuilds: u64,
-}
 
 /// A running simulation.
 pub struct Simulation {
@@ -222,6 +154,7 @@ impl Simulation {
     pub fn contact_time(&self) -> Option<f64> {
         self.contact_time
     }
+    /// Steps taken so far.
     pub fn step_count(&self) -> u64 {
         self.step
     }
@@ -229,6 +162,7 @@ impl Simulation {
     pub fn spacing(&self) -> f64 {
         self.spacing
     }
+    /// Smoothing length h [m], constant over the run.
     pub fn smoothing_length(&self) -> f64 {
         self.config.smoothing_length
     }
@@ -236,15 +170,19 @@ impl Simulation {
     pub fn body_masses(&self) -> &[f64] {
         &self.body_masses
     }
+    /// The bodies' material.
     pub fn material(&self) -> &MaterialSpec {
         &self.material
     }
+    /// Diagnostics after the latest step (of the initial state before the first).
     pub fn diagnostics(&self) -> &Diagnostics {
         &self.latest
     }
+    /// Diagnostics of the initial state.
     pub fn initial_diagnostics(&self) -> &Diagnostics {
         &self.initial
     }
+    /// Wall time per stage so far.
     pub fn timings(&self) -> &StageTimings {
         &self.timings
     }
@@ -302,10 +240,13 @@ impl Simulation {
         self.stop_requested.load(Ordering::Relaxed)
     }
 
+    /// Whether the end time is reached: `t_end` after contact, or without contact the
+    /// deadline (`t_end` plus twice the time the initial gap needs to close).
     pub fn is_finished(&self) -> bool {
         self.time >= self.stop_time() * (1.0 - 1e-12)
     }
 
+    /// Where the run stands now (what the observer gets after every step).
     pub fn progress(&self) -> Progress {
         let fraction = match self.contact_time {
             Some(t) => ((self.time - t) / self.t_end).clamp(0.0, 1.0),

@@ -6,6 +6,7 @@
 
 use nalgebra::Matrix3;
 
+/// dρ/dt [kg/(m³ s)] from the density and the velocity gradient L = ∂v^α/∂x^β [1/s].
 #[inline]
 pub fn density_rate(density: f64, grad_v: &Matrix3<f64>) -> f64 {
     -density * grad_v.trace()

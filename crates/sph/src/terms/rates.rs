@@ -22,11 +22,14 @@ use crate::numerics::ArtificialViscosity;
 /// What the pair loops need besides the state.
 #[derive(Clone, Debug)]
 pub struct TermsConfig {
+    /// Smoothing length h [m], the same for all particles.
     pub smoothing_length: f64,
+    /// Correct the velocity gradient with C = B⁻¹ (exact for linear velocity fields).
     pub correction_tensor: bool,
     /// Use the corrected kernel gradients in the momentum equation too (the energy-
     /// consistent adjoint of the corrected velocity gradient) instead of the study's form.
     pub corrected_momentum: bool,
+    /// Parameters of the viscous pair pressure Π_ij.
     pub artificial_viscosity: ArtificialViscosity,
     /// How pairs of particles of different bodies interact (`numerics.body_interface`).
     pub interface: InterfaceRule,
@@ -38,7 +41,10 @@ pub enum InterfaceRule {
     /// Always (one continuum).
     Continuum,
     /// While ½(p_i + p_j) ≥ −`tension_limit` [Pa].
-    Pressure { tension_limit: f64 },
+    Pressure {
+        /// Largest mean tension the contact carries [Pa] (0: pressed contacts only).
+        tension_limit: f64,
+    },
     /// Always when both particles are merged, otherwise while ½(p_i + p_j) ≥ 0; the
     /// gradient pass measures the other body's share of the kernel weight for the flag.
     Merging,
@@ -75,28 +81,40 @@ impl TermsConfig {
 
 /// The state at which rates are evaluated.
 pub struct StageInput<'a> {
+    /// Positions x [m].
     pub position: &'a [Vector3<f64>],
+    /// Velocities v [m/s].
     pub velocity: &'a [Vector3<f64>],
+    /// Masses m [kg].
     pub mass: &'a [f64],
+    /// Densities ρ [kg/m³].
     pub density: &'a [f64],
+    /// Deviatoric stresses S [Pa].
     pub deviatoric_stress: &'a [Matrix3<f64>],
+    /// Pressures p [Pa] from the equation of state at this state.
     pub pressure: &'a [f64],
+    /// Sound speeds c [m/s] (viscosity and its switch).
     pub sound_speed: &'a [f64],
+    /// Shear moduli μ [Pa] (the stress rate).
     pub shear_modulus: &'a [f64],
     /// See [`crate::Particles::merged`].
     pub merged: &'a [bool],
+    /// Body index of each particle (the interface rule).
     pub body: &'a [u32],
 }
 
 /// Time derivatives and by-products for one particle.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ParticleRates {
+    /// dv/dt [m/s²]: stress divergence plus artificial viscosity.
     pub acceleration: Vector3<f64>,
+    /// dρ/dt [kg/(m³ s)] from the continuity equation.
     pub density_rate: f64,
+    /// dS/dt [Pa/s], the Jaumann rate of Hooke's law.
     pub stress_rate: Matrix3<f64>,
     /// L^{αβ} = ∂v^α/∂x^β (corrected when the correction tensor is on).
     pub velocity_gradient: Matrix3<f64>,
-    /// Largest |μ_ij| of the viscous pairs (enters the viscous signal speed).
+    /// Largest |μ_ij| of the viscous pairs [m/s] (enters the viscous signal speed).
     pub max_viscous_mu: f64,
     /// The correction tensor C used in the velocity gradient (identity when off).
     pub correction: Matrix3<f64>,
