@@ -21,39 +21,54 @@ use crate::richardson::{extrapolate, Extrapolation};
 /// One run to make: a label, the particle count per body it was asked for, the scenario.
 #[derive(Clone, Debug)]
 pub struct RunSpec {
+    /// Row name in the tables and file name in the cache, e.g. `N=4000` or `rk2`.
     pub label: String,
+    /// Particles asked for in the larger body (`resolution.particles`).
     pub particles_per_body: u64,
+    /// The scenario to run.
     pub scenario: Scenario,
 }
 
 /// What one run cost and produced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Measurement {
+    /// The run's [`RunSpec::label`].
     pub label: String,
+    /// [`scenario_hash`] of the scenario and model version: a cached run with it ran the same physics.
     pub scenario_hash: String,
+    /// Particles asked for in the larger body.
     pub particles_per_body: u64,
+    /// Particles simulated (0 for a failed run).
     pub particles: usize,
     /// Lattice spacing [m].
     pub spacing: f64,
+    /// Time steps taken.
     pub steps: u64,
     /// Setup, stepping and analysis [s].
     pub wall_seconds: f64,
+    /// Throughput of the time stepping: particles × steps / wall time [1/s].
     pub particle_steps_per_second: f64,
+    /// Threads of the kernel's pool.
     pub threads: usize,
     /// Simulated time after first contact at the end (shorter than t_end when settled).
     pub time_after_contact: f64,
+    /// Q = E_kin(end) / E_kin(start) in the centre-of-mass frame (NaN for a failed run).
     pub q: f64,
+    /// Outcome class as the API names it (`failed` for a failed run).
     pub outcome: String,
     /// Whether the classifier found the outcome settled (`None`: a failed run, or a
     /// measurement stored before this was recorded).
     #[serde(default)]
     pub settled: Option<bool>,
-    /// M₁ / M_total and M₂ / M_total.
+    /// M₁ / M_total: mass fraction of the largest fragment.
     pub largest_fraction: f64,
+    /// M₂ / M_total: mass fraction of the second largest fragment.
     pub second_fraction: f64,
     /// Mean density of the largest remnant [kg/m³].
     pub remnant_density: f64,
+    /// |ΔP| / Σ m|v|(start): relative drift of the linear momentum over the run.
     pub momentum_drift: f64,
+    /// |ΔL| / Σ m|r × v|(start): relative drift of the angular momentum about the centre of mass.
     pub angular_momentum_drift: f64,
     /// Single-particle fragments at the end (the "free debris" a skip could exclude).
     #[serde(default)]
@@ -115,13 +130,15 @@ pub enum Quantity {
     Q,
     /// M₁ / M_total.
     LargestFraction,
-    /// Mean density of the largest remnant.
+    /// Mean density of the largest remnant [kg/m³].
     RemnantDensity,
 }
 
 impl Quantity {
+    /// Every quantity, in the order of the error columns and of `ErrorTable::errors`.
     pub const ALL: [Quantity; 3] = [Quantity::Q, Quantity::LargestFraction, Quantity::RemnantDensity];
 
+    /// Column heading in the tables.
     pub fn name(self) -> &'static str {
         match self {
             Quantity::Q => "Q",
@@ -270,6 +287,7 @@ pub fn numerics_variations(base: &Scenario, particles: u64) -> Vec<RunSpec> {
 /// Error of every run against a reference, per quantity, and the Richardson estimates.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ErrorTable {
+    /// Label of the reference run (the finest of a ladder, or the baseline).
     pub reference: String,
     /// errors[k][q]: run k, quantity `Quantity::ALL[q]`.
     pub errors: Vec<[f64; 3]>,

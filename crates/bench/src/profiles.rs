@@ -18,9 +18,13 @@ pub fn study_presets() -> Vec<String> {
 /// One setup under one profile, against the same setup at the full settings.
 #[derive(Clone, Debug)]
 pub struct ProfileComparison {
+    /// The `study-*` preset that was run.
     pub preset: String,
+    /// The profile under test.
     pub profile: Profile,
+    /// The preset at the full settings (the reference).
     pub full: Measurement,
+    /// The preset under `profile`.
     pub run: Measurement,
 }
 
@@ -36,6 +40,7 @@ impl ProfileComparison {
         relative_error(self.run.q, self.full.q)
     }
 
+    /// |x/x_full − 1| of the largest remnant's mean density.
     pub fn density_error(&self) -> f64 {
         relative_error(self.run.remnant_density, self.full.remnant_density)
     }
@@ -45,6 +50,7 @@ impl ProfileComparison {
         (self.run.largest_fraction - self.full.largest_fraction).abs()
     }
 
+    /// Wall time at the full settings over wall time under the profile.
     pub fn speedup(&self) -> f64 {
         self.full.wall_seconds / self.run.wall_seconds
     }

@@ -18,6 +18,7 @@ pub const LIMITERS: [u32; 2] = [1, 2];
 /// One sample of the running state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimeBinSample {
+    /// Steps taken when the sample was taken.
     pub step: u64,
     /// Simulated time [s].
     pub time: f64,
@@ -32,12 +33,17 @@ pub struct TimeBinSample {
 /// A whole run's estimate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimeBinReport {
+    /// The run's [`RunSpec::label`].
     pub label: String,
+    /// Particles integrated (with mirror symmetry the simulated half).
     pub particles: usize,
+    /// Global steps taken.
     pub steps: u64,
+    /// Wall time of the run, sampling included [s].
     pub wall_seconds: f64,
-    /// Share of the wall time in the two pair passes (what bins would thin out).
+    /// Share of the kernel's staged wall time in the two pair passes (what bins would thin out).
     pub rates_share: f64,
+    /// The samples, every few steps from the initial state on.
     pub samples: Vec<TimeBinSample>,
     /// Pair work over the run relative to the global step, weighted by the global steps
     /// each sample stands for: without limiter, then per [`LIMITERS`].

@@ -4,7 +4,6 @@
 //! The fast versions run as `cargo test` (crates/bench/tests); the long ones through
 //! `accrete bench stability`, with the numbers in `docs/benchmarks.md`.
 
-use std::fmt::Write as _;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -15,13 +14,22 @@ use accrete_sph::{builders, Scenario, Simulation};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+mod table;
+
+pub use table::markdown;
+
 /// Sizes of the long cases.
 #[derive(Clone, Debug)]
 pub struct StabilityOptions {
+    /// Particles in the spinning sphere.
     pub particles: u64,
+    /// Turns the spinning sphere is followed for.
     pub revolutions: f64,
+    /// Steps each quiet case (rest, gentle contact) is followed for.
     pub rest_steps: u64,
+    /// Particles in the larger body of the extreme-input grid and of the quiet cases.
     pub grid_particles: u64,
+    /// Whether to run the extreme-input grid (32 runs).
     pub grid: bool,
 }
 
@@ -50,10 +58,15 @@ pub fn min_pair_distance(positions: &[Vector3<f64>], spacing: f64) -> f64 {
 /// A quiet case followed step by step: what noise it reached.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct QuietCase {
+    /// What the case is, e.g. `Sirono sphere at rest, jitter 0.1`.
     pub name: String,
+    /// Particles simulated (0 when the scenario was rejected).
     pub particles: usize,
+    /// Steps taken.
     pub steps: u64,
+    /// Simulated time reached [s].
     pub simulated_seconds: f64,
+    /// Wall time of the case [s].
     pub wall_seconds: f64,
     /// Largest particle speed reached [m/s] (for the gentle contact: over the impact speed).
     pub max_speed: f64,
@@ -61,11 +74,13 @@ pub struct QuietCase {
     pub max_stress: f64,
     /// Largest |ρ/ρ₀ − 1| reached.
     pub max_density_deviation: f64,
-    /// Smallest pair distance over the spacing at the start and at the end.
+    /// Smallest pair distance over the spacing at the start.
     pub min_pair_distance_start: f64,
+    /// The same at the end: a drop means particles clumped.
     pub min_pair_distance_end: f64,
     /// |P(end)| over Σ m |v| (start) (or over the total mass × 1 m/s at rest).
     pub momentum_drift: f64,
+    /// Why the scenario was rejected or the run stopped early, if it did.
     pub failure: Option<String>,
 }
 
@@ -129,13 +144,21 @@ pub fn quiet_case(name: &str, scenario: &Scenario, steps: u64) -> QuietCase {
 /// The freely spinning sphere, sampled once per tenth of a revolution.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SpinCase {
+    /// Resolution, momentum form, Courant factor and jitter, e.g. `spin N=2000 study momentum C=0.3`.
     pub name: String,
+    /// Particles simulated.
     pub particles: usize,
+    /// Whether the momentum equation used the corrected (energy-consistent) gradients.
     pub corrected_momentum: bool,
+    /// Courant factor of the run.
     pub courant: f64,
+    /// Lattice jitter as a fraction of the spacing (0: perfect lattice).
     pub jitter: f64,
+    /// Steps taken.
     pub steps: u64,
+    /// Revolutions reached (fewer than asked for when the run failed).
     pub revolutions: f64,
+    /// Wall time of the case [s].
     pub wall_seconds: f64,
     /// Largest |L_z(t) − L_z(0)| / L_z(0).
     pub max_angular_momentum_drift: f64,
@@ -149,6 +172,7 @@ pub struct SpinCase {
     /// e-folding time of the non-rigid energy from a log-linear fit over the last
     /// revolution [s] (None when it does not grow: the fitted rate ≤ 0).
     pub e_folding_seconds: Option<f64>,
+    /// Why the scenario was rejected or the run stopped early, if it did.
     pub failure: Option<String>,
 }
 
@@ -260,13 +284,21 @@ pub fn spin_case(particles: u64, revolutions: f64, corrected_momentum: bool, cou
 /// One run of the extreme-input grid.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct GridCase {
+    /// Compressive strength Σ₀ of both bodies [Pa].
     pub compressive_strength: f64,
+    /// Tensile strength T₀ of both bodies [Pa].
     pub tensile_strength: f64,
+    /// Relative speed of approach [m/s].
     pub speed: f64,
+    /// Impact parameter b [m] (0: head-on; r₀ + r₁: grazing).
     pub impact_parameter: f64,
+    /// Projectile radius over the target's (1 m).
     pub radius_ratio: f64,
+    /// Particles simulated (0 for a failed run).
     pub particles: usize,
+    /// Steps taken (0 for a failed run).
     pub steps: u64,
+    /// Wall time of the run [s].
     pub wall_seconds: f64,
     /// `result` (with the outcome class), or the typed failure kind.
     pub ended_with: String,
@@ -274,7 +306,8 @@ pub struct GridCase {
     pub non_finite: Vec<String>,
 }
 
-/// Σ₀, T₀ ∈ {1, 10³, 10⁶} Pa... the corners of the ranges.
+/// The corners of the ranges: Σ₀, T₀ ∈ {1, 10⁶} Pa, v ∈ {0.1, 100} m/s, radius
+/// ratio ∈ {1, 0.1}, b ∈ {0, r₀ + r₁}; each scenario with its axes [Σ₀, T₀, v, b, r₀/r₁].
 pub fn grid_scenarios(particles: u64, t_end: f64) -> Vec<(Scenario, [f64; 5])> {
     let mut out = Vec::new();
     for sigma in [1.0, 1e6] {
@@ -321,6 +354,8 @@ pub fn non_finite_fields(r: &accrete_runner::RunResult) -> Vec<String> {
     bad
 }
 
+/// Run one grid scenario through the production path ([`accrete_runner::run`]); `axes`
+/// as [`grid_scenarios`] gives them.
 pub fn grid_case(scenario: &Scenario, axes: [f64; 5]) -> GridCase {
     let started = Instant::now();
     let [sigma, t0, v, b, ratio] = axes;
@@ -351,11 +386,15 @@ pub fn grid_case(scenario: &Scenario, axes: [f64; 5]) -> GridCase {
 /// Everything `accrete bench stability` measured.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct StabilityReport {
+    /// The sphere at rest (perfect and jittered lattice) and the gentle contact.
     pub quiet: Vec<QuietCase>,
+    /// The spinning sphere: both momentum forms, on a perfect and a jittered lattice.
     pub spin: Vec<SpinCase>,
+    /// The extreme-input grid (empty unless [`StabilityOptions::grid`]).
     pub grid: Vec<GridCase>,
 }
 
+/// Run every case on a pool of `threads` threads (`None`: one per core).
 pub fn run_all(o: &StabilityOptions, threads: Option<usize>) -> Result<StabilityReport, rayon::ThreadPoolBuildError> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
     Ok(pool.install(|| {
@@ -394,75 +433,4 @@ pub fn run_all(o: &StabilityOptions, threads: Option<usize>) -> Result<Stability
         }
         StabilityReport { quiet, spin, grid }
     }))
-}
-
-fn fmt_opt(x: Option<f64>) -> String {
-    x.map_or("no growth".into(), |v| format!("{v:.2}"))
-}
-
-/// The report as markdown tables.
-pub fn markdown(r: &StabilityReport) -> String {
-    let mut out = String::new();
-    out.push_str("| case | particles | steps | simulated [s] | wall [s] | max speed [m/s] | max ‖S‖ [Pa] | max \\|ρ/ρ₀−1\\| | min pair dist / d (start → end) | \\|P\\| drift | failure |\n");
-    out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---|\n");
-    for q in &r.quiet {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {:.3} | {:.1} | {:.3e} | {:.3e} | {:.3e} | {:.3} → {:.3} | {:.1e} | {} |",
-            q.name,
-            q.particles,
-            q.steps,
-            q.simulated_seconds,
-            q.wall_seconds,
-            q.max_speed,
-            q.max_stress,
-            q.max_density_deviation,
-            q.min_pair_distance_start,
-            q.min_pair_distance_end,
-            q.momentum_drift,
-            q.failure.as_deref().unwrap_or("")
-        );
-    }
-    out.push_str("\n| spin case | particles | steps | revolutions | wall [s] | max \\|ΔL\\|/L | non-rigid E / rigid E at each revolution | r_max(end)/r_max(0) | ‖S‖/ρω²R² last rev | amplitude e-fold [s] | failure |\n");
-    out.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---|\n");
-    for s in &r.spin {
-        let per_rev: Vec<String> =
-            s.non_rigid_fraction.iter().skip(10).step_by(10).map(|f| format!("{f:.1e}")).collect();
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {:.2} | {:.1} | {:.1e} | {} | {:.4} | {:.2} | {} | {} |",
-            s.name,
-            s.particles,
-            s.steps,
-            s.revolutions,
-            s.wall_seconds,
-            s.max_angular_momentum_drift,
-            per_rev.join(", "),
-            s.radius_ratio_end,
-            s.stress_over_centrifugal,
-            fmt_opt(s.e_folding_seconds),
-            s.failure.as_deref().unwrap_or("")
-        );
-    }
-    if !r.grid.is_empty() {
-        out.push_str("\n| Σ₀ [Pa] | T₀ [Pa] | v [m/s] | b [m] | r₀/r₁ | particles | steps | wall [s] | ended with | non-finite in result |\n");
-        out.push_str("|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
-        for g in &r.grid {
-            let _ = writeln!(
-                out,
-                "| {:.0e} | {:.0e} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
-                g.compressive_strength,
-                g.tensile_strength,
-                g.speed,
-                g.impact_parameter,
-                g.radius_ratio,
-                g.particles,
-                g.steps,
-                g.wall_seconds,
-                g.ended_with,
-                if g.non_finite.is_empty() { "none".to_string() } else { g.non_finite.join(", ") }
-            );
-        }
-    }
-    out
 }
