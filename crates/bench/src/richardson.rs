@@ -25,7 +25,7 @@ pub const ORDER_RANGE: (f64, f64) = (0.2, 6.0);
 pub fn extrapolate(mut runs: [(f64, f64); 3]) -> Option<Extrapolation> {
     runs.sort_by(|a, b| b.0.total_cmp(&a.0));
     let [(d1, f1), (d2, f2), (d3, f3)] = runs;
-    if !(d1 > d2 && d2 > d3 && d3 > 0.0) || ![f1, f2, f3].iter().all(|f| f.is_finite()) {
+    if !(d1 > d2 && d2 > d3 && d3 > 0.0 && [f1, f2, f3].iter().all(|f| f.is_finite())) {
         return None;
     }
     let (a, b) = (f1 - f2, f2 - f3);

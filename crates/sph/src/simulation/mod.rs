@@ -264,6 +264,7 @@ impl Simulation {
 
     /// Run until `t_end` after first contact, calling the observer after every step and
     /// checking `cancel` before every step.
+    #[allow(clippy::result_large_err, reason = "a failure carries the last diagnostics by value; it ends the run")]
     pub fn run(&mut self, observer: &mut dyn Observer, cancel: &AtomicBool) -> Result<RunSummary, SimulationError> {
         while !self.is_finished() && !self.stop_was_requested() {
             if cancel.load(Ordering::Relaxed) {
@@ -284,6 +285,7 @@ impl Simulation {
     }
 
     /// Take one adaptive step.
+    #[allow(clippy::result_large_err, reason = "a failure carries the last diagnostics by value; it ends the run")]
     pub fn step(&mut self) -> Result<&Diagnostics, SimulationError> {
         let natural = self.dt;
         if !natural.is_finite() {
@@ -367,6 +369,7 @@ impl Simulation {
         self.timings.neighbours += started.elapsed().as_secs_f64();
     }
 
+    #[allow(clippy::result_large_err, reason = "a failure carries the last diagnostics by value; it ends the run")]
     fn check_health(&self) -> Result<(), SimulationError> {
         let d = &self.latest;
         let sums_finite = d.kinetic_energy.is_finite()
