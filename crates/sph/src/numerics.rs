@@ -139,7 +139,7 @@ pub struct Numerics {
     /// Not written when off, so existing scenarios keep their content hash.
     #[serde(skip_serializing_if = "is_false")]
     pub mirror_symmetry: bool,
-    /// `auto`: mirror symmetry wherever it is exact ([`Scenario::uses_mirror_symmetry`]).
+    /// `auto`: mirror symmetry wherever it is exact ([`crate::Scenario::uses_mirror_symmetry`]).
     #[serde(skip_serializing_if = "Symmetry::is_off")]
     pub symmetry: Symmetry,
     /// Monaghan–Gingold artificial viscosity and Sirono's switch.
