@@ -37,7 +37,7 @@ pub struct Diagnostics {
     pub time: f64,
     /// The step that was just taken [s].
     pub dt: f64,
-    /// Σ m [kg]; constant unless particles are lost.
+    /// Σ m [kg]; constant, as particles keep their mass.
     pub total_mass: f64,
     /// Σ m v [kg m/s].
     pub momentum: [f64; 3],

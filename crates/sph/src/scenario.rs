@@ -100,7 +100,7 @@ pub struct Bar {
     /// Particles with x < −size/2 + pulse_length get velocity `pulse_velocity` along x.
     #[serde(default)]
     pub pulse_length: f64,
-    /// Speed of the pulse along x [m/s].
+    /// Velocity along x given to the particles of the pulse [m/s].
     #[serde(default)]
     pub pulse_velocity: f64,
 }

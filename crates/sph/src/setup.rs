@@ -95,7 +95,7 @@ pub struct Built {
     pub spacing: f64,
     /// Number of bodies (with mirror symmetry including the image body, which is not built).
     pub body_count: usize,
-    /// Time until the surfaces would touch at the initial speeds [s].
+    /// Time the initial gap of a collision needs to close [s] (0 for the other setups).
     pub approach_time: f64,
 }
 
