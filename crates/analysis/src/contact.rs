@@ -19,7 +19,9 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::{closest_approach, Groups, ParticleState};
+use crate::fof::Groups;
+use crate::grid::closest_approach;
+use crate::state::ParticleState;
 
 /// The particles of one parent body inside the fragment that holds most of its mass.
 #[derive(Clone, Debug, PartialEq)]
@@ -237,33 +239,7 @@ pub fn assess_settledness(
             }
         }
     };
-    // The speed, not the velocity vector: the relative velocity of two parts that turn
-    // together as one body rotates with them, but its magnitude stays constant, as it does
-    // for two bodies in free flight.
-    let dv = match (&first.parts, &last.parts) {
-        (Some(a), Some(b)) => Some((b.relative_speed - a.relative_speed).abs()),
-        _ => None,
-    };
-    if let (Some(dv), Some(v)) = (dv, impact_speed.filter(|v| *v > 0.0)) {
-        if dv > t.speed_change_fraction * v {
-            unsettled_by.push(format!(
-                "the parts' relative speed changed by {dv:.3} m/s ({:.1} % of the impact speed)",
-                100.0 * dv / v
-            ));
-        }
-    }
-    // Parts that still approach each other have not finished colliding, and parts that
-    // move apart while still in contact are about to part, however steady their speed
-    // looks over a short window (seen on series 1 at b = 0.2 m: "settled" in contact at
-    // a quarter of t_end, separated by t_end).
-    if let (Some(p), Some(v)) = (&last.parts, impact_speed.filter(|v| *v > 0.0)) {
-        let tolerance = t.speed_change_fraction * v;
-        if -p.normal_speed > tolerance {
-            unsettled_by.push(format!("the parts still approach at {:.3} m/s", -p.normal_speed));
-        } else if p.normal_speed > tolerance && (p.same_fragment || p.gap.is_some()) {
-            unsettled_by.push(format!("the parts move apart at {:.3} m/s while still in contact", p.normal_speed));
-        }
-    }
+    let dv = parts_still_moving(first, last, impact_speed, t, &mut unsettled_by);
     let largest_change = (last.largest_fraction - first.largest_fraction).abs();
     let second_change = (last.second_fraction - first.second_fraction).abs();
     if largest_change.max(second_change) > t.mass_change_fraction {
@@ -297,4 +273,44 @@ pub fn assess_settledness(
         contact_changed,
         unsettled_by,
     }
+}
+
+/// The reasons the two bodies' main parts are still moving (their relative speed changed,
+/// they still approach, or they part while in contact), added to `unsettled_by`; returns
+/// the change of their relative speed over the window.
+fn parts_still_moving(
+    first: &MotionSample,
+    last: &MotionSample,
+    impact_speed: Option<f64>,
+    t: &SettleThresholds,
+    unsettled_by: &mut Vec<String>,
+) -> Option<f64> {
+    // The speed, not the velocity vector: the relative velocity of two parts that turn
+    // together as one body rotates with them, but its magnitude stays constant, as it does
+    // for two bodies in free flight.
+    let dv = match (&first.parts, &last.parts) {
+        (Some(a), Some(b)) => Some((b.relative_speed - a.relative_speed).abs()),
+        _ => None,
+    };
+    if let (Some(dv), Some(v)) = (dv, impact_speed.filter(|v| *v > 0.0)) {
+        if dv > t.speed_change_fraction * v {
+            unsettled_by.push(format!(
+                "the parts' relative speed changed by {dv:.3} m/s ({:.1} % of the impact speed)",
+                100.0 * dv / v
+            ));
+        }
+    }
+    // Parts that still approach each other have not finished colliding, and parts that
+    // move apart while still in contact are about to part, however steady their speed
+    // looks over a short window (seen on series 1 at b = 0.2 m: "settled" in contact at
+    // a quarter of t_end, separated by t_end).
+    if let (Some(p), Some(v)) = (&last.parts, impact_speed.filter(|v| *v > 0.0)) {
+        let tolerance = t.speed_change_fraction * v;
+        if -p.normal_speed > tolerance {
+            unsettled_by.push(format!("the parts still approach at {:.3} m/s", -p.normal_speed));
+        } else if p.normal_speed > tolerance && (p.same_fragment || p.gap.is_some()) {
+            unsettled_by.push(format!("the parts move apart at {:.3} m/s while still in contact", p.normal_speed));
+        }
+    }
+    dv
 }

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::ParticleState;
+use crate::state::ParticleState;
 
 /// Inertia eigenvalues below this fraction of the largest are treated as zero: the body
 /// has no extent across that axis (one particle, or a straight chain), so spin about it is

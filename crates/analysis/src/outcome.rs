@@ -83,9 +83,15 @@
 //! [`Outcome::settled`] says whether the outcome had stopped changing at the end of the run
 //! ([`crate::Settledness`]); a class with `settled: false` is provisional.
 
+mod rule;
+
+pub use rule::classify;
+pub(crate) use rule::two_largest_bodies;
+
 use serde::{Deserialize, Serialize};
 
-use crate::{ContactProbe, Fragment, PartsMotion, Settledness, UnionShape};
+use crate::contact::{ContactProbe, PartsMotion, Settledness};
+use crate::shape::UnionShape;
 
 /// The thresholds of the rule (module documentation); defaults as given there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -140,7 +146,17 @@ pub enum OutcomeClass {
 }
 
 impl OutcomeClass {
-    /// The name the API, `result.json` and the figures use.
+    /// Every class, in the order figures list them.
+    pub const ALL: [OutcomeClass; 6] = [
+        OutcomeClass::Sticking,
+        OutcomeClass::AtRestWithoutSticking,
+        OutcomeClass::Bouncing,
+        OutcomeClass::Fragmentation,
+        OutcomeClass::NotACollision,
+        OutcomeClass::Unresolved,
+    ];
+
+    /// The name the API, `result.json` and the figures use (its serde name).
     pub fn as_str(&self) -> &'static str {
         match self {
             OutcomeClass::Sticking => "sticking",
@@ -176,6 +192,26 @@ pub enum SubLabel {
     Erosion,
     Fragmentation,
     SingleBody,
+}
+
+impl SubLabel {
+    /// The name the API and `result.json` use (its serde name).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SubLabel::PerfectSticking => "perfect_sticking",
+            SubLabel::PartialSticking => "partial_sticking",
+            SubLabel::AtRestWithoutSticking => "at_rest_without_sticking",
+            SubLabel::StillApproaching => "still_approaching",
+            SubLabel::Separating => "separating",
+            SubLabel::BouncingWithMassTransfer => "bouncing_with_mass_transfer",
+            SubLabel::Bouncing => "bouncing",
+            SubLabel::MassTransfer => "mass_transfer",
+            SubLabel::OneBodyDisrupted => "one_body_disrupted",
+            SubLabel::Erosion => "erosion",
+            SubLabel::Fragmentation => "fragmentation",
+            SubLabel::SingleBody => "single_body",
+        }
+    }
 }
 
 /// The numbers the rule looked at. Mass fractions are of the total mass.
@@ -262,248 +298,4 @@ pub struct PairContext<'a> {
     pub shape: Option<UnionShape>,
     pub split_by_probe: bool,
     pub settledness: Option<Settledness>,
-}
-
-/// Classify the outcome from `fragments` sorted by mass, largest first.
-pub fn classify(fragments: &[Fragment], ctx: &PairContext, t: &ClassificationThresholds) -> Outcome {
-    let total_mass: f64 = fragments.iter().map(|f| f.mass).sum();
-    let (b_large, b_small) = two_largest_bodies(ctx.body_masses);
-    let m_large = b_large.map_or(0.0, |b| ctx.body_masses[b]);
-    let m_small = b_small.map_or(0.0, |b| ctx.body_masses[b]);
-    let first = fragments.first();
-    let second = fragments.get(1);
-    let m1 = first.map_or(0.0, |f| f.mass);
-    let m2 = second.map_or(0.0, |f| f.mass);
-    let d1 = first.and_then(Fragment::dominant_body);
-    let d2 = second.and_then(Fragment::dominant_body);
-
-    let exchanged = match (first, second, d1, d2) {
-        (Some(f1), Some(f2), Some(p1), Some(p2)) if p1 != p2 => f1.mass_by_body[p2] + f2.mass_by_body[p1],
-        _ => 0.0,
-    };
-    let (relative_speed, normal_speed) = match (first, second) {
-        (Some(f1), Some(f2)) => {
-            let dv = f1.velocity_vector() - f2.velocity_vector();
-            let n = (f1.position_vector() - f2.position_vector()).try_normalize(0.0);
-            (Some(dv.norm()), n.map(|n| dv.dot(&n)))
-        }
-        _ => (None, None),
-    };
-    let impact_speed = ctx.impact_speed.filter(|v| *v > 0.0);
-    let relative_speed_ratio = relative_speed.zip(impact_speed).map(|(r, v)| r / v);
-    let frac = |m: f64| if total_mass > 0.0 { m / total_mass } else { 0.0 };
-    let sticking_mass = m_large + t.sticking_smaller_fraction * m_small;
-
-    let evidence = OutcomeEvidence {
-        total_mass,
-        larger_body_fraction: frac(m_large),
-        smaller_body_fraction: frac(m_small),
-        largest_fraction: frac(m1),
-        second_fraction: frac(m2),
-        sticking_threshold: frac(sticking_mass),
-        largest_parent: d1,
-        second_parent: d2,
-        exchanged_fraction: if m_small > 0.0 { exchanged / m_small } else { 0.0 },
-        debris_fraction: frac((total_mass - m1 - m2).max(0.0)),
-        relative_speed,
-        normal_speed,
-        impact_speed,
-        relative_speed_ratio,
-        gap: ctx.gap,
-        touching: ctx.gap.is_some(),
-        interaction_range: ctx.interaction_range,
-        parent_gap: ctx.parent_gap,
-        parent_relative_speed: ctx.parent_relative_speed,
-        parts: ctx.parts.clone(),
-        contact_probe: ctx.contact_probe.clone(),
-        contact_held: ctx.contact_probe.as_ref().map(|p| p.held(t.probe_hold_fraction)),
-        shape: ctx.shape.clone(),
-        split_by_probe: ctx.split_by_probe,
-    };
-    let settled = ctx.settledness.as_ref().map(|s| s.settled);
-    let done = |class, sub_label, reason: String, evidence| Outcome {
-        class,
-        sub_label,
-        settled,
-        reason,
-        evidence,
-        settledness: ctx.settledness.clone(),
-    };
-    let pct = |x: f64| format!("{:.1} %", 100.0 * x);
-
-    let Some(b_small) = b_small else {
-        return done(
-            OutcomeClass::NotACollision,
-            SubLabel::SingleBody,
-            "fewer than two parent bodies".into(),
-            evidence,
-        );
-    };
-    let b_large = b_large.expect("a second body implies a first");
-
-    if m1 > sticking_mass {
-        let lost = total_mass - m1;
-        let perfect = lost <= t.perfect_sticking_loss * m_small;
-        let joint = match (ctx.parent_gap, ctx.parent_relative_speed) {
-            (Some(g), Some(v)) => format!(
-                "; inside it the bodies' particles meet within {g:.3} m and their parts move at {v:.3} m/s relative"
-            ),
-            _ => String::new(),
-        };
-        let rest = t.rest_speed_fraction * impact_speed.unwrap_or(0.0);
-        let normal = ctx.parts.as_ref().filter(|p| p.same_fragment).map(|p| p.normal_speed);
-        let (class, sub_label, how) = match normal {
-            Some(vn) if rest > 0.0 && vn < -rest => (
-                OutcomeClass::Unresolved,
-                SubLabel::StillApproaching,
-                format!("; the parts still approach at {:.3} m/s: the collision was not over", -vn),
-            ),
-            Some(vn) if rest > 0.0 && vn > rest => (
-                OutcomeClass::Bouncing,
-                SubLabel::Separating,
-                format!("; the parts are still in contact but separate at {vn:.3} m/s"),
-            ),
-            _ => {
-                let sub = if perfect { SubLabel::PerfectSticking } else { SubLabel::PartialSticking };
-                (OutcomeClass::Sticking, sub, joined_because(ctx, &evidence, normal.is_some()))
-            }
-        };
-        let reason = format!(
-            "largest fragment holds {} of the mass, above the sticking threshold {} (larger body + {} of the smaller); \
-             mass outside it is {} of the smaller body{joint}{how}",
-            pct(evidence.largest_fraction),
-            pct(evidence.sticking_threshold),
-            t.sticking_smaller_fraction,
-            pct(lost / m_small),
-        );
-        return done(class, sub_label, reason, evidence);
-    }
-
-    let pair_of_bodies = matches!((d1, d2), (Some(p1), Some(p2))
-        if p1 != p2 && [p1, p2].contains(&b_large) && [p1, p2].contains(&b_small));
-    let kept =
-        |m: f64, parent: Option<usize>| parent.is_some_and(|p| m >= t.bouncing_retained_fraction * ctx.body_masses[p]);
-    if pair_of_bodies && kept(m1, d1) && kept(m2, d2) {
-        let (class, sub_label, why) = if relative_speed_ratio.is_some_and(|r| r <= t.rest_speed_fraction) {
-            let contact = match (evidence.touching, evidence.contact_probe.as_ref()) {
-                (_, Some(p)) if ctx.split_by_probe => format!(
-                    "; they touch, but a test pull of {:.3} m/s separated them at {:.3} m/s (no bond){}",
-                    p.pull_speed,
-                    p.separation_speed,
-                    ctx.shape.as_ref().map_or(String::new(), |s| format!(
-                        ", and their union has a waist {:.1} spacings deep (two bodies)",
-                        s.waist_depth_spacings
-                    ))
-                ),
-                (true, _) => "; they touch".to_string(),
-                (false, _) => "; they are apart".to_string(),
-            };
-            (
-                OutcomeClass::AtRestWithoutSticking,
-                SubLabel::AtRestWithoutSticking,
-                format!(
-                    "relative speed {} of the impact speed ≤ {}{contact}",
-                    pct(relative_speed_ratio.unwrap_or(0.0)),
-                    pct(t.rest_speed_fraction)
-                ),
-            )
-        } else if normal_speed.is_some_and(|vn| vn < 0.0) {
-            (
-                OutcomeClass::Unresolved,
-                SubLabel::StillApproaching,
-                "they still approach each other: the collision was not over at the end".to_string(),
-            )
-        } else if evidence.exchanged_fraction >= t.mass_transfer_fraction {
-            (
-                OutcomeClass::Bouncing,
-                SubLabel::BouncingWithMassTransfer,
-                format!("they exchanged {} of the smaller body's mass", pct(evidence.exchanged_fraction)),
-            )
-        } else {
-            (OutcomeClass::Bouncing, SubLabel::Bouncing, "they move apart without notable exchange of mass".to_string())
-        };
-        let reason = format!(
-            "two separate remnants of bodies {} and {} each keep at least {} of their parent's mass \
-             ({} and {} of the total); {why}",
-            d1.unwrap_or(0),
-            d2.unwrap_or(0),
-            pct(t.bouncing_retained_fraction),
-            pct(evidence.largest_fraction),
-            pct(evidence.second_fraction),
-        );
-        return done(class, sub_label, reason, evidence);
-    }
-
-    let (sub_label, why) = match (first, d1) {
-        (Some(f1), Some(p1)) => {
-            let parent_mass = ctx.body_masses[p1];
-            let own = f1.mass_by_body[p1];
-            let gained = f1.mass - own;
-            let kept = own / parent_mass;
-            if kept < t.disruption_fraction {
-                (SubLabel::Fragmentation, format!("the largest fragment kept only {} of its parent's mass", pct(kept)))
-            } else if gained >= t.mass_transfer_fraction * m_small {
-                (
-                    SubLabel::MassTransfer,
-                    format!(
-                        "the largest fragment kept {} of its parent and gained {} of the smaller body's mass",
-                        pct(kept),
-                        pct(gained / m_small)
-                    ),
-                )
-            } else if kept >= 1.0 - t.mass_transfer_fraction {
-                (
-                    SubLabel::OneBodyDisrupted,
-                    format!("the largest fragment kept {} of its parent, the other body broke up", pct(kept)),
-                )
-            } else {
-                (SubLabel::Erosion, format!("the largest fragment kept {} of its parent's mass", pct(kept)))
-            }
-        }
-        _ => (SubLabel::Fragmentation, "no fragment remains".to_string()),
-    };
-    let reason = format!(
-        "neither sticking (largest {} ≤ {}) nor two remnants that each keep {} of their parent; {why}",
-        pct(evidence.largest_fraction),
-        pct(evidence.sticking_threshold),
-        pct(t.bouncing_retained_fraction),
-    );
-    done(OutcomeClass::Fragmentation, sub_label, reason, evidence)
-}
-
-/// Why the two bodies count as one in a sticking outcome: the pull held, the shape has no
-/// waist, or (without either) only friends-of-friends joins them.
-fn joined_because(ctx: &PairContext, evidence: &OutcomeEvidence, parts_known: bool) -> String {
-    let shape = ctx.shape.as_ref().filter(|s| s.one_body).map(|s| {
-        format!(
-            "their union has no waist (neck radius {:.3} m against {:.3} m of the narrower part, \
-             {:.2} spacings: one body)",
-            s.neck_radius, s.section_radius, s.waist_depth_spacings
-        )
-    });
-    match (&ctx.contact_probe, evidence.contact_held, shape) {
-        (Some(p), Some(true), shape) => format!(
-            "; a test pull of {:.3} m/s held (mean separation speed {:.3} m/s){}",
-            p.pull_speed,
-            p.separation_speed,
-            shape.map_or(String::new(), |s| format!(", and {s}"))
-        ),
-        (Some(p), Some(false), Some(shape)) => format!(
-            "; {shape}, which decides: a test pull of {:.3} m/s separated the parts at {:.3} m/s, \
-             but a pull tests the interface, and one body has none",
-            p.pull_speed, p.separation_speed
-        ),
-        (_, _, Some(shape)) => format!("; {shape}; no test pull was made"),
-        _ if parts_known => {
-            "; no test pull was made and the shape is unknown, so friends-of-friends alone joins them".into()
-        }
-        _ => String::new(),
-    }
-}
-
-/// Indices of the most and second most massive bodies (lowest index first on ties).
-pub(crate) fn two_largest_bodies(masses: &[f64]) -> (Option<usize>, Option<usize>) {
-    let mut order: Vec<usize> = (0..masses.len()).filter(|&b| masses[b] > 0.0).collect();
-    order.sort_by(|&a, &b| masses[b].total_cmp(&masses[a]).then(a.cmp(&b)));
-    (order.first().copied(), order.get(1).copied())
 }

@@ -33,7 +33,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{BodyPart, ParticleState};
+use crate::contact::BodyPart;
+use crate::state::ParticleState;
 
 /// Samples of A(s) per spacing: fine enough that the minimum between the centres is found
 /// to a few per cent of d.

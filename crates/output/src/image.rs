@@ -193,35 +193,11 @@ fn draw_density<DB: DrawingBackend>(
     let (top, body) = root.split_vertically(TITLE_BAND);
     let (plot_area, bar_area) = body.split_horizontally(opts.width - COLOUR_BAND);
 
-    // Equal metres per pixel on both axes: widen the shorter data range to the box. The
-    // frame follows the bulk of the particles, so a few escaped ones do not shrink the
-    // bodies to a dot; those left outside are counted in the caption.
-    let (pw, ph) = plot_area.dim_in_pixel();
-    let pw = pw.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1) as f64;
-    let ph = ph.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1) as f64;
-    let q = opts.outlier_fraction.clamp(0.0, 0.25);
-    let (u0, u1) = robust_range(projected.iter().map(|p| p.0).collect(), q);
-    let (v0, v1) = robust_range(projected.iter().map(|p| p.1).collect(), q);
-    let pad = opts.particle_radius * 2.0 + 0.08 * (u1 - u0).max(v1 - v0);
-    let scale = ((u1 - u0 + 2.0 * pad) / pw).max((v1 - v0 + 2.0 * pad) / ph); // m per pixel
-    let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
-    let (u0, u1) = (uc - 0.5 * pw * scale, uc + 0.5 * pw * scale);
-    let (v0, v1) = (vc - 0.5 * ph * scale, vc + 0.5 * ph * scale);
+    let (u0, u1, v0, v1, scale) = frame(plot_area.dim_in_pixel(), &projected, opts);
     let inside = |u: f64, v: f64| (u0..=u1).contains(&u) && (v0..=v1).contains(&v);
     let outside = projected.iter().filter(|p| !inside(p.0, p.1)).count();
 
-    let subtitle = {
-        let mut parts = vec![];
-        if !opts.subtitle.is_empty() {
-            parts.push(opts.subtitle.clone());
-        }
-        parts.push(opts.view.describe());
-        parts.push(format!("{} particles", snap.len()));
-        if outside > 0 {
-            parts.push(format!("{outside} outside the frame"));
-        }
-        parts.join("   ·   ")
-    };
+    let subtitle = subtitle(snap, opts, outside);
     draw_caption(&top, &opts.title, &subtitle).map_err(|e| draw_err(&e))?;
 
     let (xl, yl) = opts.view.axis_labels();
@@ -270,6 +246,40 @@ fn draw_density<DB: DrawingBackend>(
     draw_colour_bar(&bar_area, (lo, hi), (dmin, dmax)).map_err(|e| draw_err(&e))?;
     root.present().map_err(|e| draw_err(&e))?;
     Ok(())
+}
+
+/// The data range shown, `(u0, u1, v0, v1)`, and metres per pixel, for a plot area of
+/// `dims` pixels: equal metres per pixel on both axes, the shorter data range widened to
+/// the box. The frame follows the bulk of the particles, so a few escaped ones do not
+/// shrink the bodies to a dot; those left outside are counted in the caption.
+fn frame(dims: (u32, u32), projected: &[(f64, f64, f64, usize)], opts: &ImageOptions) -> (f64, f64, f64, f64, f64) {
+    let (pw, ph) = dims;
+    let pw = pw.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1) as f64;
+    let ph = ph.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1) as f64;
+    let q = opts.outlier_fraction.clamp(0.0, 0.25);
+    let (u0, u1) = robust_range(projected.iter().map(|p| p.0).collect(), q);
+    let (v0, v1) = robust_range(projected.iter().map(|p| p.1).collect(), q);
+    let pad = opts.particle_radius * 2.0 + 0.08 * (u1 - u0).max(v1 - v0);
+    let scale = ((u1 - u0 + 2.0 * pad) / pw).max((v1 - v0 + 2.0 * pad) / ph); // m per pixel
+    let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
+    let (u0, u1) = (uc - 0.5 * pw * scale, uc + 0.5 * pw * scale);
+    let (v0, v1) = (vc - 0.5 * ph * scale, vc + 0.5 * ph * scale);
+    (u0, u1, v0, v1, scale)
+}
+
+/// The caption's second line: the caller's subtitle, the view, the particle count and
+/// how many particles lie outside the frame.
+fn subtitle(snap: &Snapshot, opts: &ImageOptions, outside: usize) -> String {
+    let mut parts = vec![];
+    if !opts.subtitle.is_empty() {
+        parts.push(opts.subtitle.clone());
+    }
+    parts.push(opts.view.describe());
+    parts.push(format!("{} particles", snap.len()));
+    if outside > 0 {
+        parts.push(format!("{outside} outside the frame"));
+    }
+    parts.join("   ·   ")
 }
 
 /// The `q` and `1 − q` quantiles of `values` (non-empty).

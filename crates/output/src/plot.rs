@@ -41,13 +41,62 @@ pub fn render_energy_svg(path: &Path, series: &TimeSeries, opts: &PlotOptions) -
     draw_energy(|| SVGBackend::new(path, (opts.width, opts.height)).into_drawing_area(), path, series, opts)
 }
 
+/// (time, E_kin, Q) of a sample.
+type Point = (f64, f64, f64);
+
+/// The ranges both panels share or need: time (with the step and decimals of its labels),
+/// energy, Q (log) and first contact when it is on the time axis.
+struct Ranges {
+    t0: f64,
+    t1: f64,
+    t_step: f64,
+    t_dec: usize,
+    e_max: f64,
+    q_lo: f64,
+    q_hi: f64,
+    contact: Option<f64>,
+}
+
+impl Ranges {
+    fn of(pts: &[Point], series: &TimeSeries) -> Self {
+        let (t0, t1) = (pts[0].0, pts[pts.len() - 1].0);
+        let t1 = if t1 > t0 { t1 } else { t0 + 1e-9 };
+        let t0 = time_axis_start(t0, t1, series.contact_time);
+        let e_max = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-30) * 1.08;
+        let qs: Vec<f64> = pts.iter().map(|p| p.2).filter(|q| q.is_finite() && *q > 0.0).collect();
+        let q_min = qs.iter().copied().fold(1.0, f64::min);
+        // At least one decade, bottom on a power of ten so the log axis reads cleanly.
+        // (slightly below it, so the bottom decade's tick is inside the range and labelled).
+        let q_lo = 0.98 * 10f64.powf((q_min.log10() - 0.05).floor().min(-1.0));
+        let q_hi = qs.iter().copied().fold(1.0, f64::max) * 1.5;
+        let t_step = nice_step(t1 - t0, 8);
+        Ranges {
+            t0,
+            t1,
+            t_step,
+            t_dec: decimals_for(t_step),
+            e_max,
+            q_lo,
+            q_hi,
+            contact: series.contact_time.filter(|tc| (t0..=t1).contains(tc)),
+        }
+    }
+
+    /// How many time labels.
+    fn t_labels(&self) -> usize {
+        ((self.t1 - self.t0) / self.t_step) as usize + 1
+    }
+}
+
+type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
+
 fn draw_energy<DB: DrawingBackend>(
-    make_root: impl FnOnce() -> DrawingArea<DB, plotters::coord::Shift>,
+    make_root: impl FnOnce() -> Area<DB>,
     path: &Path,
     series: &TimeSeries,
     opts: &PlotOptions,
 ) -> Result<()> {
-    let pts: Vec<(f64, f64, f64)> = series
+    let pts: Vec<Point> = series
         .samples
         .iter()
         .filter(|s| s.time.is_finite() && s.kinetic_energy.is_finite())
@@ -58,56 +107,53 @@ fn draw_energy<DB: DrawingBackend>(
     }
     ensure_registered();
     let draw_err = |e: &dyn std::fmt::Display| OutputError::draw(path, e);
-
-    let (t0, t1) = (pts[0].0, pts[pts.len() - 1].0);
-    let t1 = if t1 > t0 { t1 } else { t0 + 1e-9 };
-    let t0 = time_axis_start(t0, t1, series.contact_time);
-    let e_max = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-30) * 1.08;
-    let qs: Vec<f64> = pts.iter().map(|p| p.2).filter(|q| q.is_finite() && *q > 0.0).collect();
-    let q_min = qs.iter().copied().fold(1.0, f64::min);
-    // At least one decade, bottom on a power of ten so the log axis reads cleanly.
-    // (slightly below it, so the bottom decade's tick is inside the range and labelled).
-    let q_lo = 0.98 * 10f64.powf((q_min.log10() - 0.05).floor().min(-1.0));
-    let q_hi = qs.iter().copied().fold(1.0, f64::max) * 1.5;
-
+    let r = Ranges::of(&pts, series);
     let root = make_root();
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
     let root =
         if opts.title.is_empty() { root } else { root.titled(&opts.title, (FAMILY, 26)).map_err(|e| draw_err(&e))? };
     let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 / 2);
+    energy_panel(&upper, &pts, &r).map_err(|e| draw_err(&e))?;
+    q_panel(&lower, &pts, &r).map_err(|e| draw_err(&e))?;
+    root.present().map_err(|e| draw_err(&e))?;
+    Ok(())
+}
 
-    let t_step = nice_step(t1 - t0, 8);
-    let t_dec = decimals_for(t_step);
-    let label_font = (FAMILY, 19).into_font();
-    let tick_font = (FAMILY, 16).into_font();
-    let contact = series.contact_time.filter(|tc| (t0..=t1).contains(tc));
+type PanelResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-    let mut top = ChartBuilder::on(&upper)
+fn label_font() -> FontDesc<'static> {
+    (FAMILY, 19).into_font()
+}
+
+fn tick_font() -> FontDesc<'static> {
+    (FAMILY, 16).into_font()
+}
+
+/// The upper panel: E_kin(t) on a linear axis, first contact dashed.
+fn energy_panel<DB: DrawingBackend>(area: &Area<DB>, pts: &[Point], r: &Ranges) -> PanelResult<DB> {
+    let mut top = ChartBuilder::on(area)
         .margin(16)
         .margin_right(36)
         .margin_bottom(4)
         .x_label_area_size(36)
         .y_label_area_size(95)
-        .build_cartesian_2d(t0..t1, 0.0..e_max)
-        .map_err(|e| draw_err(&e))?;
+        .build_cartesian_2d(r.t0..r.t1, 0.0..r.e_max)?;
+    let t_dec = r.t_dec;
     top.configure_mesh()
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(215, 215, 215))
-        .x_labels(((t1 - t0) / t_step) as usize + 1)
+        .x_labels(r.t_labels())
         .x_label_formatter(&|t| format!("{t:.t_dec$}"))
         .y_label_formatter(&|e| format_energy(*e))
         .y_desc("kinetic energy, CoM frame [J]")
-        .axis_desc_style(label_font.clone())
-        .label_style(tick_font.clone())
-        .draw()
-        .map_err(|e| draw_err(&e))?;
-    top.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), ENERGY_COLOUR.stroke_width(2)))
-        .map_err(|e| draw_err(&e))?
+        .axis_desc_style(label_font())
+        .label_style(tick_font())
+        .draw()?;
+    top.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), ENERGY_COLOUR.stroke_width(2)))?
         .label("E_kin(t)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], ENERGY_COLOUR.stroke_width(2)));
-    if let Some(tc) = contact {
-        top.draw_series(DashedLineSeries::new(vec![(tc, 0.0), (tc, e_max)], 6, 4, CONTACT_COLOUR.stroke_width(1)))
-            .map_err(|e| draw_err(&e))?
+    if let Some(tc) = r.contact {
+        top.draw_series(DashedLineSeries::new(vec![(tc, 0.0), (tc, r.e_max)], 6, 4, CONTACT_COLOUR.stroke_width(1)))?
             .label("first contact")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], CONTACT_COLOUR.stroke_width(1)));
     }
@@ -115,52 +161,55 @@ fn draw_energy<DB: DrawingBackend>(
         .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.9))
         .border_style(RGBColor(180, 180, 180))
-        .label_font(tick_font.clone())
+        .label_font(tick_font())
         .draw()
-        .map_err(|e| draw_err(&e))?;
+}
 
-    let mut bottom = ChartBuilder::on(&lower)
+/// The lower panel: Q(t) on a log axis with Q(end) marked, first contact dashed.
+fn q_panel<DB: DrawingBackend>(area: &Area<DB>, pts: &[Point], r: &Ranges) -> PanelResult<DB> {
+    let (q_lo, q_hi) = (r.q_lo, r.q_hi);
+    let mut bottom = ChartBuilder::on(area)
         .margin(16)
         .margin_right(36)
         .margin_top(4)
         .x_label_area_size(58)
         .y_label_area_size(95)
         .build_cartesian_2d(
-            t0..t1,
+            r.t0..r.t1,
             (q_lo..q_hi).log_scale().with_key_points(log_ticks(q_lo, q_hi)).with_light_points(log_minor(q_lo, q_hi)),
-        )
-        .map_err(|e| draw_err(&e))?;
+        )?;
+    let t_dec = r.t_dec;
     bottom
         .configure_mesh()
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(215, 215, 215))
-        .x_labels(((t1 - t0) / t_step) as usize + 1)
+        .x_labels(r.t_labels())
         .x_label_formatter(&|t| format!("{t:.t_dec$}"))
         .y_label_formatter(&|q| format_q(*q))
         .x_desc("simulated time [s]")
         .y_desc("Q(t) = E_kin(t) / E_kin(0)")
-        .axis_desc_style(label_font)
-        .label_style(tick_font.clone())
-        .draw()
-        .map_err(|e| draw_err(&e))?;
+        .axis_desc_style(label_font())
+        .label_style(tick_font())
+        .draw()?;
     bottom
         .draw_series(LineSeries::new(
             pts.iter().filter(|p| p.2.is_finite() && p.2 > 0.0).map(|p| (p.0, p.2.max(q_lo))),
             Q_COLOUR.stroke_width(2),
-        ))
-        .map_err(|e| draw_err(&e))?
+        ))?
         .label("Q(t)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], Q_COLOUR.stroke_width(2)));
-    if let Some(tc) = contact {
-        bottom
-            .draw_series(DashedLineSeries::new(vec![(tc, q_lo), (tc, q_hi)], 6, 4, CONTACT_COLOUR.stroke_width(1)))
-            .map_err(|e| draw_err(&e))?;
+    if let Some(tc) = r.contact {
+        bottom.draw_series(DashedLineSeries::new(
+            vec![(tc, q_lo), (tc, q_hi)],
+            6,
+            4,
+            CONTACT_COLOUR.stroke_width(1),
+        ))?;
     }
     let q_end = pts[pts.len() - 1].2;
     if q_end.is_finite() {
         bottom
-            .draw_series(std::iter::once(Circle::new((t1, q_end.max(q_lo)), 4, Q_COLOUR.filled())))
-            .map_err(|e| draw_err(&e))?
+            .draw_series(std::iter::once(Circle::new((r.t1, q_end.max(q_lo)), 4, Q_COLOUR.filled())))?
             .label(format!("Q(end) = {}", format_q_value(q_end)))
             .legend(|(x, y)| Circle::new((x + 12, y), 4, Q_COLOUR.filled()));
     }
@@ -169,11 +218,8 @@ fn draw_energy<DB: DrawingBackend>(
         .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.9))
         .border_style(RGBColor(180, 180, 180))
-        .label_font(tick_font)
+        .label_font(tick_font())
         .draw()
-        .map_err(|e| draw_err(&e))?;
-    root.present().map_err(|e| draw_err(&e))?;
-    Ok(())
 }
 
 /// Labelled ticks inside [lo, hi]: 1, 2 and 5 of each decade up to four decades (the
