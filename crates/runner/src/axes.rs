@@ -1,4 +1,6 @@
-//! Sweep axes: setting one number in a scenario by a short name or a dotted path.
+//! Sweep axes: setting one number in a scenario by a short name or a dotted path, and
+//! [`AXES`], the one table of the study's axes (name, path, label, unit) that the API
+//! serves (`GET /api/v1/vocabulary`) and the figures, the dashboard and the clients read.
 //!
 //! Short names for the study's parameters: `sigma0` (Σ₀, `material.compressive_strength`),
 //! `t0` (T₀, `material.tensile_strength`), `b` (`setup.impact_parameter`), `v`
@@ -9,21 +11,63 @@
 
 use accrete_sph::scenario::{MaterialSpec, Setup};
 use accrete_sph::{Scenario, ScenarioError};
+use serde::Serialize;
 use serde_json::Value;
 
-/// The short axis names and the field each one sets.
-pub const SHORT_NAMES: &[(&str, &str)] = &[
-    ("sigma0", "material.compressive_strength"),
-    ("t0", "material.tensile_strength"),
-    ("b", "setup.impact_parameter"),
-    ("v", "setup.relative_speed"),
-    ("particles", "resolution.particles"),
+/// One named axis: what a sweep calls it, the scenario field it sets, and how figures
+/// label it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct AxisInfo {
+    /// The name a sweep gives (`v`); for an axis without a short name, its path.
+    pub name: &'static str,
+    /// The dotted scenario path it sets.
+    pub path: &'static str,
+    /// What it is, without the unit (`impact speed v`).
+    pub label: &'static str,
+    /// Its SI unit (`m/s`); empty for a count.
+    pub unit: &'static str,
+}
+
+impl AxisInfo {
+    /// The label with its unit, as axes of figures show it: `impact speed v [m/s]`.
+    pub fn label_with_unit(&self) -> String {
+        if self.unit.is_empty() {
+            self.label.to_string()
+        } else {
+            format!("{} [{}]", self.label, self.unit)
+        }
+    }
+}
+
+/// The study's axes, in the order the dashboard offers them.
+pub const AXES: &[AxisInfo] = &[
+    AxisInfo { name: "v", path: "setup.relative_speed", label: "impact speed v", unit: "m/s" },
+    AxisInfo { name: "b", path: "setup.impact_parameter", label: "impact parameter b", unit: "m" },
+    AxisInfo { name: "sigma0", path: "material.compressive_strength", label: "compressive strength Σ₀", unit: "Pa" },
+    AxisInfo { name: "t0", path: "material.tensile_strength", label: "tensile strength T₀", unit: "Pa" },
+    AxisInfo { name: "particles", path: "resolution.particles", label: "particles in the larger body", unit: "" },
+    AxisInfo { name: "t_end", path: "t_end", label: "simulated time after contact t_end", unit: "s" },
 ];
+
+/// The table's entry for `axis`, by its name or its path.
+pub fn info(axis: &str) -> Option<&'static AxisInfo> {
+    AXES.iter().find(|a| a.name == axis).or_else(|| AXES.iter().find(|a| a.path == axis))
+}
+
+/// The label of an axis with its unit; an axis outside the table is shown as named.
+pub fn axis_label(axis: &str) -> String {
+    info(axis).map_or_else(|| axis.to_string(), AxisInfo::label_with_unit)
+}
+
+/// The dotted path a short name stands for; anything else is a path already.
+fn path_of(axis: &str) -> &str {
+    AXES.iter().find(|a| a.name == axis).map_or(axis, |a| a.path)
+}
 
 /// Set axis `axis` of `scenario` to `value` and re-validate. On error the scenario is left
 /// unchanged and the error names the field.
 pub fn apply(scenario: &mut Scenario, axis: &str, value: f64) -> Result<(), ScenarioError> {
-    let path = SHORT_NAMES.iter().find(|(short, _)| *short == axis).map_or(axis, |(_, path)| *path);
+    let path = path_of(axis);
     check_short_name_applies(scenario, axis, path)?;
     if !value.is_finite() {
         return Err(ScenarioError::new(path, format!("must be a finite number, got {value}")));
@@ -43,7 +87,7 @@ pub fn apply(scenario: &mut Scenario, axis: &str, value: f64) -> Result<(), Scen
 /// Whether `axis` names a settable number of `scenario` at all, whatever the value: a
 /// known short name that applies to its kinds, or a dotted path that exists.
 pub fn check_name(scenario: &Scenario, axis: &str) -> Result<(), ScenarioError> {
-    let path = SHORT_NAMES.iter().find(|(short, _)| *short == axis).map_or(axis, |(_, path)| *path);
+    let path = path_of(axis);
     check_short_name_applies(scenario, axis, path)?;
     let mut doc = serde_json::to_value(scenario).expect("a scenario always serialises");
     lookup(&mut doc, path).map(|_| ())
@@ -53,7 +97,7 @@ pub fn check_name(scenario: &Scenario, axis: &str) -> Result<(), ScenarioError> 
 /// `setup.radii.0` → `setup.radii[0]`), so that two names for one field can be told apart
 /// from two fields. A path that does not parse is returned as given (`apply` reports it).
 pub fn canonical_path(axis: &str) -> String {
-    let path = SHORT_NAMES.iter().find(|(short, _)| *short == axis).map_or(axis, |(_, path)| *path);
+    let path = path_of(axis);
     let Ok(segments) = path_segments(path) else { return path.to_string() };
     let mut out = String::new();
     for segment in segments {

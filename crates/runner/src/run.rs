@@ -6,11 +6,13 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use accrete_analysis::{
-    analyse, assess_settledness, energy_ratio, friends_of_friends, main_parts_motion, AnalysisError, AnalysisParams,
-    ClassificationThresholds, CollisionContext, ContactProbe, ParticleState,
+    analyse, assess_settledness, energy_ratio, friends_of_friends, main_parts_motion, Analysis, AnalysisError,
+    AnalysisParams, ClassificationThresholds, CollisionContext, ContactProbe, Fragment, MotionSample, ParticleState,
 };
 use accrete_sph::scenario::MaterialSpec;
-use accrete_sph::{FailureKind as KernelFailure, Observer, Particles, Scenario, Simulation, SimulationError};
+use accrete_sph::{
+    FailureKind as KernelFailure, Observer, Particles, RunSummary, Scenario, Simulation, SimulationError,
+};
 use nalgebra::Vector3;
 
 use crate::evidence::{self, Sampler, SettleCheck};
@@ -142,112 +144,20 @@ fn simulate(
         Simulation::new(scenario).map_err(|e| RunFailure::new(FailureKind::InvalidScenario, e.to_string()))?;
     let initial = InitialState::of(sim.particles(), sim.body_masses().len());
     let params = analysis_params(scenario, &sim, options);
-    let stepping = Instant::now();
-    let mut sampler = Sampler::new(observer, &params, scenario.t_end);
-    if let Some(rule) = scenario.stop.settled() {
-        sampler = sampler.stopping_when_settled(SettleCheck {
-            earliest: rule.min_fraction * scenario.t_end,
-            impact_speed: initial.impact_speed,
-            initial_kinetic_energy: sim.initial_diagnostics().kinetic_energy,
-        });
-    }
-    let summary = sim.run(&mut sampler, cancel).map_err(kernel_failure)?;
-    let stepping_seconds = stepping.elapsed().as_secs_f64();
-    let settled_at = sampler.settled_at;
-    let simulated = sim.simulated_particles();
-    let motion_history = sampler.samples;
+    let stepped = step(&mut sim, scenario, &initial, &params, observer, cancel)?;
+    let (particles, simulated) = (sim.particles().len(), sim.simulated_particles());
+    let analysis = analyse_end(&mut sim, scenario, &initial, &params, &stepped, cancel)?;
+    let Stepped { summary, stepping_seconds, settled_at, motion_history } = stepped;
     let ended = RunEnd {
         reason: if settled_at.is_some() { EndReason::Settled } else { EndReason::EndTime },
         time_after_contact: summary.contact_time.map(|t| summary.final_time - t),
         planned_time_after_contact: scenario.t_end,
     };
-
-    // The final state is analysed as it was at t_end: the test pull changes the simulation.
-    let p = sim.particles().clone();
-    let state = ParticleState::new(&p.position, &p.velocity, &p.mass, &p.density, &p.body).map_err(analysis_failure)?;
-    let contact_probe = probe_if_resting(&mut sim, scenario, &state, &params, initial.impact_speed, cancel)?;
-    // A run stopped as settled is assessed as ending where it stopped: the same test on
-    // the same samples, so the classifier agrees with the stop.
-    let settledness = assess_settledness(
-        &motion_history,
-        settled_at.unwrap_or(scenario.t_end),
-        initial.impact_speed,
-        summary.initial.kinetic_energy,
-        &params.settle,
-    );
-    let ctx = CollisionContext {
-        body_masses: sim.body_masses().to_vec(),
-        impact_speed: initial.impact_speed,
-        contact_probe,
-        settledness: Some(settledness),
-    };
-    let analysis = analyse(&state, &params, &ctx).map_err(analysis_failure)?;
-
-    let (first, last) = (&summary.initial, &summary.last);
-    let q = energy_ratio(first.kinetic_energy, last.kinetic_energy).unwrap_or(f64::NAN);
-    let rho0 = scenario.material.initial_density();
-    let remnants: Vec<Remnant> = analysis
-        .fragments
-        .iter()
-        .take_while(|f| f.particles >= params.large_fragment_min_particles)
-        .take(MAX_REMNANTS)
-        .enumerate()
-        .map(|(k, f)| Remnant {
-            rank: k + 1,
-            particles: f.particles,
-            mass: f.mass,
-            mass_fraction: f.mass / analysis.outcome.evidence.total_mass,
-            mass_by_body: f.mass_by_body.clone(),
-            mean_density: f.mean_density,
-            bulk_density: f.bulk_density,
-            min_density: f.min_density,
-            max_density: f.max_density,
-            mean_porosity: f.mean_porosity,
-            compaction: f.bulk_density / rho0,
-            axis_ratios: f.axis_ratios,
-        })
-        .collect();
-    let delta = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let momentum_drift = delta(first.momentum, last.momentum);
-    let angular_momentum_drift = delta(first.angular_momentum, last.angular_momentum);
-    let relative = |d: [f64; 3], scale: f64| if scale > 0.0 { Vector3::from(d).norm() / scale } else { 0.0 };
-    let particles = p.len();
-    let diagnostics = RunDiagnostics {
-        steps: summary.steps,
-        wall_seconds: started.elapsed().as_secs_f64(),
-        particle_steps_per_second: simulated as f64 * summary.steps as f64 / stepping_seconds.max(1e-9),
-        particles,
-        threads,
-        contact_time: summary.contact_time,
-        final_time: summary.final_time,
-        mass_drift: last.total_mass / first.total_mass - 1.0,
-        momentum_drift,
-        momentum_drift_relative: relative(momentum_drift, initial.momentum_scale),
-        angular_momentum_drift,
-        angular_momentum_drift_relative: relative(angular_momentum_drift, initial.angular_momentum_scale),
-        energy: EnergyBudget {
-            initial_kinetic_energy: first.kinetic_energy,
-            final_kinetic_energy: last.kinetic_energy,
-            dissipated: first.kinetic_energy - last.kinetic_energy,
-        },
-        density_min: last.density_min,
-        density_max: last.density_max,
-        neighbours_mean: last.neighbours_mean,
-        stage_timings: serde_json::to_value(&summary.timings).unwrap_or_default(),
-    };
-    let fragments = analysis
-        .fragments
-        .iter()
-        .filter(|f| f.particles >= options.listed_fragment_min_particles)
-        .take(options.max_listed_fragments)
-        .cloned()
-        .map(|mut f| {
-            if f.spin_period.is_some_and(|p| p > NO_SPIN_PERIODS * summary.final_time.max(f64::MIN_POSITIVE)) {
-                f.spin_period = None;
-            }
-            f
-        })
-        .collect();
+    let q = energy_ratio(summary.initial.kinetic_energy, summary.last.kinetic_energy).unwrap_or(f64::NAN);
+    let remnants = remnants(&analysis, &params, scenario.material.initial_density());
+    let run = RunCost { started, stepping_seconds, simulated, particles, threads };
+    let diagnostics = diagnostics(&summary, &initial, &run);
+    let fragments = listed_fragments(&analysis, options, summary.final_time);
     Ok(RunResult {
         scenario: scenario.clone(),
         code_version: crate::code_version().to_string(),
@@ -268,6 +178,159 @@ fn simulate(
         analysis: params,
         diagnostics,
     })
+}
+
+/// What stepping the kernel to the end gave.
+struct Stepped {
+    summary: RunSummary,
+    stepping_seconds: f64,
+    /// Time after contact at which the run stopped as settled.
+    settled_at: Option<f64>,
+    motion_history: Vec<MotionSample>,
+}
+
+/// Step the kernel to the end time, or until settled when the scenario's stop rule says
+/// so, sampling the collision's motion on the way.
+fn step(
+    sim: &mut Simulation,
+    scenario: &Scenario,
+    initial: &InitialState,
+    params: &AnalysisParams,
+    observer: &mut dyn Observer,
+    cancel: &AtomicBool,
+) -> Result<Stepped, RunFailure> {
+    let stepping = Instant::now();
+    let mut sampler = Sampler::new(observer, params, scenario.t_end);
+    if let Some(rule) = scenario.stop.settled() {
+        sampler = sampler.stopping_when_settled(SettleCheck {
+            earliest: rule.min_fraction * scenario.t_end,
+            impact_speed: initial.impact_speed,
+            initial_kinetic_energy: sim.initial_diagnostics().kinetic_energy,
+        });
+    }
+    let summary = sim.run(&mut sampler, cancel).map_err(kernel_failure)?;
+    Ok(Stepped {
+        summary,
+        stepping_seconds: stepping.elapsed().as_secs_f64(),
+        settled_at: sampler.settled_at,
+        motion_history: sampler.samples,
+    })
+}
+
+/// Analyse the final state as it was at the end: the test pull (made first, when the
+/// bodies rest in contact) changes the simulation, not the state analysed.
+fn analyse_end(
+    sim: &mut Simulation,
+    scenario: &Scenario,
+    initial: &InitialState,
+    params: &AnalysisParams,
+    stepped: &Stepped,
+    cancel: &AtomicBool,
+) -> Result<Analysis, RunFailure> {
+    let p = sim.particles().clone();
+    let state = ParticleState::new(&p.position, &p.velocity, &p.mass, &p.density, &p.body).map_err(analysis_failure)?;
+    let contact_probe = probe_if_resting(sim, scenario, &state, params, initial.impact_speed, cancel)?;
+    // A run stopped as settled is assessed as ending where it stopped: the same test on
+    // the same samples, so the classifier agrees with the stop.
+    let settledness = assess_settledness(
+        &stepped.motion_history,
+        stepped.settled_at.unwrap_or(scenario.t_end),
+        initial.impact_speed,
+        stepped.summary.initial.kinetic_energy,
+        &params.settle,
+    );
+    let ctx = CollisionContext {
+        body_masses: sim.body_masses().to_vec(),
+        impact_speed: initial.impact_speed,
+        contact_probe,
+        settledness: Some(settledness),
+    };
+    analyse(&state, params, &ctx).map_err(analysis_failure)
+}
+
+/// The largest resolved fragments with their densities (`rho0`: the initial density).
+fn remnants(analysis: &Analysis, params: &AnalysisParams, rho0: f64) -> Vec<Remnant> {
+    analysis
+        .fragments
+        .iter()
+        .take_while(|f| f.particles >= params.large_fragment_min_particles)
+        .take(MAX_REMNANTS)
+        .enumerate()
+        .map(|(k, f)| Remnant {
+            rank: k + 1,
+            particles: f.particles,
+            mass: f.mass,
+            mass_fraction: f.mass / analysis.outcome.evidence.total_mass,
+            mass_by_body: f.mass_by_body.clone(),
+            mean_density: f.mean_density,
+            bulk_density: f.bulk_density,
+            min_density: f.min_density,
+            max_density: f.max_density,
+            mean_porosity: f.mean_porosity,
+            compaction: f.bulk_density / rho0,
+            axis_ratios: f.axis_ratios,
+        })
+        .collect()
+}
+
+/// What the run cost: its clock, the particles stepped and the pool it ran on.
+struct RunCost {
+    started: Instant,
+    stepping_seconds: f64,
+    /// Particles the kernel stepped (the simulated half with mirror symmetry).
+    simulated: usize,
+    particles: usize,
+    threads: usize,
+}
+
+/// Conservation drifts, energy budget and cost of the run.
+fn diagnostics(summary: &RunSummary, initial: &InitialState, run: &RunCost) -> RunDiagnostics {
+    let (first, last) = (&summary.initial, &summary.last);
+    let delta = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let momentum_drift = delta(first.momentum, last.momentum);
+    let angular_momentum_drift = delta(first.angular_momentum, last.angular_momentum);
+    let relative = |d: [f64; 3], scale: f64| if scale > 0.0 { Vector3::from(d).norm() / scale } else { 0.0 };
+    RunDiagnostics {
+        steps: summary.steps,
+        wall_seconds: run.started.elapsed().as_secs_f64(),
+        particle_steps_per_second: run.simulated as f64 * summary.steps as f64 / run.stepping_seconds.max(1e-9),
+        particles: run.particles,
+        threads: run.threads,
+        contact_time: summary.contact_time,
+        final_time: summary.final_time,
+        mass_drift: last.total_mass / first.total_mass - 1.0,
+        momentum_drift,
+        momentum_drift_relative: relative(momentum_drift, initial.momentum_scale),
+        angular_momentum_drift,
+        angular_momentum_drift_relative: relative(angular_momentum_drift, initial.angular_momentum_scale),
+        energy: EnergyBudget {
+            initial_kinetic_energy: first.kinetic_energy,
+            final_kinetic_energy: last.kinetic_energy,
+            dissipated: first.kinetic_energy - last.kinetic_energy,
+        },
+        density_min: last.density_min,
+        density_max: last.density_max,
+        neighbours_mean: last.neighbours_mean,
+        stage_timings: serde_json::to_value(&summary.timings).unwrap_or_default(),
+    }
+}
+
+/// The fragments listed in the result; a spin period too long to have been measured in
+/// the simulated time is none.
+fn listed_fragments(analysis: &Analysis, options: &AnalysisOptions, final_time: f64) -> Vec<Fragment> {
+    analysis
+        .fragments
+        .iter()
+        .filter(|f| f.particles >= options.listed_fragment_min_particles)
+        .take(options.max_listed_fragments)
+        .cloned()
+        .map(|mut f| {
+            if f.spin_period.is_some_and(|p| p > NO_SPIN_PERIODS * final_time.max(f64::MIN_POSITIVE)) {
+                f.spin_period = None;
+            }
+            f
+        })
+        .collect()
 }
 
 /// The test pull, made when the two largest bodies' main parts end in one fragment at

@@ -75,3 +75,19 @@ fn errors_name_the_field_and_leave_the_scenario_alone() {
         axes::apply(&mut s, "setup.radii[0]", 1.0).map(|_| ()).and_then(|_| axes::apply(&mut s, "setup.radii[x]", 1.0));
     assert_eq!(err.unwrap_err().field, "setup.radii[x]");
 }
+
+/// Every axis of the table sets the field it names, and labels carry their units.
+#[test]
+fn the_axis_table_names_real_fields() {
+    let s = base();
+    for a in axes::AXES {
+        axes::check_name(&s, a.name).unwrap_or_else(|e| panic!("{}: {e}", a.name));
+        axes::check_name(&s, a.path).unwrap_or_else(|e| panic!("{}: {e}", a.path));
+        assert_eq!(axes::canonical_path(a.name), a.path, "{}", a.name);
+        assert_eq!(axes::info(a.path), Some(a), "found by its path too");
+    }
+    assert_eq!(axes::axis_label("v"), "impact speed v [m/s]");
+    assert_eq!(axes::axis_label("setup.impact_parameter"), "impact parameter b [m]");
+    assert_eq!(axes::axis_label("particles"), "particles in the larger body", "a count has no unit");
+    assert_eq!(axes::axis_label("numerics.cfl"), "numerics.cfl", "outside the table: as named");
+}
