@@ -23,28 +23,24 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from accrete_client import Client, class_colour  # noqa: E402
+from accrete_client import Client  # noqa: E402
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
-# Colours of the outcome classes: the service's palette (accrete_client.class_colour).
-# Axis labels with units (the sweep's short axis names; dotted scenario paths as they are).
-AXIS_LABELS = {
-    "v": "impact speed v [m/s]",
-    "b": "impact parameter b [m]",
-    "sigma0": "compressive strength Σ₀ [Pa]",
-    "t0": "tensile strength T₀ [Pa]",
-    "particles": "particles in the larger body",
-}
 
-
-def plot_outcome_map(df, x, y, title, path=None):
+def plot_outcome_map(df, x, y, title, vocabulary, path=None):
     """One coloured cell per grid point (its outcome class), labelled with Q, and marked
-    where the outcome had not settled by the end of the run."""
+    where the outcome had not settled by the end of the run. Colours, legend text and axis
+    labels are the service's (``Client.vocabulary()``), as its own figures draw them."""
+    styles = {s["key"]: s for s in vocabulary["classes"]}
+    fallback = vocabulary["fallback"]
+    axis_labels = {a["name"]: a["axis_label"] for a in vocabulary["axes"]}
     xs = sorted(df[x].unique())
     ys = sorted(df[y].unique())
-    classes = sorted(c for c in df["class"].dropna().unique())
-    colours = [class_colour(c) for c in classes]  # the service's palette
+    # Classes present, in the palette's (legend) order; an unknown class goes last.
+    order = list(styles)
+    classes = sorted(df["class"].dropna().unique(), key=lambda c: (order.index(c) if c in styles else len(order), c))
+    colours = [styles[c]["colour"] if c in styles else fallback[sum(c.encode()) % len(fallback)] for c in classes]
     index = {c: k for k, c in enumerate(classes)}
     grid = [[float("nan")] * len(xs) for _ in ys]
     fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
@@ -68,10 +64,11 @@ def plot_outcome_map(df, x, y, title, path=None):
     ax.set_yticks([i - 0.5 for i in range(1, len(ys))], minor=True)
     ax.grid(which="minor", color="white", linewidth=2)
     ax.tick_params(which="minor", length=0)
-    ax.set_xlabel(AXIS_LABELS.get(x, x))
-    ax.set_ylabel(AXIS_LABELS.get(y, y))
+    ax.set_xlabel(axis_labels.get(x, x))
+    ax.set_ylabel(axis_labels.get(y, y))
     ax.set_title(title)
-    ax.legend(handles=[Patch(color=c, label=k.replace("_", " ")) for k, c in zip(classes, colours)],
+    legend = [styles[k]["label"] if k in styles else k.replace("_", " ") for k in classes]
+    ax.legend(handles=[Patch(color=c, label=t) for t, c in zip(legend, colours)],
               loc="upper left", bbox_to_anchor=(1.01, 1.0), title="outcome")
     if path is not None:
         fig.savefig(path, dpi=120)
@@ -97,7 +94,7 @@ def main():
         x, y = (a["name"] for a in final["axes"][:2])
         df = client.outcomes(sub["id"], x=x, y=y)
         print(df.to_string(index=False))
-        plot_outcome_map(df, x, y, sweep.get("name", f"sweep {sub['id']}"), args.out)
+        plot_outcome_map(df, x, y, sweep.get("name", f"sweep {sub['id']}"), client.vocabulary(), args.out)
         print(f"outcome map written to {args.out}")
 
         # One run's full result: the outcome with its evidence, fragments and diagnostics.

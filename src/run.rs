@@ -15,6 +15,7 @@ use std::sync::Arc;
 use accrete_output::View;
 use accrete_runner::files::{result_document, FigureOptions, StoppedEarly};
 use accrete_runner::profiles::Profile;
+use accrete_runner::{RunFailure, RunResult};
 use accrete_sph::{Scenario, SettledStop, StopRule};
 
 use files::prepare_out;
@@ -149,28 +150,19 @@ fn load_scenario(args: &RunArgs) -> Result<Scenario, CliError> {
 }
 
 fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
-    if let Some(t) = args.snapshot_every {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(CliError(format!("--snapshot-every: must be a number >= 0, got {t}")));
-        }
-    }
-    if args.threads == Some(0) {
-        return Err(CliError("--threads: must be at least 1".into()));
-    }
+    check_args(args)?;
     let scenario = load(args)?;
     let name = if scenario.name.is_empty() { "scenario".to_string() } else { scenario.name.clone() };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("run-{name}")));
     prepare_out(&out, args.overwrite)?;
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    // accrete_runner::RunOptions takes None for "one per core"; `threads` is for the log line.
     let snapshot_every = match args.snapshot_every {
         Some(0.0) => None,
         Some(t) => Some(t),
         None => Some(scenario.t_end / 20.0),
     };
-    let solid_density = accrete_runner::files::solid_density(&scenario);
-
     if !args.quiet {
+        // accrete_runner::RunOptions takes None for "one per core"; this is for the log line.
+        let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
         eprintln!(
             "accrete {}: running {name} for {} s after contact on {threads} thread(s), writing to {}",
             env!("CARGO_PKG_VERSION"),
@@ -179,17 +171,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
         );
     }
     let cancel = AtomicBool::new(false);
-    let stop_signal = stop_on_signals()?;
-    let mut obs = CliObserver::new(out.clone(), &scenario, snapshot_every, &cancel).stop_on(stop_signal);
-    if args.quiet {
-        obs = obs.quiet();
-    }
-    if snapshot_every.is_some() {
-        // The state at t = 0 as the kernel builds it (rest density, initial velocities).
-        let built = accrete_sph::setup::build(&scenario);
-        let h = scenario.numerics.smoothing_length_factor * built.spacing;
-        obs.write_initial(&observer::particles_snapshot(&built.particles, 0.0, h, solid_density));
-    }
+    let mut obs = observer(args, &out, &scenario, snapshot_every, &cancel)?;
     let options = accrete_runner::RunOptions { threads: args.threads };
     let outcome = accrete_runner::run(&scenario, &options, &mut obs, &cancel);
     obs.finish();
@@ -199,32 +181,7 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
 
     let figures = write_figures(&out, &name, &obs, args, &scenario);
     let mut written = vec![];
-    let (code, table) = match outcome {
-        Ok(result) => {
-            let stopped = obs.stopped.map(|(signal, time, planned_time)| StoppedEarly {
-                signal: signal_name(signal),
-                time,
-                planned_time,
-            });
-            write_json(&out.join("result.json"), &result_document(&result, stopped.as_ref())?)?;
-            written.push("result.json".to_string());
-            if let Some(s) = &stopped {
-                eprintln!(
-                    "stopped early by {} at t = {:.5} s: result.json describes the state reached",
-                    s.signal, s.time
-                );
-            }
-            // Stopped by a signal: the exit status says the run did not reach its end.
-            let code = if stopped.is_some() { ExitCode::from(STOPPED_EXIT) } else { ExitCode::SUCCESS };
-            (code, Ok(result))
-        }
-        Err(failure) => {
-            write_json(&out.join("failure.json"), &failure)?;
-            eprintln!("error: the run failed: {failure}");
-            written.push("failure.json".to_string());
-            (ExitCode::FAILURE, Err(failure))
-        }
-    };
+    let (code, table) = write_outcome(&out, outcome, &obs, &mut written)?;
     let figures_ok = match figures {
         Ok(files) => {
             written.extend(files);
@@ -248,6 +205,79 @@ fn execute(args: &RunArgs) -> Result<ExitCode, CliError> {
         return Ok(ExitCode::FAILURE);
     }
     Ok(if figures_ok { code } else { ExitCode::FAILURE })
+}
+
+/// The numeric arguments that clap cannot check.
+fn check_args(args: &RunArgs) -> Result<(), CliError> {
+    if let Some(t) = args.snapshot_every {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(CliError(format!("--snapshot-every: must be a number >= 0, got {t}")));
+        }
+    }
+    if args.threads == Some(0) {
+        return Err(CliError("--threads: must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// The observer of the run: progress as asked, stop on signals, and the state at t = 0 as
+/// the first snapshot (the kernel calls observers only after steps).
+fn observer<'a>(
+    args: &RunArgs,
+    out: &Path,
+    scenario: &Scenario,
+    snapshot_every: Option<f64>,
+    cancel: &'a AtomicBool,
+) -> Result<CliObserver<'a>, CliError> {
+    let stop_signal = stop_on_signals()?;
+    let mut obs = CliObserver::new(out.to_path_buf(), scenario, snapshot_every, cancel).stop_on(stop_signal);
+    if args.quiet {
+        obs = obs.quiet();
+    }
+    if snapshot_every.is_some() {
+        // The state at t = 0 as the kernel builds it (rest density, initial velocities).
+        let built = accrete_sph::setup::build(scenario);
+        let h = scenario.numerics.smoothing_length_factor * built.spacing;
+        let solid_density = accrete_runner::files::solid_density(scenario);
+        obs.write_initial(&observer::particles_snapshot(&built.particles, 0.0, h, solid_density));
+    }
+    Ok(obs)
+}
+
+/// `result.json` (marked as stopped early after a signal) or `failure.json`; returns the
+/// exit status and what the summary table shows.
+fn write_outcome(
+    out: &Path,
+    outcome: Result<RunResult, RunFailure>,
+    obs: &CliObserver,
+    written: &mut Vec<String>,
+) -> Result<(ExitCode, Result<RunResult, RunFailure>), CliError> {
+    match outcome {
+        Ok(result) => {
+            let stopped = obs.stopped.map(|(signal, time, planned_time)| StoppedEarly {
+                signal: signal_name(signal),
+                time,
+                planned_time,
+            });
+            write_json(&out.join("result.json"), &result_document(&result, stopped.as_ref())?)?;
+            written.push("result.json".to_string());
+            if let Some(s) = &stopped {
+                eprintln!(
+                    "stopped early by {} at t = {:.5} s: result.json describes the state reached",
+                    s.signal, s.time
+                );
+            }
+            // Stopped by a signal: the exit status says the run did not reach its end.
+            let code = if stopped.is_some() { ExitCode::from(STOPPED_EXIT) } else { ExitCode::SUCCESS };
+            Ok((code, Ok(result)))
+        }
+        Err(failure) => {
+            write_json(&out.join("failure.json"), &failure)?;
+            eprintln!("error: the run failed: {failure}");
+            written.push("failure.json".to_string());
+            Ok((ExitCode::FAILURE, Err(failure)))
+        }
+    }
 }
 
 /// Exit status of a run stopped by SIGTERM or SIGINT (the shell's 128 + SIGTERM).

@@ -326,11 +326,26 @@ async fn runs_keep_their_figures_and_snapshot_and_maps_are_drawn() {
     let (status, _) = server.get("/api/v1/sweeps/999999/outcomes.png").await;
     assert_eq!(status, 404);
 
-    // The dashboard's palette is the figures' palette.
-    let palette = server.client.get(server.url("/ui/palette.js")).send().await.unwrap().text().await.unwrap();
-    for s in accrete_output::outcome_map::PALETTE {
+    // The vocabulary the dashboard and the clients read is the figures' palette and axes.
+    let (status, vocabulary) = server.get("/api/v1/vocabulary").await;
+    assert_eq!(status, 200);
+    let served: Vec<&serde_json::Value> =
+        vocabulary["classes"].as_array().unwrap().iter().chain(vocabulary["states"].as_array().unwrap()).collect();
+    assert_eq!(served.len(), accrete_output::outcome_map::PALETTE.len());
+    for (s, v) in accrete_output::outcome_map::PALETTE.iter().zip(served) {
         let hex = format!("#{:02x}{:02x}{:02x}", s.rgb[0], s.rgb[1], s.rgb[2]);
-        assert!(palette.contains(&format!("key: {:?}, label: {:?}, colour: {hex:?}", s.key, s.label)), "{palette}");
+        assert_eq!(
+            (v["key"].as_str(), v["label"].as_str(), v["colour"].as_str()),
+            (Some(s.key), Some(s.label), Some(&*hex))
+        );
+    }
+    let axes = vocabulary["axes"].as_array().unwrap();
+    assert_eq!(axes.len(), accrete_runner::axes::AXES.len());
+    for (a, v) in accrete_runner::axes::AXES.iter().zip(axes) {
+        assert_eq!(
+            (v["name"].as_str(), v["axis_label"].as_str()),
+            (Some(a.name), Some(&*accrete_runner::axes::axis_label(a.name)))
+        );
     }
     server.service.shutdown().await;
 }
@@ -396,7 +411,7 @@ async fn a_run_without_a_result_has_no_artifacts_and_the_dashboard_is_served() {
     let page = server.client.get(server.url("/")).send().await.unwrap();
     assert!(page.headers()["content-type"].to_str().unwrap().starts_with("text/html"));
     let html = page.text().await.unwrap();
-    for asset in ["/ui/app.js", "/ui/style.css", "/ui/palette.js"] {
+    for asset in ["/ui/app.js", "/ui/style.css"] {
         assert!(html.contains(asset));
         let r = server.client.get(server.url(asset)).send().await.unwrap();
         assert_eq!(r.status().as_u16(), 200, "{asset}");

@@ -5,7 +5,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use accrete_runner::{RunFailure, RunResult};
-use serde::Serialize;
 
 /// A number with four significant digits, in exponent form when very large or small.
 pub fn fmt_num(x: f64) -> String {
@@ -18,15 +17,6 @@ pub fn fmt_num(x: f64) -> String {
     } else {
         let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
         format!("{x:.digits$}")
-    }
-}
-
-/// The serde name of a unit enum value (`bouncing`, `at_rest_without_sticking`).
-fn label<T: Serialize>(x: &T) -> String {
-    match serde_json::to_value(x) {
-        Ok(serde_json::Value::String(s)) => s,
-        Ok(other) => other.to_string(),
-        Err(_) => "?".into(),
     }
 }
 
@@ -74,8 +64,17 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
         String::new()
     };
     t.row("Q = E_kin(end)/E_kin(start)", format!("{}{dissipated}", fmt_num(r.q)));
+    outcome_rows(&mut t, r);
+    fragment_rows(&mut t, r);
+    cost_rows(&mut t, r);
+    footer(&mut t, out, files);
+    t.render()
+}
+
+/// The outcome, why, and the evidence a reader checks first.
+fn outcome_rows(t: &mut Table, r: &RunResult) {
     let o = &r.outcome;
-    t.row("outcome", format!("{} ({})", label(&o.class), label(&o.sub_label).replace('_', " ")));
+    t.row("outcome", format!("{} ({})", o.class.as_str(), o.sub_label.as_str().replace('_', " ")));
     if !o.reason.is_empty() {
         t.row("  because", o.reason.clone());
     }
@@ -105,6 +104,10 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
     if o.class == accrete_analysis::OutcomeClass::Unresolved || o.settled == Some(false) {
         t.row("  provisional", "the outcome was still changing at the end (see settledness in result.json)");
     }
+}
+
+/// Restitution, the fragment census and the remnants with their densities.
+fn fragment_rows(t: &mut Table, r: &RunResult) {
     if let Some(c) = r.restitution {
         t.row("restitution", fmt_num(c));
     }
@@ -130,6 +133,11 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
             ),
         );
     }
+}
+
+/// Steps, simulated and wall time, how the run ended, and the conservation drifts.
+fn cost_rows(t: &mut Table, r: &RunResult) {
+    let d = &r.diagnostics;
     t.row("steps", d.steps.to_string());
     let contact = d.contact_time.map(|tc| format!(" (first contact at {} s)", fmt_num(tc))).unwrap_or_default();
     t.row("simulated time", format!("{} s{contact}", fmt_num(d.final_time)));
@@ -151,8 +159,6 @@ pub fn result_table(name: &str, r: &RunResult, out: &Path, files: &[String]) -> 
             fmt_num(d.mass_drift)
         ),
     );
-    footer(&mut t, out, files);
-    t.render()
 }
 
 /// The table for a run that stopped without a result.

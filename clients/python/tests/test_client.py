@@ -236,11 +236,14 @@ def test_submit_takes_profile_stop_and_refine(client):
 
 def test_palette_is_the_services(server):
     """The colours the client (and the example) use are the ones the service draws."""
-    import re
+    from accrete_client import Client, PALETTE, class_colour
+    from accrete_client.palette import FALLBACK
 
-    from accrete_client import PALETTE, class_colour
-
-    js = httpx.get(server + "/ui/palette.js").text
-    served = dict(re.findall(r'key: "([a-z_]+)", label: "[^"]*", colour: "(#[0-9a-f]{6})"', js))
+    with Client(server) as c:
+        v = c.vocabulary()
+    served = {s["key"]: s["colour"] for s in v["classes"] + v["states"]}
     assert served == PALETTE
-    assert class_colour("at_rest_without_sticking") == served["at_rest"]
+    assert tuple(v["fallback"]) == FALLBACK
+    assert class_colour("at_rest_without_sticking") == served["at_rest_without_sticking"]
+    assert class_colour("something_new") in FALLBACK
+    assert {a["name"]: a["axis_label"] for a in v["axes"]}["v"] == "impact speed v [m/s]"

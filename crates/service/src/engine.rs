@@ -90,16 +90,11 @@ fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
         message: format!("result does not serialise: {e}"),
         diagnostics_json: None,
     })?;
-    let label = |v: serde_json::Result<serde_json::Value>| match v {
-        Ok(serde_json::Value::String(s)) => s,
-        other => format!("{other:?}"),
-    };
-    let class = label(serde_json::to_value(result.outcome.class));
-    let sub_label = Some(label(serde_json::to_value(result.outcome.sub_label)));
     Ok(ResultRecord {
         scenario_hash: result.scenario_hash.clone(),
         code_version: result.code_version.clone(),
-        class,
+        // The names `result.json` holds (a runner test checks they are the serde names).
+        class: result.outcome.class.as_str().to_string(),
         q: result.q,
         // Resolved fragments (at least `min_particles` particles); the full counts are in the JSON.
         fragment_count: result.fragment_counts.large as i64,
@@ -108,7 +103,7 @@ fn to_record(result: &RunResult) -> Result<ResultRecord, FailureRecord> {
         wall_seconds: result.diagnostics.wall_seconds,
         particle_steps_per_second: result.diagnostics.particle_steps_per_second,
         result_json: json,
-        sub_label,
+        sub_label: Some(result.outcome.sub_label.as_str().to_string()),
         settled: result.outcome.settled,
     })
 }

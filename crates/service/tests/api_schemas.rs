@@ -148,6 +148,7 @@ async fn responses_carry_exactly_the_documented_properties() {
         get("/api/v1/runs/{id}/artifacts", format!("/api/v1/runs/{}/artifacts", c.run_id)),
         get("/api/v1/runs/{id}/artifacts", format!("/api/v1/runs/{}/artifacts", f.run_id)),
         get("/api/v1/presets", "/api/v1/presets".into()),
+        get("/api/v1/vocabulary", "/api/v1/vocabulary".into()),
     ];
     for (path, uri) in &reads {
         let (status, body) = app.call(Method::GET, uri, None).await;

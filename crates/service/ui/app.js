@@ -5,11 +5,9 @@
 
 const POLL_MS = 2000;
 const TOKEN_KEY = "accrete-token";
-const META = window.ACCRETE || { palette: [], fallback: ["#56b4e9", "#cc79a7"], axisLabels: {} };
-// Viridis as the figures draw it (crates/output/src/colour.rs), at 33 stops from
-// palette.js; nine stops if that is missing.
-const VIRIDIS = META.viridis || [[68, 1, 84], [72, 40, 120], [62, 73, 137], [49, 104, 142], [38, 130, 142],
-  [31, 158, 137], [53, 183, 121], [110, 206, 88], [253, 231, 37]];
+// The figures' vocabulary (axis labels, class colours, viridis), read once from
+// /api/v1/vocabulary before the first page is drawn (see loadVocabulary).
+const META = { palette: [], fallback: [], viridis: [[0, 0, 0], [0, 0, 0]], axisLabels: {} };
 
 let page = { timer: null, alive: true };
 
@@ -126,27 +124,38 @@ function errorText(r) {
 
 function axisLabel(name) { return META.axisLabels[name] || name; }
 
-// ---- colours (same rules as crates/output/src/outcome_map.rs) ------------------------
+// ---- colours (same rules as crates/output/src/outcome_map/palette.rs) ----------------
 
-function classStyle(cls) {
-  const p = META.palette;
-  return p.find(s => s.key === cls) || p.find(s => cls.startsWith(s.key + "_")) || p.find(s => cls.endsWith("_" + s.key)) || null;
+// Fill META from the server's vocabulary; without it the page is drawn in grey with
+// plain axis names (and says so).
+async function loadVocabulary() {
+  const r = await api("/api/v1/vocabulary");
+  if (r.status !== 200 || !r.body) return false;
+  const v = r.body;
+  META.palette = v.classes.concat(v.states);
+  META.fallback = v.fallback;
+  META.viridis = v.viridis;
+  META.axisLabels = Object.fromEntries(v.axes.map(a => [a.name, a.axis_label]));
+  return true;
 }
+
+function classStyle(cls) { return META.palette.find(s => s.key === cls) || null; }
 
 function classColour(cls) {
   const s = classStyle(cls);
   if (s) return s.colour;
   let sum = 0;
   for (const ch of new TextEncoder().encode(cls)) sum += ch;
-  return META.fallback[sum % META.fallback.length];
+  return META.fallback.length ? META.fallback[sum % META.fallback.length] : "#cccccc";
 }
 
 function stateColour(key) { const s = META.palette.find(p => p.key === key); return s ? s.colour : "#cccccc"; }
 
 function viridis(t) {
   t = isFinite(t) ? Math.max(0, Math.min(1, t)) : 0;
-  const x = t * (VIRIDIS.length - 1), k = Math.min(Math.floor(x), VIRIDIS.length - 2), f = x - k;
-  const c = VIRIDIS[k].map((a, i) => Math.round(a + f * (VIRIDIS[k + 1][i] - a)));
+  const V = META.viridis;
+  const x = t * (V.length - 1), k = Math.min(Math.floor(x), V.length - 2), f = x - k;
+  const c = V[k].map((a, i) => Math.round(a + f * (V[k + 1][i] - a)));
   return "rgb(" + c.join(",") + ")";
 }
 
@@ -421,7 +430,7 @@ function drawMap(box, legend, map, colour) {
     }
   } else {
     const m = MEASURES[colour];
-    const stops = VIRIDIS.map((c, i) => `rgb(${c.join(",")}) ${(100 * i / (VIRIDIS.length - 1)).toFixed(0)}%`).join(",");
+    const stops = META.viridis.map((c, i) => `rgb(${c.join(",")}) ${(100 * i / (META.viridis.length - 1)).toFixed(0)}%`).join(",");
     const show = v => fmt(m.log ? Math.pow(10, v) : v);
     items.push(el("div", {}, m.label));
     items.push(el("div", { class: "gradient", style: `background: linear-gradient(to right, ${stops})` }));
@@ -673,4 +682,8 @@ document.getElementById("token-form").addEventListener("submit", e => {
 document.getElementById("token-clear").addEventListener("click", () => { sessionStorage.removeItem(TOKEN_KEY); showToken(); });
 window.addEventListener("hashchange", route);
 showToken();
-route();
+loadVocabulary().then(ok => {
+  route();
+  if (!ok) document.getElementById("main").prepend(el("div", { class: "message error" },
+    "The figures' axis labels and colours (/api/v1/vocabulary) could not be read: cells are grey; reload the page."));
+});

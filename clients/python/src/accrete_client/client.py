@@ -342,6 +342,12 @@ class Client:
         """The named scenarios a sweep's ``preset`` accepts."""
         return self._json("GET", "/api/v1/presets")["presets"]
 
+    def vocabulary(self) -> Dict[str, Any]:
+        """What the service's figures call and colour things: ``axes`` (``name``, ``path``,
+        ``label``, ``unit``, ``axis_label``), ``classes`` and ``states`` (``key``, ``label``,
+        ``colour``), ``fallback`` colours and ``viridis`` stops."""
+        return self._json("GET", "/api/v1/vocabulary")
+
     def ready(self) -> bool:
         """Whether the service answers and its database does."""
         try:

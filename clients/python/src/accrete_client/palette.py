@@ -1,20 +1,18 @@
 """The service's outcome-class colours (Okabe–Ito, as the dashboard and the SVG/PNG
-figures draw them: ``accrete_output::outcome_map::PALETTE``, served as ``/ui/palette.js``;
-a test checks the two agree)."""
+figures draw them: ``accrete_output::outcome_map::PALETTE``, served in
+``/api/v1/vocabulary`` (``Client.vocabulary()``); a test checks the two agree). A copy, so
+that plots can be coloured without a server."""
 
 from __future__ import annotations
 
 from typing import Dict
 
-# Palette keys: a class name matches a key that it equals, starts with or ends with
-# (``at_rest_without_sticking`` is ``at_rest``).
+# Palette keys: the classes by the names the server writes, then the states of a point.
 PALETTE: Dict[str, str] = {
     "sticking": "#0072b2",
-    "at_rest": "#009e73",
+    "at_rest_without_sticking": "#009e73",
     "bouncing": "#e69f00",
-    "mass_transfer": "#56b4e9",
     "fragmentation": "#d55e00",
-    "erosion": "#cc79a7",
     "not_a_collision": "#999999",
     "unresolved": "#c4c4c4",
     "unsettled": "#f0e442",
@@ -22,19 +20,15 @@ PALETTE: Dict[str, str] = {
     "pending": "#ebebeb",
 }
 
+# Colours of classes the palette does not know, by the sum of the name's bytes.
+FALLBACK = ("#56b4e9", "#cc79a7")
 
-def class_colour(cls: str, default: str = "#969696") -> str:
+
+def class_colour(cls: str) -> str:
     """The colour of an outcome class (or of ``failed``/``pending``), as the service draws it."""
     if cls in PALETTE:
         return PALETTE[cls]
-    # Prefixes before suffixes, as the service matches (`at_rest_without_sticking`).
-    for key, colour in PALETTE.items():
-        if cls.startswith(key + "_"):
-            return colour
-    for key, colour in PALETTE.items():
-        if cls.endswith("_" + key):
-            return colour
-    return default
+    return FALLBACK[sum(cls.encode()) % len(FALLBACK)]
 
 
 # The study's classes by the names the server writes.

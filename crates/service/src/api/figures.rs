@@ -5,6 +5,7 @@
 //! shown or how they are classed. `mark=X,Y` rings reference points on the map.
 
 use accrete_output::outcome_map::{self, ColourScale, Colouring, MapAxis, MapCell, OutcomeMapFigure, PointState};
+use accrete_runner::axes::axis_label;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -18,29 +19,6 @@ use crate::error::{ApiError, ApiResult};
 use crate::refine::{RefineSpec, Scale};
 use crate::spec::Axis;
 use crate::storage::RunState;
-
-/// Short axis names and the scenario paths they stand for, with labels and units.
-const AXIS_LABELS: &[(&str, &str, &str)] = &[
-    ("v", "setup.relative_speed", "impact speed v [m/s]"),
-    ("b", "setup.impact_parameter", "impact parameter b [m]"),
-    ("sigma0", "material.compressive_strength", "compressive strength Σ₀ [Pa]"),
-    ("t0", "material.tensile_strength", "tensile strength T₀ [Pa]"),
-    ("particles", "resolution.particles", "particles in the larger body"),
-    ("t_end", "t_end", "simulated time after contact t_end [s]"),
-];
-
-/// The label of an axis with its unit; other scenario paths are shown as they are.
-pub(super) fn axis_label(name: &str) -> String {
-    AXIS_LABELS
-        .iter()
-        .find(|(short, path, _)| *short == name || *path == name)
-        .map_or_else(|| name.to_string(), |(_, _, label)| label.to_string())
-}
-
-/// `(short name, label)` of every known axis, for the dashboard.
-pub(super) fn axis_labels() -> impl Iterator<Item = (&'static str, &'static str)> {
-    AXIS_LABELS.iter().map(|(short, _, label)| (*short, *label))
-}
 
 #[derive(Clone, Copy)]
 enum Format {
@@ -542,12 +520,5 @@ mod tests {
         assert_eq!(spans(&map), [[2, 2], [1, 1], [2, 2]], "both axes refined");
         (map.x, map.y) = (Some(axis("b", 3)), Some(axis("sigma0", 5)));
         assert_eq!(spans(&map), [[1, 2], [1, 1], [1, 2]]);
-    }
-
-    #[test]
-    fn labels_carry_units() {
-        assert_eq!(axis_label("v"), "impact speed v [m/s]");
-        assert_eq!(axis_label("setup.impact_parameter"), "impact parameter b [m]");
-        assert_eq!(axis_label("numerics.cfl"), "numerics.cfl");
     }
 }

@@ -17,6 +17,7 @@ mod shed_tests;
 mod sweeps;
 mod ui;
 mod views;
+mod vocabulary;
 
 use std::sync::Arc;
 
@@ -66,6 +67,7 @@ pub fn router(state: AppState) -> Router {
         .route("/api/v1/runs/{id}/artifacts", get(artifacts::list))
         .route("/api/v1/runs/{id}/artifacts/{name}", get(artifacts::get))
         .route("/api/v1/presets", get(sweeps::presets))
+        .route("/api/v1/vocabulary", get(vocabulary::get))
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/metrics", get(health::metrics))
