@@ -40,10 +40,5 @@ pub use lifecycle::StartError;
 pub use node::{work, WorkerNode};
 pub use server::{router, serve, Service};
 
-// The paths `api/figures.rs` still names; it belongs to branch issue-21-files, so its `use`
-// lines move to `plan::` when the two branches are merged, and these go.
-use plan as spec;
-use plan::refinement as refine;
-
 /// The OpenAPI description served at `/api/openapi.json`.
 pub const OPENAPI_JSON: &str = api::OPENAPI_JSON;
