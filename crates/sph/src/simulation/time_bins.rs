@@ -47,7 +47,8 @@ impl Simulation {
             let next: Vec<u32> = (0..n)
                 .into_par_iter()
                 .map(|i| {
-                    let lowest = self.neighbours.of(i).iter().filter(|&&j| (j as usize) < n).map(|&j| level[j as usize]);
+                    let lowest =
+                        self.neighbours.of(i).iter().filter(|&&j| (j as usize) < n).map(|&j| level[j as usize]);
                     lowest.map(|k| k + limiter_levels).fold(level[i], u32::min)
                 })
                 .collect();

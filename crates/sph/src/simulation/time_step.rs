@@ -21,13 +21,10 @@ impl Simulation {
     /// The largest stable step: the smallest of the particles' own limits
     /// ([`Simulation::particle_time_step`]), capped at `numerics.dt_max`.
     pub(super) fn stable_time_step(&self) -> (f64, StepLimit) {
-        let best = (0..self.particles.len())
-            .into_par_iter()
-            .map(|i| self.particle_time_step(i))
-            .reduce(
-                || (f64::INFINITY, StepLimit::Maximum),
-                |a, b| if b.0 < a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a },
-            );
+        let best = (0..self.particles.len()).into_par_iter().map(|i| self.particle_time_step(i)).reduce(
+            || (f64::INFINITY, StepLimit::Maximum),
+            |a, b| if b.0 < a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a },
+        );
         if best.0 > self.numerics.dt_max {
             (self.numerics.dt_max, StepLimit::Maximum)
         } else {

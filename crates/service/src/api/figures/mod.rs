@@ -11,10 +11,10 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 mod query;
 
-pub use query::{parse_figure_query, FigureColour};
+use query::size_param;
 #[cfg(test)]
 pub use query::FigureQuery;
-use query::size_param;
+pub use query::{parse_figure_query, FigureColour};
 
 use super::outcomes::{self, OutcomeMap};
 use super::refined::Refined;
