@@ -99,7 +99,7 @@ pub fn union_shape(state: &ParticleState, a: &BodyPart, b: &BodyPart, spacing: f
     let axis = b.centre - a.centre;
     let separation = axis.norm();
     let n = axis.try_normalize(0.0)?;
-    if a.members.is_empty() || b.members.is_empty() || !(spacing > 0.0) {
+    if a.members.is_empty() || b.members.is_empty() || spacing.is_nan() || spacing <= 0.0 {
         return None;
     }
     let h = spacing;
