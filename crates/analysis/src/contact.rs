@@ -26,13 +26,17 @@ use crate::state::ParticleState;
 /// The particles of one parent body inside the fragment that holds most of its mass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyPart {
+    /// The parent body (index into the body masses).
     pub body: usize,
     /// Index of the fragment (friends-of-friends group) it lies in.
     pub group: usize,
     /// Particle indices, ascending.
     pub members: Vec<u32>,
+    /// Mass of the part [kg].
     pub mass: f64,
+    /// Its centre of mass [m].
     pub centre: Vector3<f64>,
+    /// Its centre-of-mass velocity [m/s].
     pub velocity: Vector3<f64>,
 }
 
@@ -65,7 +69,7 @@ pub fn body_parts(state: &ParticleState, groups: &Groups, n_bodies: usize) -> Ve
 }
 
 /// Mass, centre and velocity of the given members of body `body`.
-pub fn part_of(state: &ParticleState, body: usize, group: usize, members: Vec<u32>) -> BodyPart {
+fn part_of(state: &ParticleState, body: usize, group: usize, members: Vec<u32>) -> BodyPart {
     let (mut mass, mut x, mut v) = (0.0, Vector3::zeros(), Vector3::zeros());
     for &i in &members {
         let m = state.mass[i as usize];
@@ -100,6 +104,8 @@ pub struct PartsMotion {
 }
 
 impl PartsMotion {
+    /// How `second` moves relative to `first`; they touch when two of their particles are
+    /// within `range` [m] (the kernel support). Coincident centres take n̂ = x̂.
     pub fn between(state: &ParticleState, first: &BodyPart, second: &BodyPart, range: f64) -> Self {
         let d = second.centre - first.centre;
         let separation = d.norm();
@@ -117,6 +123,8 @@ impl PartsMotion {
         }
     }
 
+    /// Whether the parts touch (`gap` is known): some pair of their particles is within
+    /// the interaction range.
     pub fn touching(&self) -> bool {
         self.gap.is_some()
     }
@@ -155,8 +163,9 @@ pub struct MotionSample {
     pub kinetic_energy: f64,
     /// The two main parts' relative motion (`None` with fewer than two bodies).
     pub parts: Option<PartsMotion>,
-    /// Masses of the two largest fragments over the total.
+    /// M₁/M: mass of the largest fragment over the total mass.
     pub largest_fraction: f64,
+    /// M₂/M: mass of the second largest fragment over the total (0 with one fragment).
     pub second_fraction: f64,
     /// Force the interface (all pairs of particles of different bodies) exerts on the
     /// first part's body along the line of centres [N]: positive pulls it towards the
@@ -195,13 +204,18 @@ impl Default for SettleThresholds {
 /// still changed over the window.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settledness {
+    /// Nothing was still changing (`unsettled_by` is empty); false with fewer than two
+    /// samples in the window.
     pub settled: bool,
-    /// Window [start, end] in time after contact [s] and the samples in it.
+    /// The window [start, end] in time after contact [s].
     pub window: [f64; 2],
+    /// Number of samples in the window.
     pub samples: usize,
     /// Change of the main parts' relative speed |v₂ − v₁| over the window [m/s].
     pub relative_speed_change: Option<f64>,
+    /// |ΔM₁/M|: change of the largest fragment's mass fraction over the window.
     pub largest_fraction_change: f64,
+    /// |ΔM₂/M|: the same for the second largest fragment.
     pub second_fraction_change: f64,
     /// (E(start of window) − E(end)) / E(initial): positive while energy is still lost.
     pub energy_loss_fraction: f64,

@@ -44,15 +44,16 @@ pub fn dissipation_q(
 /// How the two largest remnants move apart, relative to the impact speed.
 ///
 /// With Δv = v₁ − v₂ (largest minus second largest centre-of-mass velocity) and
-/// n̂ = (x₁ − x₂)/|x₁ − x₂| (the line of centres, from the second to the largest):
-/// - `coefficient` = |Δv| / v_impact (≥ 0): the ratio of relative speeds after and before;
-/// - `normal` = (Δv·n̂) / v_impact: positive while the remnants separate, negative while they
-///   still approach, ≈ 0 for bodies at rest relative to each other;
-/// - `tangential` = |Δv − (Δv·n̂) n̂| / v_impact: the sliding part (oblique impacts).
+/// n̂ = (x₁ − x₂)/|x₁ − x₂| (the line of centres, from the second to the largest). All three
+/// are dimensionless.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Restitution {
+    /// |Δv| / v_impact (≥ 0): the ratio of relative speeds after and before.
     pub coefficient: f64,
+    /// (Δv·n̂) / v_impact: positive while the remnants separate, negative while they still
+    /// approach, ≈ 0 for bodies at rest relative to each other.
     pub normal: f64,
+    /// |Δv − (Δv·n̂) n̂| / v_impact: the sliding part (oblique impacts).
     pub tangential: f64,
 }
 

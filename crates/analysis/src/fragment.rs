@@ -14,6 +14,7 @@ const DEGENERATE_INERTIA: f64 = 1e-9;
 /// One friends-of-friends group of particles and what a reader wants to know about it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fragment {
+    /// Number of particles in it.
     pub particles: usize,
     /// Total mass [kg].
     pub mass: f64,
@@ -23,7 +24,9 @@ pub struct Fragment {
     pub mean_density: f64,
     /// Mass over SPH volume, M / Σ (mᵢ/ρᵢ) [kg/m³]: the density of the fragment as a whole.
     pub bulk_density: f64,
+    /// Lowest particle density in it [kg/m³] (dilated material).
     pub min_density: f64,
+    /// Highest particle density in it [kg/m³] (compacted material).
     pub max_density: f64,
     /// Volume-weighted mean porosity Σ Vᵢ (1 − ρᵢ/ρ_s) / Σ Vᵢ = 1 − bulk_density/ρ_s; `None`
     /// when no solid density was given.
@@ -58,10 +61,12 @@ impl Fragment {
         best
     }
 
+    /// [`Fragment::position`], the centre of mass, as a vector [m].
     pub fn position_vector(&self) -> Vector3<f64> {
         Vector3::from(self.position)
     }
 
+    /// [`Fragment::velocity`], the centre-of-mass velocity, as a vector [m/s].
     pub fn velocity_vector(&self) -> Vector3<f64> {
         Vector3::from(self.velocity)
     }

@@ -130,13 +130,21 @@ impl Default for ClassificationThresholds {
     }
 }
 
+/// The outcome of a collision: one of the study's four (docs/model.md §6), or why there is
+/// none. The rule is in the module documentation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OutcomeClass {
+    /// The largest fragment holds the larger body and at least f_stick of the smaller one:
+    /// the projectile was mostly accreted (rule 1).
     Sticking,
     /// Two remnants that do not stick but end with vanishing relative velocity.
     AtRestWithoutSticking,
+    /// Two remnants that each keep most of their parent body and move apart (rule 2), or
+    /// the parts of one group that separate while still in contact.
     Bouncing,
+    /// Neither sticking nor two remnants: at least one body broke up (rule 3; the sub-label
+    /// says how).
     Fragmentation,
     /// Fewer than two parent bodies: there was no collision to classify.
     NotACollision,
@@ -174,23 +182,42 @@ impl OutcomeClass {
     }
 }
 
+/// The finer label within a class, after Güttler et al. (2010); the thresholds are those of
+/// the module documentation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SubLabel {
+    /// Sticking with at most f_perfect · m_S outside the largest fragment: the projectile
+    /// sticks with no mass loss (Güttler's S1).
     PerfectSticking,
+    /// Sticking with more mass lost than that.
     PartialSticking,
+    /// Two remnants at rest relative to each other, not stuck: the study's "no sticking but
+    /// vanishing relative velocity".
     AtRestWithoutSticking,
     /// Two remnants (or two parts of one group) that still close in on each other: the run
     /// ended too early.
     StillApproaching,
     /// The two bodies' parts are still in contact but move apart.
     Separating,
+    /// Bouncing remnants that hold, between them, at least f_transfer · m_S of each other's
+    /// material (Güttler's B2).
     BouncingWithMassTransfer,
+    /// Bouncing without notable exchange of mass.
     Bouncing,
+    /// The largest fragment's parent survived and gained at least f_transfer · m_S of the
+    /// other bodies' material, less than sticking needs (Güttler's S4).
     MassTransfer,
+    /// The largest fragment kept at least 1 − f_transfer of its parent: one body intact,
+    /// the other broke up.
     OneBodyDisrupted,
+    /// The largest fragment kept between f_disrupt and 1 − f_transfer of its parent: the
+    /// survivor lost a notable part of itself (Güttler's F2).
     Erosion,
+    /// The largest fragment kept less than f_disrupt of its parent, or no fragment remains:
+    /// disruption (Güttler's F1).
     Fragmentation,
+    /// Fewer than two parent bodies (class `not_a_collision`).
     SingleBody,
 }
 
@@ -217,17 +244,21 @@ impl SubLabel {
 /// The numbers the rule looked at. Mass fractions are of the total mass.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OutcomeEvidence {
+    /// M_total, the mass of all fragments [kg].
     pub total_mass: f64,
-    /// m_L / M_total and m_S / M_total.
+    /// m_L / M_total: the larger parent body's share of the mass.
     pub larger_body_fraction: f64,
+    /// m_S / M_total: the smaller parent body's share.
     pub smaller_body_fraction: f64,
-    /// M₁ / M_total and M₂ / M_total (0 when only one fragment exists).
+    /// M₁ / M_total: the largest fragment's share.
     pub largest_fraction: f64,
+    /// M₂ / M_total: the second largest fragment's share (0 when only one fragment exists).
     pub second_fraction: f64,
     /// (m_L + f_stick · m_S) / M_total: what M₁ / M_total must exceed for sticking.
     pub sticking_threshold: f64,
-    /// Parent bodies that contributed most to the largest and the second fragment.
+    /// d₁, the parent body that contributed most to the largest fragment.
     pub largest_parent: Option<usize>,
+    /// d₂, the same for the second largest fragment.
     pub second_parent: Option<usize>,
     /// Mass each of the two largest holds from the other's parent, summed, over m_S.
     pub exchanged_fraction: f64,
@@ -237,6 +268,8 @@ pub struct OutcomeEvidence {
     pub relative_speed: Option<f64>,
     /// (v₁ − v₂)·n̂ along the line of centres, positive while separating [m/s].
     pub normal_speed: Option<f64>,
+    /// v_impact, the bodies' relative speed of approach before contact [m/s], when known
+    /// and positive.
     pub impact_speed: Option<f64>,
     /// relative_speed / impact_speed.
     pub relative_speed_ratio: Option<f64>,
@@ -245,6 +278,8 @@ pub struct OutcomeEvidence {
     pub gap: Option<f64>,
     /// The two largest fragments are within the interaction range (kernel support).
     pub touching: bool,
+    /// Distance within which particles of different fragments still interact [m] (the
+    /// kernel support 2h).
     pub interaction_range: f64,
     /// Inside the largest fragment, the closest distance between particles of the larger
     /// and of the smaller body [m] (`None` when one of them is absent or farther than the
@@ -267,16 +302,21 @@ pub struct OutcomeEvidence {
     pub split_by_probe: bool,
 }
 
+/// The classified outcome of one state of a collision, with the evidence behind it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
+    /// Which of the study's outcomes, or unresolved / not a collision.
     pub class: OutcomeClass,
+    /// The finer label within the class.
     pub sub_label: SubLabel,
     /// Whether the outcome had settled at the end (`None`: not assessed). A class with
     /// `false` is provisional.
     pub settled: Option<bool>,
     /// One sentence: which condition decided.
     pub reason: String,
+    /// The numbers the rule looked at.
     pub evidence: OutcomeEvidence,
+    /// The settledness test behind `settled`, when one was made.
     pub settledness: Option<Settledness>,
 }
 
@@ -287,15 +327,23 @@ pub struct PairContext<'a> {
     pub body_masses: &'a [f64],
     /// Relative speed of approach before contact [m/s].
     pub impact_speed: Option<f64>,
-    /// Closest distance of the two largest fragments, if within `interaction_range`.
+    /// Closest distance of the two largest fragments [m], if within `interaction_range`.
     pub gap: Option<f64>,
+    /// Distance within which particles interact [m] (the kernel support 2h).
     pub interaction_range: f64,
-    /// See [`OutcomeEvidence::parent_gap`] and [`OutcomeEvidence::parent_relative_speed`].
+    /// See [`OutcomeEvidence::parent_gap`].
     pub parent_gap: Option<f64>,
+    /// See [`OutcomeEvidence::parent_relative_speed`].
     pub parent_relative_speed: Option<f64>,
+    /// The main parts of the two largest bodies and how they move, when both exist.
     pub parts: Option<PartsMotion>,
+    /// The test pull on those parts, when one was made.
     pub contact_probe: Option<ContactProbe>,
+    /// The shape of their union, when they touch.
     pub shape: Option<UnionShape>,
+    /// The caller split the parts' group in two: the pull did not hold and the union has
+    /// a waist.
     pub split_by_probe: bool,
+    /// Whether the run had settled, when that was assessed.
     pub settledness: Option<Settledness>,
 }

@@ -39,6 +39,7 @@ pub struct AnalysisParams {
     /// 10: smaller clumps hold a fifth of one kernel's neighbour set or less, so their
     /// internal stress is not resolved and they are debris in all but name.
     pub large_fragment_min_particles: usize,
+    /// Thresholds of the outcome rule.
     pub thresholds: ClassificationThresholds,
     /// Tolerances of the settledness test (used by the caller that samples the run).
     #[serde(default)]
@@ -70,10 +71,12 @@ impl AnalysisParams {
         }
     }
 
+    /// The friends-of-friends linking length, `linking_factor` · d [m].
     pub fn linking_length(&self) -> f64 {
         self.linking_factor * self.spacing
     }
 
+    /// The distance within which fragments touch, `interaction_range_factor` · d [m].
     pub fn interaction_range(&self) -> f64 {
         self.interaction_range_factor * self.spacing
     }
@@ -113,30 +116,37 @@ pub struct CollisionContext {
 /// Fragment census.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FragmentCounts {
+    /// Number of fragments (friends-of-friends groups, after any split of two bodies).
     pub total: usize,
     /// Fragments with at least `min_particles` particles.
     pub large: usize,
+    /// The particle count from which a fragment counts as large
+    /// ([`AnalysisParams::large_fragment_min_particles`]).
     pub min_particles: usize,
     /// Fragments of a single particle.
     pub single_particle: usize,
-    /// Mass in single-particle fragments [kg] and over the total.
+    /// Mass in single-particle fragments [kg].
     pub single_particle_mass: f64,
+    /// `single_particle_mass` over the total mass.
     pub single_particle_mass_fraction: f64,
-    /// Mass in fragments below `min_particles` (single particles included) [kg], and over
-    /// the total: the debris.
+    /// Mass in fragments below `min_particles` (single particles included) [kg]: the debris.
     pub debris_mass: f64,
+    /// `debris_mass` over the total mass.
     pub debris_mass_fraction: f64,
 }
 
 /// Everything [`analyse`] finds in one state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Analysis {
+    /// The friends-of-friends linking length used [m].
     pub linking_length: f64,
     /// Kinetic energy in the centre-of-mass frame [J].
     pub kinetic_energy: f64,
     /// All fragments, most massive first.
     pub fragments: Vec<Fragment>,
+    /// The fragment census.
     pub counts: FragmentCounts,
+    /// The outcome class and the evidence behind it.
     pub outcome: Outcome,
     /// Restitution of the two largest fragments, when both have at least
     /// `large_fragment_min_particles` particles and the impact speed is known.

@@ -51,12 +51,14 @@ pub struct UnionShape {
     pub neck_position: f64,
     /// Largest cross-section of each part on its own [m²] (first part first).
     pub largest_sections: [f64; 2],
-    /// √(A/π) of the neck and of the narrower of the union's widest sections between the
-    /// neck and each centre [m].
+    /// Equivalent radius √(A/π) of the neck [m].
     pub neck_radius: f64,
+    /// Equivalent radius of the narrower of the union's widest sections between the neck
+    /// and each centre [m].
     pub section_radius: f64,
-    /// section_radius − neck_radius [m] (≤ 0: no waist) and the same over the spacing d.
+    /// section_radius − neck_radius [m]; ≤ 0: no waist.
     pub waist_depth: f64,
+    /// `waist_depth` over the lattice spacing d: one body below 1.
     pub waist_depth_spacings: f64,
     /// neck_area over the smaller of `largest_sections`.
     pub neck_ratio: f64,

@@ -8,9 +8,14 @@ use crate::energy::centre_of_mass_kinetic_energy;
 /// One particle state as plain slices of equal length.
 #[derive(Clone, Copy, Debug)]
 pub struct ParticleState<'a> {
+    /// Position of each particle [m].
     pub position: &'a [Vector3<f64>],
+    /// Velocity of each particle [m/s].
     pub velocity: &'a [Vector3<f64>],
+    /// Mass of each particle [kg].
     pub mass: &'a [f64],
+    /// Current density ρ of each particle [kg/m³]; with the mass it gives the particle's
+    /// SPH volume m/ρ.
     pub density: &'a [f64],
     /// Parent body of each particle (index into the body masses).
     pub body: &'a [u32],
@@ -20,13 +25,37 @@ pub struct ParticleState<'a> {
 #[derive(Clone, Debug, PartialEq)]
 pub enum AnalysisError {
     /// The slices differ in length.
-    Length { field: &'static str, expected: usize, found: usize },
+    Length {
+        /// The slice of the wrong length.
+        field: &'static str,
+        /// The number of particles (the length of `position`).
+        expected: usize,
+        /// The slice's length.
+        found: usize,
+    },
     /// A value that must be finite (and for mass and density, positive) is not.
-    BadValue { field: &'static str, index: usize },
+    BadValue {
+        /// The slice holding it.
+        field: &'static str,
+        /// The first particle with such a value.
+        index: usize,
+    },
     /// A particle names a parent body without a mass.
-    UnknownBody { index: usize, body: u32, bodies: usize },
+    UnknownBody {
+        /// The particle.
+        index: usize,
+        /// The body it names.
+        body: u32,
+        /// How many body masses were given.
+        bodies: usize,
+    },
     /// A parameter is out of range.
-    Parameter { field: &'static str, problem: String },
+    Parameter {
+        /// The parameter's name.
+        field: &'static str,
+        /// What is wrong with its value.
+        problem: String,
+    },
 }
 
 impl std::fmt::Display for AnalysisError {
@@ -81,10 +110,12 @@ impl<'a> ParticleState<'a> {
         Ok(ParticleState { position, velocity, mass, density, body })
     }
 
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.position.len()
     }
 
+    /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
