@@ -20,8 +20,11 @@ use crate::{OutputError, Result};
 /// x→ z↑ (seen from −y), so the collision axis x stays horizontal in `z` and `y` views.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum View {
+    /// Seen from +x: y to the right, z up.
     X,
+    /// Seen from −y: x to the right, z up.
     Y,
+    /// Seen from +z: x to the right, y up.
     Z,
     /// Seen from this direction (pointing from the scene towards the viewer); screen "up"
     /// is the projection of +z, or of +y when looking along z.
@@ -107,12 +110,15 @@ fn normalise(v: [f64; 3]) -> Option<[f64; 3]> {
 /// What to draw and how.
 #[derive(Clone, Debug)]
 pub struct ImageOptions {
+    /// Image width in pixels (at least 400).
     pub width: u32,
+    /// Image height in pixels (at least 300).
     pub height: u32,
     /// First line of the caption (e.g. the scenario name).
     pub title: String,
     /// Second line (e.g. the time after contact); the view and particle count are added.
     pub subtitle: String,
+    /// The direction the picture is taken from.
     pub view: View,
     /// Radius a particle is drawn with [m], normally half the lattice spacing.
     pub particle_radius: f64,

@@ -35,14 +35,25 @@ use std::path::PathBuf;
 /// Why an output file could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// A file could not be created, written or moved into place.
     #[error("cannot write {}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The plotting backend or the PNG encoder failed.
     #[error("cannot draw {}: {message}", path.display())]
-    Draw { path: PathBuf, message: String },
+    Draw {
+        /// The figure's file, or what the figure is when it is drawn in memory.
+        path: PathBuf,
+        /// The backend's error.
+        message: String,
+    },
+    /// The input cannot be written or drawn (arrays of different lengths, a non-finite
+    /// position, a figure size out of range, …); the text says what.
     #[error("invalid input: {0}")]
     Invalid(String),
 }
@@ -57,4 +68,5 @@ impl OutputError {
     }
 }
 
+/// The result of this crate's writers and renderers.
 pub type Result<T> = std::result::Result<T, OutputError>;

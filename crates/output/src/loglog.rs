@@ -11,16 +11,25 @@ use crate::{OutputError, Result};
 /// One series: points (x, y, point label), drawn in the given order and joined by a line.
 #[derive(Clone, Debug)]
 pub struct LogLogSeries {
+    /// Legend text of the series.
     pub label: String,
+    /// (x, y, text written beside the point); points with x or y not positive and finite
+    /// are left out.
     pub points: Vec<(f64, f64, String)>,
 }
 
+/// Size, title and axis labels of a log–log plot.
 #[derive(Clone, Debug)]
 pub struct LogLogOptions {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Title above the plot; empty for none.
     pub title: String,
+    /// Label of the horizontal axis, with units.
     pub x_label: String,
+    /// Label of the vertical axis, with units.
     pub y_label: String,
 }
 

@@ -30,7 +30,9 @@ use crate::{OutputError, Result};
 /// One axis of the map: its label (with units) and its values, in grid order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MapAxis {
+    /// Axis label, with units.
     pub label: String,
+    /// The swept values, one column (or row) of cells each.
     pub values: Vec<f64>,
     /// Label every n-th value (a refined axis labels the values of its initial grid);
     /// 0 picks a stride that fits.
@@ -71,19 +73,25 @@ impl MapAxis {
 pub enum PointState {
     /// A result: its class, and whether the bodies had settled by the end of the run.
     Done {
+        /// The outcome class's name, as results store it (`OutcomeClass::as_str`).
         class: String,
+        /// Whether the outcome had settled (unsettled cells are marked with a ring).
         settled: bool,
     },
+    /// The run failed: no outcome (a black cell with a white ×).
     Failed,
     /// Pending, running or cancelled: no result.
     Pending,
 }
 
+/// The cell of one grid point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MapCell {
+    /// Index of the point's value along x.
     pub ix: usize,
-    /// 0 for a one-axis map.
+    /// Index of its value along y; 0 for a one-axis map.
     pub iy: usize,
+    /// What is known about the point.
     pub state: PointState,
     /// Sides of its box in index units along x and y, centred on the point: 1 on a regular
     /// grid; on a refined map the cell of a coarser level covers the finer points' places
@@ -98,18 +106,24 @@ pub struct MapCell {
 /// A whole figure.
 #[derive(Clone, Debug)]
 pub struct OutcomeMapFigure {
+    /// First line of the caption.
     pub title: String,
     /// Second line, e.g. the values of the axes held fixed.
     pub subtitle: String,
+    /// The horizontal axis.
     pub x: MapAxis,
     /// `None` for a map over one axis (a single row).
     pub y: Option<MapAxis>,
+    /// The cells of the grid points; a point without one is left blank.
     pub cells: Vec<MapCell>,
     /// Boundaries between classes, as line segments in index space (a point's centre at
     /// `(ix + 0.5, iy + 0.5)`).
     pub boundaries: Vec<[(f64, f64); 2]>,
+    /// Figure width in pixels, [`MIN_WIDTH`] to 4000.
     pub width: u32,
+    /// Figure height in pixels, [`MIN_HEIGHT`] to 4000.
     pub height: u32,
+    /// What the cells' colours show.
     pub colouring: Colouring,
     /// Reference points to ring, in axis values `[x, y]` (`y` is ignored on a map over one
     /// axis); each must lie within both axes' values.

@@ -16,8 +16,11 @@ use crate::{OutputError, Result};
 /// Size and caption of the plot.
 #[derive(Clone, Debug)]
 pub struct PlotOptions {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Title above the two panels; empty for none.
     pub title: String,
 }
 

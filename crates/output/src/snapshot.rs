@@ -9,8 +9,11 @@ use crate::{OutputError, Result};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
 pub enum PlasticState {
+    /// On the elastic branch of the equation of state.
     Elastic = 0,
+    /// On the compressive cap p = Σ(ρ): permanent compaction.
     Compaction = 1,
+    /// On the tensile cap p = −T(ρ): permanent dilation.
     Tension = 2,
 }
 
@@ -21,7 +24,9 @@ pub enum PlasticState {
 pub struct Snapshot<'a> {
     /// Simulated time of this state [s].
     pub time: f64,
+    /// Position of each particle [m].
     pub position: &'a [[f64; 3]],
+    /// Velocity of each particle [m/s].
     pub velocity: &'a [[f64; 3]],
     /// [kg/m³]
     pub density: &'a [f64],
@@ -31,6 +36,7 @@ pub struct Snapshot<'a> {
     pub pressure: &'a [f64],
     /// Frobenius norm of the deviatoric stress, √(S:S) [Pa].
     pub stress_norm: &'a [f64],
+    /// The branch of the equation of state each particle is on.
     pub plastic_state: &'a [PlasticState],
     /// Index of the body the particle started in.
     pub body: &'a [u32],
@@ -52,6 +58,7 @@ impl Snapshot<'_> {
         self.position.len()
     }
 
+    /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
@@ -98,18 +105,31 @@ impl Snapshot<'_> {
 /// Owned arrays behind a [`Snapshot`], for callers that convert from another layout.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OwnedSnapshot {
+    /// Simulated time of this state [s].
     pub time: f64,
+    /// Position of each particle [m].
     pub position: Vec<[f64; 3]>,
+    /// Velocity of each particle [m/s].
     pub velocity: Vec<[f64; 3]>,
+    /// Density of each particle [kg/m³].
     pub density: Vec<f64>,
+    /// Porosity 1 − ρ/ρ_solid [-].
     pub porosity: Vec<f64>,
+    /// Pressure [Pa].
     pub pressure: Vec<f64>,
+    /// Frobenius norm of the deviatoric stress, √(S:S) [Pa].
     pub stress_norm: Vec<f64>,
+    /// The branch of the equation of state each particle is on.
     pub plastic_state: Vec<PlasticState>,
+    /// Index of the body the particle started in.
     pub body: Vec<u32>,
+    /// Stable particle identifier (index at creation).
     pub id: Vec<u32>,
+    /// Particle mass [kg]; may be empty (then not written).
     pub mass: Vec<f64>,
+    /// Smoothing length h [m]; may be empty.
     pub smoothing_length: Vec<f64>,
+    /// Fragment of each particle (0 the most massive), where known; may be empty.
     pub fragment: Vec<u32>,
 }
 

@@ -8,6 +8,7 @@ use crate::{OutputError, Result};
 /// Global quantities of one step. SI units; energies in the centre-of-mass frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TimeSample {
+    /// Time steps taken to reach this state.
     pub step: u64,
     /// Simulated time [s].
     pub time: f64,
@@ -30,6 +31,7 @@ pub struct TimeSample {
 /// CSV of manageable size while short runs keep every step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimeSeries {
+    /// The kept samples, in time order.
     pub samples: Vec<TimeSample>,
     /// Time of first contact [s], once known.
     pub contact_time: Option<f64>,
@@ -39,6 +41,8 @@ pub struct TimeSeries {
 }
 
 impl TimeSeries {
+    /// An empty series with E_kin(start) = `initial_kinetic_energy` [J] that keeps samples
+    /// at least `min_interval` [s] of simulated time apart (negative counts as 0).
     pub fn new(initial_kinetic_energy: f64, min_interval: f64) -> Self {
         TimeSeries {
             samples: Vec::new(),

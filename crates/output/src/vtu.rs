@@ -211,6 +211,8 @@ pub struct SnapshotSeries {
 }
 
 impl SnapshotSeries {
+    /// A series that writes into `dir` (which must exist) with file names starting
+    /// `prefix` and data arrays stored as `encoding`; nothing is written yet.
     pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>, encoding: Encoding) -> Self {
         SnapshotSeries { dir: dir.into(), prefix: prefix.into(), encoding, entries: Vec::new() }
     }

@@ -23,21 +23,28 @@ use crate::Result;
 /// A box in figure pixels, `[x0, x1) × [y0, y1)`, y downwards.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Rect {
+    /// Left edge (the first column inside).
     pub x0: i32,
+    /// Top edge (the first row inside).
     pub y0: i32,
+    /// Right edge (the first column outside).
     pub x1: i32,
+    /// Bottom edge (the first row outside).
     pub y1: i32,
 }
 
 impl Rect {
+    /// The box `[x0, x1) × [y0, y1)`.
     pub fn new(x0: i32, y0: i32, x1: i32, y1: i32) -> Self {
         Rect { x0, y0, x1, y1 }
     }
 
+    /// Width in pixels.
     pub fn width(&self) -> i32 {
         self.x1 - self.x0
     }
 
+    /// Height in pixels.
     pub fn height(&self) -> i32 {
         self.y1 - self.y0
     }
@@ -57,6 +64,7 @@ impl Rect {
         Rect::new(self.x0.min(other.x0), self.y0.min(other.y0), self.x1.max(other.x1), self.y1.max(other.y1))
     }
 
+    /// The box moved by `dx` pixels right and `dy` down.
     pub fn translate(&self, dx: i32, dy: i32) -> Rect {
         Rect::new(self.x0 + dx, self.y0 + dy, self.x1 + dx, self.y1 + dy)
     }
@@ -67,8 +75,11 @@ impl Rect {
 /// [`MarkRing::HALO`] pixels wide lines it on either side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MarkRing {
+    /// Centre pixel (x, y).
     pub centre: (i32, i32),
+    /// Radius of the middle of the black line, in pixels.
     pub radius: i32,
+    /// Width of the black line, in pixels.
     pub width: i32,
 }
 
@@ -100,10 +111,13 @@ pub enum LegendPlace {
 /// The geometry of a whole figure.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layout {
+    /// Figure width in pixels.
     pub width: u32,
+    /// Figure height in pixels.
     pub height: u32,
-    /// One or two lines each.
+    /// The title, in one or two lines.
     pub title: Vec<TextBox>,
+    /// The subtitle, in one or two lines.
     pub subtitle: Vec<TextBox>,
     /// The cells' area; the axis lines and tick marks are just outside it.
     pub plot: Rect,
@@ -111,15 +125,21 @@ pub struct Layout {
     pub tick_len: i32,
     /// Labelled values: index into the axis's values, and the label.
     pub x_ticks: Vec<(usize, TextBox)>,
+    /// The same along y; empty for a map over one axis.
     pub y_ticks: Vec<(usize, TextBox)>,
+    /// The x axis label, in as many lines as it needs.
     pub x_desc: Vec<TextBox>,
-    /// Empty for a map over one axis.
+    /// The y axis label (vertical text); empty for a map over one axis.
     pub y_desc: Vec<TextBox>,
+    /// Whether the legend went right of the plot or below it.
     pub legend_place: LegendPlace,
     /// Everything of the legend (title, entries, colour bar) lies in this box.
     pub legend: Rect,
+    /// The legend's heading, when it has one.
     pub legend_title: Option<TextBox>,
+    /// The legend's lines: classes, states of points, marks.
     pub entries: Vec<LegendEntry>,
+    /// The colour bar, when the cells are coloured by a quantity.
     pub colour_bar: Option<ColourBar>,
     /// Font size of the tick labels (marks on the cells scale with it).
     pub tick_size: u32,

@@ -11,6 +11,7 @@ pub struct ClassStyle {
     pub key: &'static str,
     /// Legend text.
     pub label: &'static str,
+    /// Fill colour (sRGB).
     pub rgb: [u8; 3],
 }
 

@@ -23,6 +23,7 @@ pub enum Colouring {
 pub struct ColourScale {
     /// The quantity with its unit, on the colour bar.
     pub label: String,
+    /// Logarithmic scale (only positive values have a colour).
     pub log: bool,
     /// Fixed limits (M₁/M: 0 to 1); `None`: the smallest to the largest value shown.
     pub range: Option<(f64, f64)>,
@@ -32,8 +33,11 @@ pub struct ColourScale {
 /// log scale). A single value spans one unit from it, as on the dashboard.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScaleLimits {
+    /// The lower limit, in scale units.
     pub lo: f64,
+    /// The upper limit, in scale units (above `lo`).
     pub hi: f64,
+    /// Whether scale units are log₁₀ of the value.
     pub log: bool,
 }
 

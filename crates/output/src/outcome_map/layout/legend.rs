@@ -13,6 +13,7 @@ use crate::colour::ticks as nice_ticks;
 /// What is drawn on a legend swatch besides its colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mark {
+    /// Nothing: the swatch is filled with its colour.
     None,
     /// A white ×, as on failed cells.
     Cross,
@@ -25,9 +26,13 @@ pub enum Mark {
 /// A legend line: swatch and text.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LegendEntry {
+    /// The swatch's box.
     pub swatch: Rect,
+    /// The swatch's colour.
     pub rgb: [u8; 3],
+    /// What is drawn on the swatch.
     pub mark: Mark,
+    /// The first line of the entry's text.
     pub text: TextBox,
     /// Further lines of a text too long for one (the marks' label), below `text`.
     pub more: Vec<TextBox>,
@@ -36,9 +41,13 @@ pub struct LegendEntry {
 /// A tick of the colour bar: the mark (a line from `from` to `to`) and its label.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BarTick {
+    /// The value of the quantity at the tick.
     pub value: f64,
+    /// One end of the tick mark, in figure pixels.
     pub from: (i32, i32),
+    /// The other end.
     pub to: (i32, i32),
+    /// The value as written beside the tick.
     pub label: TextBox,
 }
 
@@ -47,9 +56,11 @@ pub struct BarTick {
 pub struct ColourBar {
     /// The quantity and its unit (one or two lines).
     pub label: Vec<TextBox>,
+    /// The bar's box.
     pub bar: Rect,
     /// Low values at the left (horizontal bar) or the bottom (vertical bar).
     pub horizontal: bool,
+    /// The labelled ticks.
     pub ticks: Vec<BarTick>,
     /// `None` when no point has a value yet.
     pub limits: Option<ScaleLimits>,

@@ -10,8 +10,11 @@ use crate::font::{ensure_registered, FAMILY};
 /// How a text line is anchored in its box (SVG viewers with another font keep the anchor).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Align {
+    /// The text starts at the box's left edge.
     Left,
+    /// The text is centred in the box.
     Centre,
+    /// The text ends at the box's right edge.
     Right,
 }
 
@@ -20,12 +23,17 @@ pub enum Align {
 /// bottom to top, the box then being one font size wide.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TextBox {
+    /// The line as drawn (cut with an ellipsis when it did not fit).
     pub text: String,
     /// Font size in pixels.
     pub size: u32,
+    /// Its box in figure pixels.
     pub rect: Rect,
+    /// How the text is anchored in the box.
     pub align: Align,
+    /// Reads bottom to top (the y axis label).
     pub vertical: bool,
+    /// Text colour.
     pub rgb: [u8; 3],
 }
 
