@@ -149,7 +149,10 @@ impl Observer for Sampler<'_> {
 /// (momentum-free: each whole body gets its share by mass) and let the contact act for
 /// [`PROBE_WAVE_CROSSINGS`] wave crossings; the drift is measured over the second half.
 /// `a` and `b` index [`Simulation::particles`] now.
-#[allow(clippy::result_large_err, reason = "passes on the kernel's failure (with its diagnostics) unchanged; it ends the run")]
+#[allow(
+    clippy::result_large_err,
+    reason = "passes on the kernel's failure (with its diagnostics) unchanged; it ends the run"
+)]
 pub fn test_pull(
     sim: &mut Simulation,
     scenario: &Scenario,
