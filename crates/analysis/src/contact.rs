@@ -32,9 +32,9 @@ pub struct BodyPart {
     pub group: usize,
     /// Particle indices, ascending.
     pub members: Vec<u32>,
-    /// Mass of the part [kg].
+    /// Mass of the part \[kg\].
     pub mass: f64,
-    /// Its centre of mass [m].
+    /// Its centre of mass \[m\].
     pub centre: Vector3<f64>,
     /// Its centre-of-mass velocity [m/s].
     pub velocity: Vector3<f64>,
@@ -86,7 +86,7 @@ fn part_of(state: &ParticleState, body: usize, group: usize, members: Vec<u32>) 
 pub struct PartsMotion {
     /// The bodies of the two parts (the larger body first).
     pub bodies: [usize; 2],
-    /// Distance of their centres of mass [m].
+    /// Distance of their centres of mass \[m\].
     pub separation: f64,
     /// Unit vector from the first part's centre to the second's.
     pub normal: [f64; 3],
@@ -98,14 +98,14 @@ pub struct PartsMotion {
     pub relative_speed: f64,
     /// Both parts lie in one friends-of-friends group.
     pub same_fragment: bool,
-    /// Closest distance between particles of the two parts [m], when within the
+    /// Closest distance between particles of the two parts \[m\], when within the
     /// interaction range (they touch); `None` otherwise.
     pub gap: Option<f64>,
 }
 
 impl PartsMotion {
     /// How `second` moves relative to `first`; they touch when two of their particles are
-    /// within `range` [m] (the kernel support). Coincident centres take n̂ = x̂.
+    /// within `range` \[m\] (the kernel support). Coincident centres take n̂ = x̂.
     pub fn between(state: &ParticleState, first: &BodyPart, second: &BodyPart, range: f64) -> Self {
         let d = second.centre - first.centre;
         let separation = d.norm();
@@ -135,7 +135,7 @@ impl PartsMotion {
 pub struct ContactProbe {
     /// Separating relative speed u added along the line of centres [m/s].
     pub pull_speed: f64,
-    /// How long the drift was measured [s] (the second half of the probe; the first lets
+    /// How long the drift was measured \[s\] (the second half of the probe; the first lets
     /// a pressed contact unload).
     pub duration: f64,
     /// Mean normal separation speed of the parts' centres over `duration`, minus their
@@ -157,9 +157,9 @@ impl ContactProbe {
 /// The state of the collision at one moment, for settledness and the interface's history.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MotionSample {
-    /// Simulated time after first contact [s].
+    /// Simulated time after first contact \[s\].
     pub time_after_contact: f64,
-    /// Kinetic energy in the centre-of-mass frame [J].
+    /// Kinetic energy in the centre-of-mass frame \[J\].
     pub kinetic_energy: f64,
     /// The two main parts' relative motion (`None` with fewer than two bodies).
     pub parts: Option<PartsMotion>,
@@ -168,7 +168,7 @@ pub struct MotionSample {
     /// M₂/M: mass of the second largest fragment over the total (0 with one fragment).
     pub second_fraction: f64,
     /// Force the interface (all pairs of particles of different bodies) exerts on the
-    /// first part's body along the line of centres [N]: positive pulls it towards the
+    /// first part's body along the line of centres \[N\]: positive pulls it towards the
     /// other body (the interface carries tension), negative pushes it away (compression).
     pub interface_force: Option<f64>,
 }
@@ -207,7 +207,7 @@ pub struct Settledness {
     /// Nothing was still changing (`unsettled_by` is empty); false with fewer than two
     /// samples in the window.
     pub settled: bool,
-    /// The window [start, end] in time after contact [s].
+    /// The window [start, end] in time after contact \[s\].
     pub window: [f64; 2],
     /// Number of samples in the window.
     pub samples: usize,

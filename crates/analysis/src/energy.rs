@@ -13,7 +13,7 @@ pub fn mass_weighted_mean(values: &[Vector3<f64>], mass: &[f64]) -> Vector3<f64>
     values.iter().zip(mass).fold(Vector3::zeros(), |acc, (v, m)| acc + v * *m) / total
 }
 
-/// Kinetic energy in the centre-of-mass frame, Σ ½ m |v − v_cm|² [J].
+/// Kinetic energy in the centre-of-mass frame, Σ ½ m |v − v_cm|² \[J\].
 ///
 /// Invariant under reordering of the particles, so states of a kernel that re-sorts its
 /// particles in memory can be compared directly.

@@ -16,9 +16,9 @@ const DEGENERATE_INERTIA: f64 = 1e-9;
 pub struct Fragment {
     /// Number of particles in it.
     pub particles: usize,
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub mass: f64,
-    /// Mass contributed by each parent body, indexed by body [kg].
+    /// Mass contributed by each parent body, indexed by body \[kg\].
     pub mass_by_body: Vec<f64>,
     /// Mass-weighted mean of the particle densities [kg/m³].
     pub mean_density: f64,
@@ -31,7 +31,7 @@ pub struct Fragment {
     /// Volume-weighted mean porosity Σ Vᵢ (1 − ρᵢ/ρ_s) / Σ Vᵢ = 1 − bulk_density/ρ_s; `None`
     /// when no solid density was given.
     pub mean_porosity: Option<f64>,
-    /// Centre of mass [m].
+    /// Centre of mass \[m\].
     pub position: [f64; 3],
     /// Centre-of-mass velocity [m/s].
     pub velocity: [f64; 3],
@@ -40,10 +40,10 @@ pub struct Fragment {
     /// ω = I⁻¹ L [rad/s], with the inverse taken on the non-degenerate axes of I only (a
     /// single particle has ω = 0; a two-particle chain has no spin about its own axis).
     pub angular_velocity: [f64; 3],
-    /// 2π / |ω| [s]; `None` when |ω| = 0.
+    /// 2π / |ω| \[s\]; `None` when |ω| = 0.
     pub spin_period: Option<f64>,
     /// Semi-axes a ≥ b ≥ c of the uniform ellipsoid with the same mass and second moments
-    /// (a sphere of radius R gives R, R, R) [m].
+    /// (a sphere of radius R gives R, R, R) \[m\].
     pub semi_axes: [f64; 3],
     /// Shape: [b/a, c/a]. A sphere is [1, 1], a disc [1, ≪1], a rod [≪1, ≪1].
     pub axis_ratios: [f64; 2],
@@ -61,7 +61,7 @@ impl Fragment {
         best
     }
 
-    /// [`Fragment::position`], the centre of mass, as a vector [m].
+    /// [`Fragment::position`], the centre of mass, as a vector \[m\].
     pub fn position_vector(&self) -> Vector3<f64> {
         Vector3::from(self.position)
     }

@@ -244,7 +244,7 @@ impl SubLabel {
 /// The numbers the rule looked at. Mass fractions are of the total mass.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OutcomeEvidence {
-    /// M_total, the mass of all fragments [kg].
+    /// M_total, the mass of all fragments \[kg\].
     pub total_mass: f64,
     /// m_L / M_total: the larger parent body's share of the mass.
     pub larger_body_fraction: f64,
@@ -273,16 +273,16 @@ pub struct OutcomeEvidence {
     pub impact_speed: Option<f64>,
     /// relative_speed / impact_speed.
     pub relative_speed_ratio: Option<f64>,
-    /// Closest distance between particles of the two largest fragments [m], when within
+    /// Closest distance between particles of the two largest fragments \[m\], when within
     /// the interaction range; `None` when farther apart.
     pub gap: Option<f64>,
     /// The two largest fragments are within the interaction range (kernel support).
     pub touching: bool,
-    /// Distance within which particles of different fragments still interact [m] (the
+    /// Distance within which particles of different fragments still interact \[m\] (the
     /// kernel support 2h).
     pub interaction_range: f64,
     /// Inside the largest fragment, the closest distance between particles of the larger
-    /// and of the smaller body [m] (`None` when one of them is absent or farther than the
+    /// and of the smaller body \[m\] (`None` when one of them is absent or farther than the
     /// interaction range): about one spacing where the bodies are welded together, near the
     /// linking length where they barely touch.
     pub parent_gap: Option<f64>,
@@ -295,7 +295,7 @@ pub struct OutcomeEvidence {
     pub contact_probe: Option<ContactProbe>,
     /// Whether the pull held; `None` without a pull.
     pub contact_held: Option<bool>,
-    /// The shape of the union of the two parts, when they touch ([`crate::shape`]).
+    /// The shape of the union of the two parts, when they touch ([`crate::union_shape`]).
     #[serde(default)]
     pub shape: Option<UnionShape>,
     /// The parts' group was split: the pull did not hold and the union has a waist.
@@ -323,13 +323,13 @@ pub struct Outcome {
 /// What the classifier needs besides the fragments.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PairContext<'a> {
-    /// Initial mass of each parent body [kg].
+    /// Initial mass of each parent body \[kg\].
     pub body_masses: &'a [f64],
     /// Relative speed of approach before contact [m/s].
     pub impact_speed: Option<f64>,
-    /// Closest distance of the two largest fragments [m], if within `interaction_range`.
+    /// Closest distance of the two largest fragments \[m\], if within `interaction_range`.
     pub gap: Option<f64>,
-    /// Distance within which particles interact [m] (the kernel support 2h).
+    /// Distance within which particles interact \[m\] (the kernel support 2h).
     pub interaction_range: f64,
     /// See [`OutcomeEvidence::parent_gap`].
     pub parent_gap: Option<f64>,

@@ -18,7 +18,7 @@ use crate::state::{AnalysisError, ParticleState};
 /// Parameters of [`analyse`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AnalysisParams {
-    /// Nearest-neighbour spacing d of the initial lattice [m].
+    /// Nearest-neighbour spacing d of the initial lattice \[m\].
     pub spacing: f64,
     /// Friends-of-friends linking length over d. Default 1.5: on the close-packed lattice
     /// the nearest shell sits at d and the next at √2 d ≈ 1.41 d, so 1.5 d links each
@@ -71,12 +71,12 @@ impl AnalysisParams {
         }
     }
 
-    /// The friends-of-friends linking length, `linking_factor` · d [m].
+    /// The friends-of-friends linking length, `linking_factor` · d \[m\].
     pub fn linking_length(&self) -> f64 {
         self.linking_factor * self.spacing
     }
 
-    /// The distance within which fragments touch, `interaction_range_factor` · d [m].
+    /// The distance within which fragments touch, `interaction_range_factor` · d \[m\].
     pub fn interaction_range(&self) -> f64 {
         self.interaction_range_factor * self.spacing
     }
@@ -102,7 +102,7 @@ impl AnalysisParams {
 /// What is known about the collision besides its final state.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct CollisionContext {
-    /// Initial mass of each parent body [kg]; body indices in the state index this.
+    /// Initial mass of each parent body \[kg\]; body indices in the state index this.
     pub body_masses: Vec<f64>,
     /// Relative speed of approach of the two bodies before contact [m/s].
     pub impact_speed: Option<f64>,
@@ -125,11 +125,11 @@ pub struct FragmentCounts {
     pub min_particles: usize,
     /// Fragments of a single particle.
     pub single_particle: usize,
-    /// Mass in single-particle fragments [kg].
+    /// Mass in single-particle fragments \[kg\].
     pub single_particle_mass: f64,
     /// `single_particle_mass` over the total mass.
     pub single_particle_mass_fraction: f64,
-    /// Mass in fragments below `min_particles` (single particles included) [kg]: the debris.
+    /// Mass in fragments below `min_particles` (single particles included) \[kg\]: the debris.
     pub debris_mass: f64,
     /// `debris_mass` over the total mass.
     pub debris_mass_fraction: f64,
@@ -138,9 +138,9 @@ pub struct FragmentCounts {
 /// Everything [`analyse`] finds in one state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Analysis {
-    /// The friends-of-friends linking length used [m].
+    /// The friends-of-friends linking length used \[m\].
     pub linking_length: f64,
-    /// Kinetic energy in the centre-of-mass frame [J].
+    /// Kinetic energy in the centre-of-mass frame \[J\].
     pub kinetic_energy: f64,
     /// All fragments, most massive first.
     pub fragments: Vec<Fragment>,

@@ -43,20 +43,20 @@ const SAMPLES_PER_SPACING: f64 = 8.0;
 /// The shape of the union of two parts along their line of centres.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UnionShape {
-    /// Distance of the parts' centres of mass [m].
+    /// Distance of the parts' centres of mass \[m\].
     pub separation: f64,
-    /// Narrowest cross-section of the union between the two centres [m²] ...
+    /// Narrowest cross-section of the union between the two centres \[m²\] ...
     pub neck_area: f64,
-    /// ... and where it lies, as distance from the first part's centre along the line [m].
+    /// ... and where it lies, as distance from the first part's centre along the line \[m\].
     pub neck_position: f64,
-    /// Largest cross-section of each part on its own [m²] (first part first).
+    /// Largest cross-section of each part on its own \[m²\] (first part first).
     pub largest_sections: [f64; 2],
-    /// Equivalent radius √(A/π) of the neck [m].
+    /// Equivalent radius √(A/π) of the neck \[m\].
     pub neck_radius: f64,
     /// Equivalent radius of the narrower of the union's widest sections between the neck
-    /// and each centre [m].
+    /// and each centre \[m\].
     pub section_radius: f64,
-    /// section_radius − neck_radius [m]; ≤ 0: no waist.
+    /// section_radius − neck_radius \[m\]; ≤ 0: no waist.
     pub waist_depth: f64,
     /// `waist_depth` over the lattice spacing d: one body below 1.
     pub waist_depth_spacings: f64,

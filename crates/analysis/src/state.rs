@@ -8,11 +8,11 @@ use crate::energy::centre_of_mass_kinetic_energy;
 /// One particle state as plain slices of equal length.
 #[derive(Clone, Copy, Debug)]
 pub struct ParticleState<'a> {
-    /// Position of each particle [m].
+    /// Position of each particle \[m\].
     pub position: &'a [Vector3<f64>],
     /// Velocity of each particle [m/s].
     pub velocity: &'a [Vector3<f64>],
-    /// Mass of each particle [kg].
+    /// Mass of each particle \[kg\].
     pub mass: &'a [f64],
     /// Current density ρ of each particle [kg/m³]; with the mass it gives the particle's
     /// SPH volume m/ρ.
@@ -120,7 +120,7 @@ impl<'a> ParticleState<'a> {
         self.position.is_empty()
     }
 
-    /// Kinetic energy in the centre-of-mass frame [J].
+    /// Kinetic energy in the centre-of-mass frame \[J\].
     pub fn kinetic_energy(&self) -> f64 {
         centre_of_mass_kinetic_energy(self.velocity, self.mass)
     }

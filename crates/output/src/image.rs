@@ -120,7 +120,7 @@ pub struct ImageOptions {
     pub subtitle: String,
     /// The direction the picture is taken from.
     pub view: View,
-    /// Radius a particle is drawn with [m], normally half the lattice spacing.
+    /// Radius a particle is drawn with \[m\], normally half the lattice spacing.
     pub particle_radius: f64,
     /// Colour scale limits [kg/m³]; `None` uses the data range. Values beyond them take
     /// the end colours; the colour bar notes the data's full range.

@@ -22,9 +22,9 @@ pub enum PlasticState {
 /// SI units throughout; densities in kg/m³ (images convert to g/cm³ for display).
 #[derive(Clone, Copy, Debug)]
 pub struct Snapshot<'a> {
-    /// Simulated time of this state [s].
+    /// Simulated time of this state \[s\].
     pub time: f64,
-    /// Position of each particle [m].
+    /// Position of each particle \[m\].
     pub position: &'a [[f64; 3]],
     /// Velocity of each particle [m/s].
     pub velocity: &'a [[f64; 3]],
@@ -32,9 +32,9 @@ pub struct Snapshot<'a> {
     pub density: &'a [f64],
     /// Porosity 1 − ρ/ρ_solid [-].
     pub porosity: &'a [f64],
-    /// [Pa]
+    /// \[Pa\]
     pub pressure: &'a [f64],
-    /// Frobenius norm of the deviatoric stress, √(S:S) [Pa].
+    /// Frobenius norm of the deviatoric stress, √(S:S) \[Pa\].
     pub stress_norm: &'a [f64],
     /// The branch of the equation of state each particle is on.
     pub plastic_state: &'a [PlasticState],
@@ -42,9 +42,9 @@ pub struct Snapshot<'a> {
     pub body: &'a [u32],
     /// Stable particle identifier (index at creation).
     pub id: &'a [u32],
-    /// Particle mass [kg]; may be empty (then not written).
+    /// Particle mass \[kg\]; may be empty (then not written).
     pub mass: &'a [f64],
-    /// Smoothing length h [m] (kernel support 2h), what ParaView's SPH filters ask for;
+    /// Smoothing length h \[m\] (kernel support 2h), what ParaView's SPH filters ask for;
     /// may be empty.
     pub smoothing_length: &'a [f64],
     /// Fragment of each particle (0 the most massive, as in `result.json`'s list), where
@@ -105,9 +105,9 @@ impl Snapshot<'_> {
 /// Owned arrays behind a [`Snapshot`], for callers that convert from another layout.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OwnedSnapshot {
-    /// Simulated time of this state [s].
+    /// Simulated time of this state \[s\].
     pub time: f64,
-    /// Position of each particle [m].
+    /// Position of each particle \[m\].
     pub position: Vec<[f64; 3]>,
     /// Velocity of each particle [m/s].
     pub velocity: Vec<[f64; 3]>,
@@ -115,9 +115,9 @@ pub struct OwnedSnapshot {
     pub density: Vec<f64>,
     /// Porosity 1 − ρ/ρ_solid [-].
     pub porosity: Vec<f64>,
-    /// Pressure [Pa].
+    /// Pressure \[Pa\].
     pub pressure: Vec<f64>,
-    /// Frobenius norm of the deviatoric stress, √(S:S) [Pa].
+    /// Frobenius norm of the deviatoric stress, √(S:S) \[Pa\].
     pub stress_norm: Vec<f64>,
     /// The branch of the equation of state each particle is on.
     pub plastic_state: Vec<PlasticState>,
@@ -125,9 +125,9 @@ pub struct OwnedSnapshot {
     pub body: Vec<u32>,
     /// Stable particle identifier (index at creation).
     pub id: Vec<u32>,
-    /// Particle mass [kg]; may be empty (then not written).
+    /// Particle mass \[kg\]; may be empty (then not written).
     pub mass: Vec<f64>,
-    /// Smoothing length h [m]; may be empty.
+    /// Smoothing length h \[m\]; may be empty.
     pub smoothing_length: Vec<f64>,
     /// Fragment of each particle (0 the most massive), where known; may be empty.
     pub fragment: Vec<u32>,

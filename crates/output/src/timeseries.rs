@@ -10,11 +10,11 @@ use crate::{OutputError, Result};
 pub struct TimeSample {
     /// Time steps taken to reach this state.
     pub step: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
-    /// Time step [s].
+    /// Time step \[s\].
     pub dt: f64,
-    /// Kinetic energy in the centre-of-mass frame [J].
+    /// Kinetic energy in the centre-of-mass frame \[J\].
     pub kinetic_energy: f64,
     /// [kg/m³]
     pub density_min: f64,
@@ -33,16 +33,16 @@ pub struct TimeSample {
 pub struct TimeSeries {
     /// The kept samples, in time order.
     pub samples: Vec<TimeSample>,
-    /// Time of first contact [s], once known.
+    /// Time of first contact \[s\], once known.
     pub contact_time: Option<f64>,
-    /// E_kin at the start, the denominator of Q(t) = E_kin(t) / E_kin(start) [J].
+    /// E_kin at the start, the denominator of Q(t) = E_kin(t) / E_kin(start) \[J\].
     pub initial_kinetic_energy: f64,
     min_interval: f64,
 }
 
 impl TimeSeries {
-    /// An empty series with E_kin(start) = `initial_kinetic_energy` [J] that keeps samples
-    /// at least `min_interval` [s] of simulated time apart (negative counts as 0).
+    /// An empty series with E_kin(start) = `initial_kinetic_energy` \[J\] that keeps samples
+    /// at least `min_interval` \[s\] of simulated time apart (negative counts as 0).
     pub fn new(initial_kinetic_energy: f64, min_interval: f64) -> Self {
         TimeSeries {
             samples: Vec::new(),
