@@ -57,7 +57,7 @@ fn spinning_sphere_conserves_angular_momentum() {
 /// Three revolutions with the energy-consistent corrected momentum equation
 /// (`numerics.corrected_momentum`). With the study's form an undamped surface mode grows
 /// from about the second revolution on (measured at 500 particles: ‖S‖ 7.7 kPa at 2.4
-/// revolutions, runaway density at 5.1, see docs/benchmarks.md); with the corrected form
+/// revolutions, runaway density at 5.1, see docs/benchmarks/stability.md); with the corrected form
 /// ‖S‖ stayed within 110–390 Pa and |ΔL|/L grew linearly by ~1.1e-4 per revolution over
 /// six revolutions. Tolerances: ‖S‖ < 3 ρω²R² throughout, drift < 1e-3.
 #[test]

@@ -2,7 +2,7 @@
 //! gentle contact followed for many steps, a freely spinning sphere over several
 //! revolutions (both momentum forms), jittered lattices, and a grid of extreme inputs.
 //! The fast versions run as `cargo test` (crates/bench/tests); the long ones through
-//! `accrete bench stability`, with the numbers in `docs/benchmarks.md`.
+//! `accrete bench stability`, with the numbers in `docs/benchmarks/stability.md`.
 
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;

@@ -1,4 +1,4 @@
-//! The stability report as markdown tables (as `docs/benchmarks.md` shows them): one for
+//! The stability report as markdown tables (as `docs/benchmarks/stability.md` shows them): one for
 //! the quiet cases, one for the spin cases, one for the extreme-input grid.
 
 use std::fmt::Write as _;
