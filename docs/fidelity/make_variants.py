@@ -11,7 +11,7 @@ import sys
 
 BASE = {
     "material": {"compaction_history": "true", "shear_strength_law": '"two_thirds_geometric_mean"'},
-    "numerics": {"plastic_return": '"benz_asphaug"', "body_interface": '{ kind = "continuum" }'},
+    "numerics": {"plastic_return": '"benz_asphaug"', "j2_convention": '"half"', "body_interface": '{ kind = "continuum" }'},
     "numerics.artificial_viscosity": {"sirono_switch": "true"},
 }
 COMPRESSIVE = '{ kind = "compressive" }'

@@ -11,6 +11,7 @@ use accrete_analysis::{
 use accrete_runner::evidence::test_pull;
 use accrete_runner::{presets, run, RunOptions};
 use accrete_sph::material::SironoPorous;
+use accrete_sph::numerics::J2Convention;
 use accrete_sph::scenario::{BodyInterface, Collision, MaterialSpec, Numerics, Resolution, Setup};
 use accrete_sph::{Scenario, Simulation};
 
@@ -114,29 +115,34 @@ fn an_unfinished_collision_is_reported_as_unsettled() {
 #[test]
 fn every_interface_runs_an_oblique_collision_conserving_mass_and_momentum() {
     // Series 1 at b = 0.8 m, 300 per body, to 0.3 s after contact (through the contact and
-    // the break-up) with each contact rule: no typed failure, mass exact, momentum to
-    // rounding, angular momentum to the level the deviatoric stress's non-central pair
-    // forces allow at this resolution (measured: one continuum 1.1 %, compressive 0.6 %,
-    // frictionless 0.7 %, merging 1.7 %; bound 3 %).
-    for interface in [
-        BodyInterface::Continuum,
-        BodyInterface::Compressive,
-        BodyInterface::Frictionless,
-        BodyInterface::Merging { merge_fraction: 0.5 },
-    ] {
-        let mut scenario = presets::resolve("study-v20-b0.8", Some(300), Some(0.3)).unwrap();
-        scenario.numerics.body_interface = interface;
-        let result = run(&scenario, &RunOptions { threads: Some(2) }, &mut (), &AtomicBool::new(false))
-            .unwrap_or_else(|e| panic!("{interface:?}: {e:?}"));
-        let d = &result.diagnostics;
-        eprintln!(
-            "{interface:?}: Q {:.3e} {:?}, drifts P {:.1e} L {:.1e}",
-            result.q, result.outcome.class, d.momentum_drift_relative, d.angular_momentum_drift_relative
-        );
-        assert!(d.mass_drift.abs() < 1e-12, "{interface:?}");
-        assert!(d.momentum_drift_relative < 1e-8, "{interface:?}: {}", d.momentum_drift_relative);
-        assert!(d.angular_momentum_drift_relative < 0.03, "{interface:?}: {}", d.angular_momentum_drift_relative);
-        assert!(result.q > 0.0 && result.q < 1.0, "{interface:?}: kinetic energy cannot grow: {}", result.q);
+    // the break-up) with each contact rule and both J₂ conventions of the von Mises limiter
+    // (the presets' printed J₂ = S:S and the usual ½ S:S): no typed failure, mass exact,
+    // momentum to rounding, angular momentum to the level the deviatoric stress's
+    // non-central pair forces allow at this resolution (measured with J₂ = ½ S:S: one
+    // continuum 1.1 %, compressive 0.6 %, frictionless 0.7 %, merging 1.7 %; bound 3 %).
+    for j2 in [J2Convention::Full, J2Convention::Half] {
+        for interface in [
+            BodyInterface::Continuum,
+            BodyInterface::Compressive,
+            BodyInterface::Frictionless,
+            BodyInterface::Merging { merge_fraction: 0.5 },
+        ] {
+            let mut scenario = presets::resolve("study-v20-b0.8", Some(300), Some(0.3)).unwrap();
+            scenario.numerics.body_interface = interface;
+            scenario.numerics.j2_convention = j2;
+            let result = run(&scenario, &RunOptions { threads: Some(2) }, &mut (), &AtomicBool::new(false))
+                .unwrap_or_else(|e| panic!("{interface:?} {j2:?}: {e:?}"));
+            let d = &result.diagnostics;
+            eprintln!(
+                "{interface:?} {j2:?}: Q {:.3e} {:?}, drifts P {:.1e} L {:.1e}",
+                result.q, result.outcome.class, d.momentum_drift_relative, d.angular_momentum_drift_relative
+            );
+            let case = format!("{interface:?} {j2:?}");
+            assert!(d.mass_drift.abs() < 1e-12, "{case}");
+            assert!(d.momentum_drift_relative < 1e-8, "{case}: {}", d.momentum_drift_relative);
+            assert!(d.angular_momentum_drift_relative < 0.03, "{case}: {}", d.angular_momentum_drift_relative);
+            assert!(result.q > 0.0 && result.q < 1.0, "{case}: kinetic energy cannot grow: {}", result.q);
+        }
     }
 }
 

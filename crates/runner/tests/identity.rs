@@ -39,6 +39,7 @@ fn hash_ignores_how_defaults_were_written_but_not_the_physics() {
         relative_speed = 10.0
         [numerics]
         body_interface = { kind = "compressive" }
+        j2_convention = "full"
         "#,
     )
     .unwrap();
@@ -52,7 +53,7 @@ fn hash_ignores_how_defaults_were_written_but_not_the_physics() {
     let mut faster = minimal.clone();
     accrete_runner::axes::apply(&mut faster, "v", 10.000001).unwrap();
     assert_ne!(h, scenario_hash(&faster));
-    // Preset 10 m/s head-on (with the presets' contact-only interface) differs from
+    // Preset 10 m/s head-on (with the presets' contact-only interface and J₂) differs from
     // `minimal` only in its name: a different hash.
     let preset = presets::get("study-v10-s600-t6000").unwrap();
     let mut renamed = preset.clone();

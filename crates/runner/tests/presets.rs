@@ -58,9 +58,8 @@ fn every_preset_matches_its_name() {
         // Everything else is the study's material (docs/model.md §2).
         let study = SironoPorous { compressive_strength: sigma0, tensile_strength: t0, ..SironoPorous::default() };
         assert_eq!(m, &study, "{name}");
-        // Production numerics with the interface chosen on series 1 (the next test).
-        let chosen = accrete_sph::scenario::BodyInterface::Compressive;
-        assert_eq!(s.numerics, Numerics { body_interface: chosen, ..Numerics::default() }, "{name}");
+        // Production numerics with the variant chosen on the calibration set (the next test).
+        assert_eq!(s.numerics, chosen_numerics(), "{name}");
     }
 }
 
@@ -79,16 +78,22 @@ fn resolve_overrides_and_names_bad_input() {
     assert_eq!(presets::get("nope"), None);
 }
 
-/// The presets use the model variant chosen on the study's series 1 (docs/fidelity.md §4):
-/// a contact-only interface between the bodies, everything else as the kernel's defaults.
+/// The variant chosen on the calibration set (docs/fidelity.md §4): a contact-only
+/// interface between the bodies and the study's printed J₂ = S:S in the von Mises limiter,
+/// everything else as the kernel's defaults.
+fn chosen_numerics() -> Numerics {
+    Numerics {
+        body_interface: accrete_sph::scenario::BodyInterface::Compressive,
+        j2_convention: accrete_sph::numerics::J2Convention::Full,
+        ..Numerics::default()
+    }
+}
+
 #[test]
-fn presets_use_the_variant_chosen_on_series_1() {
-    use accrete_sph::scenario::BodyInterface;
+fn presets_use_the_variant_chosen_on_the_calibration_set() {
     for p in presets::list() {
         let s = presets::get(&p.name).unwrap();
-        assert_eq!(s.numerics.body_interface, BodyInterface::Compressive, "{}", p.name);
-        let rest = Numerics { body_interface: BodyInterface::Compressive, ..Numerics::default() };
-        assert_eq!(s.numerics, rest, "{}: no other numerics differ from the defaults", p.name);
+        assert_eq!(s.numerics, chosen_numerics(), "{}: no other numerics differ from the defaults", p.name);
         let MaterialSpec::Sirono(m) = &s.material else { panic!("{} is not porous", p.name) };
         assert!(m.compaction_history, "{}", p.name);
     }
