@@ -66,9 +66,15 @@ impl Extended {
 }
 
 impl MirrorGhosts {
-    /// Ghosts for every particle within `radius` of the plane.
+    /// Ghosts for every particle that can be within `radius` of another's ghost: the pair
+    /// (i, j′) is as far apart as (j, i′), so both ghosts must exist or neither pair is
+    /// summed (else the real half's momentum drifts). Their separation along x is
+    /// |x_i + x_j|, so once particles have crossed the plane (x > 0, where the compressive
+    /// contact lets them pass) the band reaches `radius` beyond the farthest crossing.
     pub(crate) fn select(positions: &[Vector3<f64>], radius: f64) -> Self {
-        let source = (0..positions.len() as u32).filter(|&i| positions[i as usize].x > -radius).collect();
+        let crossed = positions.iter().map(|x| x.x).fold(0.0, f64::max);
+        let band = radius + crossed;
+        let source = (0..positions.len() as u32).filter(|&i| positions[i as usize].x > -band).collect();
         MirrorGhosts { source }
     }
 
@@ -138,6 +144,35 @@ pub(crate) fn mirrored_whole(half: &Particles) -> Particles {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every pair of a real particle and a ghost within `radius` has its mirror pair: with a
+    /// particle across the plane, a particle farther than `radius` from the plane sees its
+    /// ghost, so it must have a ghost too.
+    #[test]
+    fn ghost_pairs_come_in_mirror_pairs() {
+        let radius = 1.0;
+        let positions = vec![
+            Vector3::new(0.3, 0.0, 0.0),  // crossed the plane
+            Vector3::new(-1.2, 0.1, 0.0), // 1.2 from the plane, 0.9 from the first one's ghost
+            Vector3::new(-0.5, 2.0, 0.0),
+            Vector3::new(-1.4, 0.0, 0.0), // 1.1 from the first one's ghost: no pair
+            Vector3::new(-5.0, 0.0, 0.0),
+        ];
+        let ghosts = MirrorGhosts::select(&positions, radius);
+        let has = |i: u32| ghosts.source.contains(&i);
+        for (i, xi) in positions.iter().enumerate() {
+            for (j, xj) in positions.iter().enumerate() {
+                if (xi - mirror_position(xj)).norm() < radius {
+                    assert!(has(i as u32) && has(j as u32), "pair ({i}, {j}′) without ({j}, {i}′)");
+                }
+            }
+        }
+        assert!(has(1), "the particle that sees the crossed one's ghost has a ghost");
+        assert!(!has(4), "far particles have none");
+        // Without a crossing the band is the radius itself.
+        let behind: Vec<_> = positions.iter().map(|x| Vector3::new(-x.x.abs(), x.y, x.z)).collect();
+        assert_eq!(MirrorGhosts::select(&behind, radius).source, vec![0, 2]);
+    }
 
     /// The mirrored stress is what P S Pᵀ gives with P = diag(−1, 1, 1).
     #[test]
