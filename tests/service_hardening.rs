@@ -161,7 +161,7 @@ async fn errors_are_json_and_the_server_agrees_with_the_document() {
     assert_eq!((status, err["field"].as_str()), (422, Some("name")), "{err}");
 
     // The document: an operationId on every operation, required fields that responses have.
-    let spec: Value = serde_json::from_str(accrete_service::OPENAPI_JSON).unwrap();
+    let spec: Value = serde_json::from_str(&accrete_service::openapi_json()).unwrap();
     let mut ids = std::collections::HashSet::new();
     for (path, ops) in spec["paths"].as_object().unwrap() {
         for (method, op) in ops.as_object().unwrap() {

@@ -150,7 +150,7 @@ async fn openapi_matches_the_router_and_docs_are_served() {
     let spec: Value = serde_json::from_str(include_str!("../api/openapi.json")).expect("openapi.json parses");
     let (status, served) = server.get("/api/openapi.json").await;
     assert_eq!(status, 200);
-    assert_eq!(served, spec);
+    assert_eq!(served, spec, "api/openapi.json is the served (generated) document: regenerate it");
     let paths = spec["paths"].as_object().expect("paths");
     assert!(paths.len() >= 13, "every route is described");
     for (path, ops) in paths {

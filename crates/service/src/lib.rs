@@ -40,5 +40,8 @@ pub use lifecycle::StartError;
 pub use node::{work, WorkerNode};
 pub use server::{router, serve, Service};
 
-/// The OpenAPI description served at `/api/openapi.json`.
-pub const OPENAPI_JSON: &str = api::OPENAPI_JSON;
+/// The OpenAPI document served at `/api/openapi.json` (generated from the API's handlers and
+/// types; `api/openapi.json` in the repository is a copy a test keeps current).
+pub fn openapi_json() -> String {
+    api::openapi_json()
+}

@@ -1,7 +1,9 @@
-//! The API's responses against `api/openapi.json`, in process (the router called with
+//! The API's responses against its OpenAPI document, in process (the router called with
 //! `oneshot` on an in-memory database, no sockets): every object a route returns carries
 //! exactly the properties its schema names (required ones always, none undocumented), so
-//! the view types and the document cannot drift apart; and the served document is the file.
+//! the view types and the document cannot drift apart; every documented operation is
+//! routed and no other method of its path; the served document is the generated one, and
+//! the committed `api/openapi.json` is that document.
 
 use std::sync::Arc;
 
@@ -14,7 +16,8 @@ use axum::http::{Method, Request};
 use serde_json::{json, Value};
 use tower::ServiceExt;
 
-const SPEC: &str = include_str!("../../../api/openapi.json");
+/// The committed copy, for readers, the fuzzer (`tests/api_fuzz.rs`) and clients.
+const COMMITTED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../api/openapi.json");
 
 struct App {
     router: axum::Router,
@@ -72,7 +75,8 @@ fn check(spec: &Value, schema: &Value, value: &Value, at: &str) {
     match value {
         Value::Object(map) => {
             let Some(props) = schema["properties"].as_object() else { return };
-            if schema.get("additionalProperties").is_some() {
+            // A map's other keys are its entries; `false` allows none.
+            if schema.get("additionalProperties").is_some_and(|a| a != false) {
                 return;
             }
             for key in map.keys() {
@@ -110,7 +114,7 @@ fn all_properties_served(spec: &Value, schema: &str, value: &Value) {
 
 #[tokio::test]
 async fn responses_carry_exactly_the_documented_properties() {
-    let spec: Value = serde_json::from_str(SPEC).unwrap();
+    let spec: Value = serde_json::from_str(&accrete_service::openapi_json()).unwrap();
     let app = App::new().await;
     let sweep = json!({ "name": "schemas", "base": { "preset": "study-v20-b0", "particles": 300, "t_end": 0.05 },
                         "axes": [{ "name": "v", "values": [10, 20] }, { "name": "b", "values": [0.0, 0.5] }] });
@@ -185,9 +189,58 @@ async fn responses_carry_exactly_the_documented_properties() {
 }
 
 #[tokio::test]
-async fn the_served_document_is_the_file() {
+async fn the_served_document_is_the_generated_one() {
     let app = App::new().await;
     let (status, served) = app.call(Method::GET, "/api/openapi.json", None).await;
     assert_eq!(status, 200);
-    assert_eq!(served, serde_json::from_str::<Value>(SPEC).unwrap());
+    assert_eq!(served, serde_json::from_str::<Value>(&accrete_service::openapi_json()).unwrap());
+}
+
+/// `api/openapi.json` is the generated document; `UPDATE_OPENAPI=1` rewrites it.
+#[test]
+fn the_committed_document_is_current() {
+    let generated = accrete_service::openapi_json();
+    if std::env::var_os("UPDATE_OPENAPI").is_some() {
+        std::fs::write(COMMITTED, &generated).expect("api/openapi.json is writable");
+    }
+    let committed = std::fs::read_to_string(COMMITTED).unwrap_or_default();
+    assert!(
+        committed == generated,
+        "api/openapi.json is not the generated OpenAPI document; regenerate it with \
+         `cargo run -p accrete-service --example openapi > api/openapi.json` \
+         (or `UPDATE_OPENAPI=1 cargo test -p accrete-service --test api_schemas`) and commit it"
+    );
+}
+
+/// The path with its parameters filled in.
+fn concrete(path: &str) -> String {
+    path.replace("{id}", "999999").replace("{name}", "result.json").replace("{asset}", "app.js")
+}
+
+/// The router against the document: every documented operation is routed (not answered by
+/// the "no route" or "method not allowed" fallbacks) and every other method of a documented
+/// path is refused with 405. Every route is in the document by construction: the router is
+/// built from the handlers' descriptions (`api::openapi::routes`).
+#[tokio::test]
+async fn the_router_serves_exactly_the_documented_operations() {
+    let spec: Value = serde_json::from_str(&accrete_service::openapi_json()).unwrap();
+    let app = App::new().await;
+    let paths = spec["paths"].as_object().unwrap();
+    assert!(paths.len() >= 20, "every route is described: {}", paths.len());
+    for (path, ops) in paths {
+        let ops = ops.as_object().unwrap();
+        for method in [Method::GET, Method::POST, Method::PUT, Method::DELETE, Method::PATCH] {
+            let documented = ops.contains_key(&method.as_str().to_lowercase());
+            let body = (method != Method::GET).then(|| json!({}));
+            let (status, answer) = app.call(method.clone(), &concrete(path), body).await;
+            if documented {
+                assert_ne!(answer["error"], "no_route", "{method} {path} is documented but not routed");
+                assert_ne!(status, 405, "{method} {path} is documented but not routed");
+            } else {
+                assert_eq!((status, &answer["error"]), (405, &json!("method_not_allowed")), "{method} {path}");
+            }
+        }
+    }
+    let (status, missing) = app.call(Method::GET, "/api/v1/nothing-here", None).await;
+    assert_eq!((status, missing["error"].as_str()), (404, Some("no_route")));
 }

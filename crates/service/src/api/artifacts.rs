@@ -7,10 +7,12 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Serialize;
+use utoipa::ToSchema;
 
+use super::schemas::BinaryFile;
 use super::views::ComputedBy;
 use super::{parse_id, AppState};
-use crate::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult, ErrorBody};
 use crate::storage::{ArtifactInfo, ResultRow, RunRow};
 use crate::work::artifacts::{self, JSON};
 
@@ -23,20 +25,24 @@ async fn run_with_result(state: &AppState, raw: &str) -> ApiResult<(RunRow, Opti
     Ok((run, result))
 }
 
-/// The files of a run's result (`ArtifactList` in `api/openapi.json`).
-#[derive(Debug, Serialize)]
+/// The files of a run's result (`ArtifactList` in the OpenAPI document).
+#[derive(Debug, Serialize, ToSchema)]
 pub struct ArtifactList {
     pub run_id: i64,
-    /// `None` while the run has no result.
+    /// The run and attempt whose result (and files) this run shows; `null` while the run
+    /// has no result
+    #[schema(inline, required)]
     pub computed_by: Option<ComputedBy>,
+    #[schema(inline)]
     pub artifacts: Vec<ArtifactEntry>,
 }
 
 /// One file, with where to download it.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct ArtifactEntry {
     pub name: String,
     pub content_type: String,
+    /// Stored bytes (compressed size when content_encoding is gzip)
     pub size: u64,
     pub content_encoding: Option<String>,
     pub url: String,
@@ -54,6 +60,24 @@ impl ArtifactEntry {
     }
 }
 
+/// The files of a run's result
+///
+/// `result.json` and what the worker rendered when it computed the result:
+/// `final_density.png` (view along z), `final_density_y.png`, `final_density_x.png`,
+/// `energy.png` (kinetic energy and Q(t)), `timeseries.csv`, `final.vtu` (final snapshot,
+/// stored gzip-compressed). A run that reused a cached result lists the files of the run
+/// that computed it (`computed_by`). Files over the server's `--artifact-max-bytes` are not
+/// kept. Empty while the run has no result.
+#[utoipa::path(
+    get,
+    path = "/api/v1/runs/{id}/artifacts",
+    operation_id = "getRunsIdArtifacts",
+    params(("id" = i64, Path, minimum = 1)),
+    responses(
+        (status = 200, description = "The artifacts", body = ArtifactList),
+        (status = 404, description = "No such run", body = ErrorBody),
+    )
+)]
 pub async fn list(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<ArtifactList>> {
     let (run, result) = run_with_result(&state, &id).await?;
     let Some(result) = result else {
@@ -71,6 +95,28 @@ pub async fn list(State(state): State<AppState>, Path(id): Path<String>) -> ApiR
     Ok(Json(ArtifactList { run_id: run.id, computed_by, artifacts }))
 }
 
+/// Download one artifact of a run
+///
+/// The file with its content type (`image/png`, `text/csv`, `application/json`,
+/// `application/xml` for VTU). Images are served inline, other files as attachments named
+/// `run-ID-NAME`. `final.vtu` is sent with `Content-Encoding: gzip` to clients that accept
+/// gzip, and uncompressed otherwise.
+#[utoipa::path(
+    get,
+    path = "/api/v1/runs/{id}/artifacts/{name}",
+    operation_id = "getRunsIdArtifactsName",
+    params(("id" = i64, Path, minimum = 1), ("name" = String, Path, pattern = "^[a-z0-9_.-]{1,64}$")),
+    responses(
+        (status = 200, description = "The file", content(
+            (inline(BinaryFile) = "image/png"),
+            (Object = "application/json"),
+            (String = "text/csv"),
+            (String = "application/xml"),
+        )),
+        (status = 404, description = "No such run, no result yet, or no such artifact", body = ErrorBody),
+        (status = 410, description = "The artifact's file is missing from the artifact directory", body = ErrorBody),
+    )
+)]
 pub async fn get(
     State(state): State<AppState>,
     Path((id, name)): Path<(String, String)>,

@@ -6,10 +6,28 @@ use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 
 use super::{parse_id, AppState};
-use crate::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult, ErrorBody};
 use crate::storage::now_millis;
 use crate::transfer;
 
+/// Export a sweep as one portable file
+///
+/// The sweep's request and every run with its scenario, state and result (the typed
+/// columns and the full result.json), as JSON lines: a header line (format `accrete-sweep`,
+/// format_version 1, the code and model versions, the sweep as stored, the number of run
+/// lines) and one line per run in grid order. `accrete import FILE` loads it into any
+/// database (SQLite or PostgreSQL), idempotently; see docs/maps/README.md.
+#[utoipa::path(
+    get,
+    path = "/api/v1/sweeps/{id}/export",
+    operation_id = "exportSweep",
+    params(("id" = i64, Path, minimum = 1)),
+    responses(
+        (status = 200, description = "The export file (also named in Content-Disposition)",
+            content_type = "application/x-ndjson", body = String),
+        (status = 404, description = "No such sweep", body = ErrorBody),
+    )
+)]
 pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
     let id = parse_id(&id, "sweep")?;
     let (sweep, runs) =

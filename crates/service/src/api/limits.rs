@@ -40,7 +40,8 @@ pub struct RequestLimits {
 /// Seconds a shed client is asked to wait.
 const RETRY_AFTER_SECONDS: &str = "1";
 
-fn mutating(method: &Method) -> bool {
+/// Requests that change something: they need the token and pass the browser checks.
+pub(super) fn mutating(method: &Method) -> bool {
     !matches!(*method, Method::GET | Method::HEAD | Method::OPTIONS)
 }
 
@@ -54,12 +55,15 @@ fn is_heavy(path: &str) -> bool {
         || path.contains("/artifacts/")
 }
 
+/// The route load shedding leaves alone.
+pub(super) const UNSHED_PATH: &str = "/healthz";
+
 /// Answer 503 at once when the request's pool is at its limit (instead of letting requests
 /// queue for a database connection for half a minute). `/healthz` is exempt: it touches
 /// nothing and must answer while the API is busy.
 pub async fn shed_load(State(state): State<AppState>, request: Request, next: Next) -> Response {
     let path = request.uri().path();
-    if path == "/healthz" {
+    if path == UNSHED_PATH {
         return next.run(request).await;
     }
     let pool = if is_heavy(path) { &state.requests.heavy } else { &state.requests.in_flight };

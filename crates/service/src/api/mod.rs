@@ -3,15 +3,17 @@
 mod artifacts;
 mod docs;
 mod export;
-pub use docs::OPENAPI_JSON;
 mod figures;
 mod health;
 mod limits;
 pub use limits::RequestLimits;
+mod openapi;
+pub use openapi::json as openapi_json;
 mod outcomes;
 mod query;
 mod refined;
 mod runs;
+mod schemas;
 #[cfg(test)]
 mod shed_tests;
 mod sweeps;
@@ -25,7 +27,6 @@ use axum::extract::{Request, State};
 use axum::http::{header, Method};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
 use axum::Router;
 use tokio::sync::{Notify, Semaphore};
 
@@ -80,31 +81,11 @@ impl AppState {
     }
 }
 
-/// Every route of the service. `api/openapi.json` describes exactly these (a test checks).
+/// Every route of the service ([`openapi::routes`], where each is registered with its
+/// description, so the OpenAPI document describes exactly these), behind the middleware.
 pub fn router(state: AppState) -> Router {
-    Router::new()
-        .route("/api/v1/sweeps", post(sweeps::create).get(sweeps::list))
-        .route("/api/v1/sweeps/{id}", get(sweeps::get))
-        .route("/api/v1/sweeps/{id}/runs", get(runs::list))
-        .route("/api/v1/sweeps/{id}/outcomes", get(outcomes::get))
-        .route("/api/v1/sweeps/{id}/outcomes.svg", get(figures::svg))
-        .route("/api/v1/sweeps/{id}/outcomes.png", get(figures::png))
-        .route("/api/v1/sweeps/{id}/export", get(export::get))
-        .route("/api/v1/sweeps/{id}/cancel", post(sweeps::cancel))
-        .route("/api/v1/sweeps/{id}/retry-failed", post(sweeps::retry_failed))
-        .route("/api/v1/runs/{id}", get(runs::get))
-        .route("/api/v1/runs/{id}/retry", post(runs::retry))
-        .route("/api/v1/runs/{id}/artifacts", get(artifacts::list))
-        .route("/api/v1/runs/{id}/artifacts/{name}", get(artifacts::get))
-        .route("/api/v1/presets", get(sweeps::presets))
-        .route("/api/v1/vocabulary", get(vocabulary::get))
-        .route("/healthz", get(health::healthz))
-        .route("/readyz", get(health::readyz))
-        .route("/metrics", get(health::metrics))
-        .route("/api/openapi.json", get(docs::openapi))
-        .route("/docs", get(docs::page))
-        .route("/", get(ui::index))
-        .route("/ui/{asset}", get(ui::asset))
+    let (routes, _) = openapi::routes().split_for_parts();
+    routes
         .fallback(no_route)
         .method_not_allowed_fallback(wrong_method)
         // Innermost first: load shedding (a request slot is only taken once the body is
@@ -134,8 +115,7 @@ async fn wrong_method(method: Method, uri: axum::http::Uri) -> ApiError {
 
 /// Mutating requests need the bearer token when one is configured; reads stay open.
 async fn require_token(State(state): State<AppState>, request: Request, next: Next) -> Response {
-    let safe = matches!(*request.method(), Method::GET | Method::HEAD | Method::OPTIONS);
-    if let (Some(token), false) = (&state.token, safe) {
+    if let (Some(token), true) = (&state.token, limits::mutating(request.method())) {
         let given =
             request.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(bearer_credentials);
         if !given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {

@@ -10,11 +10,15 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
+use utoipa::openapi::path::{Parameter, ParameterIn};
+use utoipa::openapi::schema::Type;
+use utoipa::{IntoParams, PartialSchema, ToSchema};
 
 use super::query::ApiQuery;
 use super::refined::{BoundaryView, RefineView, Refined};
+use super::schemas::{fixed_axes_param, query_param, typed};
 use super::{parse_id, views, AppState};
-use crate::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult, ErrorBody};
 use crate::plan::Axis;
 use crate::storage::{OutcomeCell, RunState};
 
@@ -29,46 +33,82 @@ pub struct OutcomeQuery {
     pub fixed: BTreeMap<String, String>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+/// The query's parameters in the OpenAPI document (a derive cannot state the flattened map
+/// of the fixed axes).
+impl IntoParams for OutcomeQuery {
+    fn into_params(_: impl Fn() -> Option<ParameterIn>) -> Vec<Parameter> {
+        let axis = || typed(Type::String).min_length(Some(1));
+        vec![
+            query_param("x", axis(), None),
+            query_param("y", axis(), None),
+            query_param("format", MapFormat::schema(), None),
+            fixed_axes_param(),
+        ]
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum MapFormat {
     Json,
     Csv,
 }
 
-/// The outcome map (`OutcomeMap` in `api/openapi.json`).
-#[derive(Debug, Serialize)]
+/// The outcome map (`OutcomeMap` in the OpenAPI document).
+#[derive(Debug, Serialize, ToSchema)]
 pub struct OutcomeMap {
     pub sweep_id: i64,
     pub axes: Vec<Axis>,
+    /// The map axis; a refined axis lists every value of the finest level among the map's
+    /// points
+    #[schema(required)]
     pub x: Option<Axis>,
+    /// The map axis; a refined axis lists every value of the finest level among the map's
+    /// points
+    #[schema(required)]
     pub y: Option<Axis>,
     /// The value of every axis that is not a map axis.
     pub fixed: BTreeMap<String, f64>,
+    #[schema(inline)]
     pub cells: Vec<MapCellView>,
-    /// The sweep's refinement; `None` for a sweep without.
+    /// The sweep's refinement; `null` for a sweep without.
+    #[schema(required)]
     pub refine: Option<RefineView>,
-    /// Segments between classes (on a map over two refined axes; empty otherwise).
+    /// Segments between classes on a map over two refined axes (empty otherwise)
     pub boundaries: Vec<BoundaryView>,
 }
 
 /// One grid point of the map; `ix`/`iy` index the x and y axes' values.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct MapCellView {
     pub run_id: i64,
     pub point_index: i64,
     pub params: BTreeMap<String, f64>,
+    #[schema(required)]
     pub ix: Option<usize>,
+    #[schema(required)]
     pub iy: Option<usize>,
     pub state: RunState,
+    #[schema(required)]
     pub class: Option<String>,
+    /// Finer label (e.g. perfect_sticking, at_rest_without_sticking, still_approaching,
+    /// separating, mass_transfer)
+    #[schema(required)]
     pub sub_label: Option<String>,
+    /// Whether the outcome had stopped changing at t_end; false marks a provisional class,
+    /// null a result stored before settledness was assessed
+    #[schema(required)]
     pub settled: Option<bool>,
+    #[schema(required)]
     pub q: Option<f64>,
+    #[schema(required)]
     pub fragment_count: Option<i64>,
+    #[schema(required)]
     pub largest_remnant_mass_fraction: Option<f64>,
+    #[schema(required)]
     pub largest_remnant_density: Option<f64>,
-    /// Refinement level: 0 for the initial grid.
+    /// Refinement level: 0 for the initial grid
+    #[schema(minimum = 0)]
     pub level: i64,
 }
 
@@ -79,6 +119,26 @@ struct Slice {
     fixed: Vec<Option<usize>>,
 }
 
+/// Outcome map
+///
+/// One cell per grid point with its axis values, class, Q, fragment count, largest-remnant
+/// mass fraction and density. `x` and `y` pick the map axes; every other axis is fixed by
+/// `?AXIS=VALUE` (default: its first value). Without `x`, the whole grid. CSV with
+/// `Accept: text/csv` or `format=csv`.
+#[utoipa::path(
+    get,
+    path = "/api/v1/sweeps/{id}/outcomes",
+    operation_id = "getSweepOutcomes",
+    params(("id" = i64, Path, minimum = 1), OutcomeQuery),
+    responses(
+        (status = 200, description = "The map", content(
+            (OutcomeMap = "application/json"),
+            (String = "text/csv"),
+        )),
+        (status = 404, description = "No such resource", body = ErrorBody),
+        (status = 422, description = "Unknown axis or value", body = ErrorBody),
+    )
+)]
 pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<String>,

@@ -5,6 +5,7 @@ use axum::extract::FromRequestParts;
 use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
+use utoipa::IntoParams;
 
 use crate::error::{ApiError, ApiResult};
 use crate::storage::RunState;
@@ -43,7 +44,7 @@ where
     text.map(|t| t.parse().map_err(serde::de::Error::custom)).transpose()
 }
 
-const DEFAULT_LIMIT: u32 = 100;
+pub(super) const DEFAULT_LIMIT: u32 = 100;
 
 /// A page cursor (`before`, `after`): an id, so a positive integer.
 pub fn cursor(value: Option<i64>, name: &str) -> ApiResult<Option<i64>> {
@@ -62,20 +63,28 @@ pub fn limit(limit: Option<u32>, max: u32) -> ApiResult<u32> {
     }
 }
 
-/// `GET /api/v1/sweeps`: a page of sweeps, newest first.
-#[derive(Debug, Deserialize)]
+/// `GET /api/v1/sweeps`: a page of sweeps, newest first. The bounds in the document are
+/// [`limit`]'s and [`cursor`]'s (a test in `api::openapi` compares them).
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct SweepPageQuery {
+    #[param(minimum = 1, maximum = 100, default = 100, nullable = false)]
     pub limit: Option<u32>,
-    /// A sweep id: the page holds older sweeps.
+    /// Cursor: `next_before` of the previous page (a sweep id: the page holds older sweeps)
+    #[param(minimum = 1, maximum = 9223372036854775807_i64, nullable = false)]
     pub before: Option<i64>,
 }
 
 /// `GET /api/v1/sweeps/{id}/runs`: a page of a sweep's runs, in id order.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct RunPageQuery {
-    pub limit: Option<u32>,
+    #[param(nullable = false)]
     pub state: Option<RunState>,
-    /// A run id: the page holds later runs.
+    #[param(minimum = 1, maximum = 1000, default = 100, nullable = false)]
+    pub limit: Option<u32>,
+    /// Cursor: `next_after` of the previous page (a run id: the page holds later runs)
+    #[param(minimum = 1, maximum = 9223372036854775807_i64, nullable = false)]
     pub after: Option<i64>,
 }
 

@@ -12,28 +12,36 @@ use crate::plan::refinement::{boundary, Lattice, PointId, RefineSpec};
 use crate::plan::Axis;
 use crate::storage::{OutcomeCell, RunState, SweepRow};
 
-/// What a refined map says about its refinement (`Refinement` in `api/openapi.json`).
-#[derive(Debug, Serialize)]
+/// What a refined map says about its refinement (`Refinement` in the OpenAPI document).
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+#[schema(as = Refinement)]
 pub struct RefineView {
     pub axes: Vec<String>,
     pub budget: u64,
     pub max_depth: u32,
-    /// Points added so far.
+    /// Points refinement has added
     pub added: u64,
-    /// Nothing more will be added (or the sweep was cancelled).
+    /// Nothing more will be added (or the sweep was cancelled)
     pub finished: bool,
-    /// The deepest level among the map's points.
+    /// The deepest level among the map's points
     pub level: u32,
 }
 
-/// A piece of boundary between two classes: its ends in axis values (`from`, `to`) and in
-/// the map's index space (`index_from`, `index_to`; point `ix` sits at `ix`).
-#[derive(Debug, Serialize)]
+/// A segment of boundary: its ends in axis values (x, y) and in the map's index space (a
+/// point sits at (ix, iy))
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+#[schema(as = Boundary)]
 pub struct BoundaryView {
+    /// The two classes it separates, alphabetically
+    #[schema(min_items = 2, max_items = 2)]
     pub classes: [String; 2],
+    #[schema(min_items = 2, max_items = 2)]
     pub from: [f64; 2],
+    #[schema(min_items = 2, max_items = 2)]
     pub to: [f64; 2],
+    #[schema(min_items = 2, max_items = 2)]
     pub index_from: [f64; 2],
+    #[schema(min_items = 2, max_items = 2)]
     pub index_to: [f64; 2],
 }
 

@@ -6,34 +6,37 @@ use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Serialize;
-use serde_json::{json, Value};
+use serde_json::Value;
 use sha2::{Digest, Sha256};
+use utoipa::ToSchema;
 
 use super::query::{self, ApiQuery, SweepPageQuery};
 use super::views::{SweepPage, SweepView};
 use super::{parse_id, AppState};
-use crate::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult, ErrorBody};
 use crate::plan::axis::params_json;
 use crate::plan::{Plan, SweepRequest};
 use crate::storage::{now_millis, Created, NewRun, NewSweep};
 
 const IDEMPOTENCY_HEADER: &str = "idempotency-key";
-const MAX_KEY_LEN: usize = 255;
+pub(super) const MAX_KEY_LEN: usize = 255;
 /// A page of sweeps carries each sweep's run counts: keep pages small enough to be cheap.
-const MAX_SWEEPS_PER_PAGE: u32 = 100;
+pub(super) const MAX_SWEEPS_PER_PAGE: u32 = 100;
 
 /// The answer to a submission (`SweepCreated`); `reused` only for a new sweep.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct SweepCreated {
     pub id: i64,
     pub runs: u64,
+    /// Points answered from stored results
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub reused: Option<u64>,
     pub replayed: bool,
 }
 
 /// The answer to `POST /api/v1/sweeps/{id}/cancel`.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct SweepCancelled {
     pub id: i64,
     /// Pending runs now cancelled.
@@ -43,12 +46,37 @@ pub struct SweepCancelled {
 }
 
 /// The answer to `POST /api/v1/sweeps/{id}/retry-failed`.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct FailedRequeued {
     pub id: i64,
     pub requeued: u64,
 }
 
+/// Submit a sweep
+///
+/// Validates the whole request (422 naming the field; nothing stored on error), expands the
+/// cartesian grid of the axes, and stores the sweep with all its runs in one transaction.
+/// Grid points whose scenario hash already has a result reuse it. With an
+/// `Idempotency-Key` header, resubmitting the same body returns the same sweep (200); the
+/// same key with another body is a 409.
+#[utoipa::path(
+    post,
+    path = "/api/v1/sweeps",
+    operation_id = "createSweep",
+    params((
+        "Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 255,
+        pattern = r"^[\x20-\x7e]*[\x21-\x7e][\x20-\x7e]*$",
+        description = "1 to 255 visible ASCII characters (spaces inside allowed; leading and trailing spaces are ignored)"
+    )),
+    request_body = SweepRequest,
+    responses(
+        (status = 201, description = "Stored", body = SweepCreated),
+        (status = 200, description = "Idempotent replay", body = SweepCreated),
+        (status = 400, description = "Malformed JSON or header", body = ErrorBody),
+        (status = 409, description = "Idempotency-Key reused with another body", body = ErrorBody),
+        (status = 422, description = "Invalid request; `field` names the offending field", body = ErrorBody),
+    )
+)]
 pub async fn create(State(state): State<AppState>, headers: HeaderMap, body: Bytes) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
     let request = parse(&body)?;
@@ -169,6 +197,17 @@ fn new_sweep(body: &[u8], idempotency_key: Option<String>, plan: Plan) -> ApiRes
     })
 }
 
+/// List sweeps (newest first)
+#[utoipa::path(
+    get,
+    path = "/api/v1/sweeps",
+    operation_id = "listSweeps",
+    params(SweepPageQuery),
+    responses(
+        (status = 200, description = "A page of sweeps", body = inline(SweepPage)),
+        (status = 422, description = "Bad query parameter", body = ErrorBody),
+    )
+)]
 pub async fn list(State(state): State<AppState>, ApiQuery(q): ApiQuery<SweepPageQuery>) -> ApiResult<Json<SweepPage>> {
     let limit = query::limit(q.limit, MAX_SWEEPS_PER_PAGE)?;
     let rows = state.store.list_sweeps(limit, query::cursor(q.before, "before")?).await?;
@@ -177,12 +216,36 @@ pub async fn list(State(state): State<AppState>, ApiQuery(q): ApiQuery<SweepPage
     Ok(Json(SweepPage { sweeps, next_before }))
 }
 
+/// A sweep: status, counts per state, progress, elapsed time and ETA
+#[utoipa::path(
+    get,
+    path = "/api/v1/sweeps/{id}",
+    operation_id = "getSweep",
+    params(("id" = i64, Path, minimum = 1)),
+    responses(
+        (status = 200, description = "The sweep", body = SweepView),
+        (status = 404, description = "No such resource", body = ErrorBody),
+    )
+)]
 pub async fn get(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<SweepView>> {
     let id = parse_id(&id, "sweep")?;
     let row = state.store.get_sweep(id).await?.ok_or_else(|| ApiError::not_found(format!("no sweep with id {id}")))?;
     Ok(Json(SweepView::new(&row, true)))
 }
 
+/// Cancel a sweep
+///
+/// Pending runs are cancelled; running runs stop at their next step.
+#[utoipa::path(
+    post,
+    path = "/api/v1/sweeps/{id}/cancel",
+    operation_id = "cancelSweep",
+    params(("id" = i64, Path, minimum = 1)),
+    responses(
+        (status = 200, description = "Cancelled", body = inline(SweepCancelled)),
+        (status = 404, description = "No such resource", body = ErrorBody),
+    )
+)]
 pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<SweepCancelled>> {
     let id = parse_id(&id, "sweep")?;
     let counts = state
@@ -193,6 +256,17 @@ pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Ap
     Ok(Json(SweepCancelled { id, cancelled: counts.cancelled, stopping: counts.stopping }))
 }
 
+/// Re-queue every failed run of a sweep
+#[utoipa::path(
+    post,
+    path = "/api/v1/sweeps/{id}/retry-failed",
+    operation_id = "retryFailedRuns",
+    params(("id" = i64, Path, minimum = 1)),
+    responses(
+        (status = 200, description = "Re-queued", body = inline(FailedRequeued)),
+        (status = 404, description = "No such resource", body = ErrorBody),
+    )
+)]
 pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<FailedRequeued>> {
     let id = parse_id(&id, "sweep")?;
     let n = state
@@ -206,8 +280,31 @@ pub async fn retry_failed(State(state): State<AppState>, Path(id): Path<String>)
     Ok(Json(FailedRequeued { id, requeued: n }))
 }
 
-pub async fn presets() -> Json<Value> {
-    Json(json!({ "presets": accrete_runner::presets::list() }))
+/// The named base scenarios.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct PresetList {
+    #[schema(inline)]
+    pub presets: Vec<Preset>,
+}
+
+/// A named base scenario (`base.preset` of a sweep request).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Preset {
+    pub name: String,
+    pub description: String,
+}
+
+/// Named base scenarios (as `accrete presets`)
+#[utoipa::path(
+    get,
+    path = "/api/v1/presets",
+    operation_id = "listPresets",
+    responses((status = 200, description = "Presets", body = inline(PresetList)))
+)]
+pub async fn presets() -> Json<PresetList> {
+    let presets =
+        accrete_runner::presets::list().into_iter().map(|p| Preset { name: p.name, description: p.description }).collect();
+    Json(PresetList { presets })
 }
 
 #[cfg(test)]

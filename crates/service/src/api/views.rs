@@ -1,8 +1,12 @@
 //! What the API returns for sweeps and runs: views of the stored rows, serialised as they
-//! are declared (the schemas `Sweep`, `Run` and `RunResultSummary` of `api/openapi.json`).
+//! are declared; the schemas `Sweep`, `Run` and `RunResultSummary` of the OpenAPI document
+//! are derived from them (the doc comments are the descriptions).
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use utoipa::ToSchema;
+
+use super::schemas;
 
 use crate::plan::Axis;
 use crate::storage::{now_millis, Millis, RunRow, RunState, StateCounts, SweepRow};
@@ -39,47 +43,69 @@ pub fn axes(row: &SweepRow) -> Vec<Axis> {
     serde_json::from_str(&row.axes_json).unwrap_or_default()
 }
 
+/// Where a sweep is, derived from its runs' states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepStatus {
+    Queued,
+    Running,
+    Succeeded,
+    Failed,
+    Cancelling,
+    Cancelled,
+}
+
 /// Derived status of a sweep from its run counts.
-pub fn sweep_status(row: &SweepRow) -> &'static str {
+pub fn sweep_status(row: &SweepRow) -> SweepStatus {
     let c = &row.counts;
     let active = c.pending + c.running;
     // Refinement still to look at the finished runs: more may come.
     let refining = row.refine_json.is_some() && row.refined_at.is_none();
     match (row.cancelled_at.is_some(), active) {
-        (true, 0) => "cancelled",
-        (false, 0) if refining => "running",
-        (true, _) if c.pending == 0 => "cancelling",
-        (_, 0) if c.failed > 0 => "failed",
-        (_, 0) => "succeeded",
-        _ if c.running == 0 && c.succeeded + c.failed + c.cancelled == 0 => "queued",
-        _ => "running",
+        (true, 0) => SweepStatus::Cancelled,
+        (false, 0) if refining => SweepStatus::Running,
+        (true, _) if c.pending == 0 => SweepStatus::Cancelling,
+        (_, 0) if c.failed > 0 => SweepStatus::Failed,
+        (_, 0) => SweepStatus::Succeeded,
+        _ if c.running == 0 && c.succeeded + c.failed + c.cancelled == 0 => SweepStatus::Queued,
+        _ => SweepStatus::Running,
     }
 }
 
 /// A sweep: `GET /api/v1/sweeps/{id}` and the entries of `GET /api/v1/sweeps`.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
+#[schema(as = Sweep)]
 pub struct SweepView {
     pub id: i64,
     pub name: String,
-    pub status: &'static str,
+    #[schema(inline)]
+    pub status: SweepStatus,
+    #[schema(format = DateTime)]
     pub created_at: String,
+    #[schema(format = DateTime, required)]
     pub cancelled_at: Option<String>,
     pub max_attempts: u32,
     pub axes: Vec<Axis>,
     pub runs: u64,
+    #[schema(inline)]
     pub counts: StateCounts,
+    /// Share of the sweep's runs computed (running runs count by their progress; failed and
+    /// cancelled runs as not done)
     pub progress: f64,
     pub elapsed_seconds: f64,
+    #[schema(required)]
     pub eta_seconds: Option<f64>,
-    /// The resolved base scenario (the single sweep only).
+    /// The resolved base scenario (single sweep only)
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
     pub base: Option<Value>,
 }
 
 /// A page of sweeps, newest first, and the cursor of the next page.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct SweepPage {
     pub sweeps: Vec<SweepView>,
+    #[schema(required)]
     pub next_before: Option<i64>,
 }
 
@@ -125,68 +151,110 @@ impl SweepView {
 }
 
 /// A run: `GET /api/v1/runs/{id}` and the entries of `GET /api/v1/sweeps/{id}/runs`.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
+#[schema(as = Run)]
 pub struct RunView {
     pub id: i64,
     pub sweep_id: i64,
     pub point_index: i64,
-    /// Refinement level: 0 for the initial grid.
+    /// Refinement level: 0 for the initial grid
+    #[schema(minimum = 0)]
     pub level: i64,
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
     pub params: Value,
     pub state: RunState,
+    /// Claims so far (the fencing token)
     pub attempt: i64,
     pub failures: i64,
     pub max_attempts: i64,
     pub progress: f64,
     pub scenario_hash: String,
     pub reused: bool,
+    #[schema(required)]
     pub worker_id: Option<String>,
     pub cancel_requested: bool,
+    #[schema(format = DateTime)]
     pub available_at: String,
+    #[schema(format = DateTime, required)]
     pub lease_until: Option<String>,
+    #[schema(format = DateTime, required)]
     pub heartbeat_at: Option<String>,
+    #[schema(format = DateTime, required)]
     pub started_at: Option<String>,
+    #[schema(format = DateTime, required)]
     pub finished_at: Option<String>,
+    #[schema(required)]
     pub result: Option<ResultView>,
+    #[schema(inline, required)]
     pub error: Option<RunErrorView>,
-    /// The run's full scenario (the single run only).
+    /// The scenario run (single run only)
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
     pub scenario: Option<Value>,
 }
 
 /// A page of runs in id order, and the cursor of the next page.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct RunPage {
     pub runs: Vec<RunView>,
+    #[schema(required)]
     pub next_after: Option<i64>,
 }
 
 /// The result of a run: its typed columns, and for the single run the parts of
-/// `result.json` a reader wants next.
-#[derive(Debug, Serialize)]
+/// `result.json` a reader wants next (absent from the runs of a list; `null` where the
+/// result has none).
+#[derive(Debug, Serialize, ToSchema)]
+#[schema(as = RunResultSummary)]
 pub struct ResultView {
+    #[schema(schema_with = schemas::outcome_class)]
     pub class: String,
+    /// `null` where Q is not a finite number.
+    #[schema(value_type = Option<f64>, required)]
     pub q: f64,
+    /// Resolved fragments
     pub fragment_count: i64,
     pub largest_remnant_mass_fraction: f64,
     pub largest_remnant_density: f64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     pub code_version: String,
+    #[schema(inline)]
     pub computed_by: ComputedBy,
-    #[serde(flatten)]
-    pub detail: Option<ResultDetail>,
+    /// Class, sub-label, reason and evidence (single run only)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
+    pub outcome: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
+    pub fragment_counts: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Vec<Value>)]
+    pub remnants: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Vec<Value>)]
+    pub fragments: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact_speed: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
+    pub diagnostics: Option<Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = schemas::run_end)]
+    pub ended: Option<Value>,
 }
 
 /// The attempt of the run that computed a result (another run's, when it was reused).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct ComputedBy {
     pub run_id: i64,
     pub attempt: i64,
 }
 
 /// The parts of `result.json` shown with a single run; each is `null` when absent.
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(default)]
 pub struct ResultDetail {
     pub outcome: Value,
@@ -201,18 +269,38 @@ pub struct ResultDetail {
 }
 
 /// Why the run's last attempt failed.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct RunErrorView {
+    #[schema(schema_with = schemas::failure_kind)]
     pub kind: String,
+    #[schema(required)]
     pub message: Option<String>,
+    #[schema(value_type = Value, required)]
     pub diagnostics: Option<Value>,
+}
+
+impl ResultView {
+    /// With the parts of `result.json` that a single run shows.
+    fn with_detail(self, d: ResultDetail) -> ResultView {
+        ResultView {
+            outcome: Some(d.outcome),
+            fragment_counts: Some(d.fragment_counts),
+            remnants: Some(d.remnants),
+            fragments: Some(d.fragments),
+            restitution: Some(d.restitution),
+            impact_speed: Some(d.impact_speed),
+            diagnostics: Some(d.diagnostics),
+            ended: Some(d.ended),
+            ..self
+        }
+    }
 }
 
 impl RunView {
     pub fn new(row: &RunRow, detail: bool) -> RunView {
         let result = row.result.as_ref().map(|stored| {
             let r = &stored.record;
-            ResultView {
+            let view = ResultView {
                 class: r.class.clone(),
                 q: r.q,
                 fragment_count: r.fragment_count,
@@ -222,7 +310,19 @@ impl RunView {
                 particle_steps_per_second: r.particle_steps_per_second,
                 code_version: r.code_version.clone(),
                 computed_by: ComputedBy { run_id: stored.run_id, attempt: stored.attempt },
-                detail: detail.then(|| serde_json::from_str(&r.result_json).unwrap_or_default()),
+                outcome: None,
+                fragment_counts: None,
+                remnants: None,
+                fragments: None,
+                restitution: None,
+                impact_speed: None,
+                diagnostics: None,
+                ended: None,
+            };
+            if detail {
+                view.with_detail(serde_json::from_str(&r.result_json).unwrap_or_default())
+            } else {
+                view
             }
         });
         let error = row.error_kind.as_ref().map(|kind| RunErrorView {

@@ -4,11 +4,11 @@
 use serde::{Deserialize, Serialize};
 
 /// An axis after expansion: its name and its values in order.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Axis {
     /// As requested.
     pub name: String,
-    /// In order.
+    /// In grid order.
     pub values: Vec<f64>,
 }
 

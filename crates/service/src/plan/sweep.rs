@@ -12,20 +12,32 @@ use super::refinement::{RefineRequest, RefineSpec};
 use super::{whole, PlanError};
 use crate::numbers::show;
 
-/// The body of `POST /api/v1/sweeps`.
-#[derive(Clone, Debug, Deserialize)]
+/// The body of `POST /api/v1/sweeps`. Its schema in the OpenAPI document is derived from
+/// these fields (the doc comments are the descriptions); its bounds are the checks of
+/// [`SweepRequest::plan`] (a test in `api::openapi` compares them).
+#[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(examples(json!({
+    "name": "study series 1 at low resolution: speed × impact parameter",
+    "base": { "preset": "study-v20-b0", "particles": 1000, "t_end": 0.05 },
+    "axes": [{ "name": "v", "values": [10, 20, 30] }, { "name": "b", "linear": { "start": 0.0, "stop": 0.8, "count": 3 } }]
+})))]
 pub struct SweepRequest {
-    /// A name for people.
+    /// A name for people. Counted in characters after trimming surrounding white space; no
+    /// control characters
+    #[schema(min_length = 1, max_length = 200, pattern = r"^[^\u0000-\u001f\u007f]+$")]
     pub name: String,
     /// The scenario every grid point starts from.
     pub base: BaseSpec,
-    /// The grid: every combination of the axes' values is one run.
+    /// The grid is their cartesian product, first axis slowest; at most --max-points points
+    #[schema(min_items = 1)]
     pub axes: Vec<AxisSpec>,
-    /// Attempts per run before a crash or panic is final (default: the server's setting).
+    /// Attempts per run before a crash, panic or lost lease is final; null or absent: the
+    /// server default (--max-attempts). Whole numbers such as 9.0 count as integers
     #[serde(default, deserialize_with = "whole::option")]
+    #[schema(minimum = 1, maximum = 20)]
     pub max_attempts: Option<u32>,
-    /// Adaptive refinement over some of the axes ([`super::refinement`]).
+    /// Adaptive refinement over some of the axes.
     #[serde(default)]
     pub refine: Option<RefineRequest>,
 }
@@ -72,16 +84,19 @@ pub struct AxisSpec {
     pub log: Option<RangeSpec>,
 }
 
-/// A range of `count` values from `start` to `stop`, both included.
-#[derive(Clone, Debug, Deserialize)]
+/// A range of `count` values from `start` to `stop`, both included (`Range` in the OpenAPI
+/// document).
+#[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(as = Range)]
 pub struct RangeSpec {
     /// The first value.
     pub start: f64,
-    /// The last value.
+    /// The last value. Must differ from start when count > 1; both > 0 for a log range
     pub stop: f64,
-    /// How many values.
+    /// How many values. At most --max-points
     #[serde(deserialize_with = "whole::required")]
+    #[schema(minimum = 1)]
     pub count: u32,
 }
 
@@ -141,8 +156,10 @@ pub struct SweepLimits {
     pub default_max_attempts: u32,
 }
 
-const MAX_ATTEMPTS_LIMIT: u32 = 20;
-const MAX_NAME_LEN: usize = 200;
+/// Most attempts a request may ask for per run.
+pub const MAX_ATTEMPTS_LIMIT: u32 = 20;
+/// Characters of a sweep's name at most.
+pub const MAX_NAME_LEN: usize = 200;
 
 impl SweepRequest {
     /// Check everything and expand the grid.

@@ -104,6 +104,19 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
+    /// Every kind (the OpenAPI document lists their names).
+    pub const ALL: [FailureKind; 9] = [
+        FailureKind::InvalidScenario,
+        FailureKind::NonFinite,
+        FailureKind::TimeStepCollapse,
+        FailureKind::RunawayDensity,
+        FailureKind::Cancelled,
+        FailureKind::Panic,
+        FailureKind::LeaseExpired,
+        FailureKind::WorkerLost,
+        FailureKind::InvalidResult,
+    ];
+
     /// The snake_case name, as stored.
     pub fn as_str(self) -> &'static str {
         match self {

@@ -13,7 +13,7 @@ pub fn now_millis() -> Millis {
 
 /// Where a run is in its life: pending → running → succeeded, failed or cancelled (a failed
 /// or cancelled run can be put back to pending).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RunState {
     /// Waiting to be claimed (from `available_at` on).
@@ -152,7 +152,8 @@ pub enum Created {
 }
 
 /// Runs per state. The database counts in signed integers; a negative count fails to decode.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, sqlx::FromRow)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, sqlx::FromRow, utoipa::ToSchema)]
+#[schema(description = "Runs per state")]
 pub struct StateCounts {
     /// Waiting to be claimed.
     #[sqlx(try_from = "i64")]

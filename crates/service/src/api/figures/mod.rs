@@ -11,15 +11,14 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 mod query;
 
-use query::size_param;
-#[cfg(test)]
-pub use query::FigureQuery;
+use query::{size_param, FigureQuery, DEFAULT_HEIGHT, DEFAULT_WIDTH, MAX_SIZE};
 pub use query::{parse_figure_query, FigureColour};
 
 use super::outcomes::{self, OutcomeMap};
 use super::refined::Refined;
+use super::schemas::BinaryFile;
 use super::{parse_id, views, AppState};
-use crate::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult, ErrorBody};
 use crate::plan::refinement::{RefineSpec, Scale};
 use crate::plan::Axis;
 use crate::storage::RunState;
@@ -30,10 +29,47 @@ enum Format {
     Png,
 }
 
+/// What the SVG and PNG figures show, for the OpenAPI document.
+const FIGURE_DESCRIPTION: &str = "A paper-ready figure of the same slice as `/outcomes` (same `x`, `y` and \
+    `AXIS=VALUE` parameters; `x` and `y` default to the sweep's first two axes): one cell per grid point coloured \
+    by outcome class with the dashboard's colour-blind-safe (Okabe–Ito) palette, failed points crossed, unsettled \
+    points ringed, not yet computed points grey; axis labels with units, legend and title. `colour` colours by Q \
+    (log scale), remnant density or M₁/M instead, on the viridis map with a colour bar, as the dashboard's \
+    \"colour by\" does. Type, margins, tick labels and legend scale with the size, from 320 × 240 (below a paper \
+    column, 85 mm at 100 dpi) up: titles wrap or shrink, tick labels thin out, and the legend goes right of the map \
+    or below it. `mark=X,Y` (repeatable) rings reference points at their axis values, with a legend entry \
+    `mark_label`.";
+
+/// The outcome map as a SVG figure
+#[utoipa::path(
+    get,
+    path = "/api/v1/sweeps/{id}/outcomes.svg",
+    operation_id = "getSweepsIdOutcomesSvg",
+    description = FIGURE_DESCRIPTION,
+    params(("id" = i64, Path, minimum = 1), FigureQuery),
+    responses(
+        (status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such sweep", body = ErrorBody),
+        (status = 422, description = "A query parameter is not valid; `field` names it", body = ErrorBody),
+    )
+)]
 pub async fn svg(state: State<AppState>, id: Path<String>, q: RawQuery) -> ApiResult<Response> {
     figure(state, id, q, Format::Svg).await
 }
 
+/// The outcome map as a PNG figure
+#[utoipa::path(
+    get,
+    path = "/api/v1/sweeps/{id}/outcomes.png",
+    operation_id = "getSweepsIdOutcomesPng",
+    description = FIGURE_DESCRIPTION,
+    params(("id" = i64, Path, minimum = 1), FigureQuery),
+    responses(
+        (status = 200, description = "The figure", content_type = "image/png", body = inline(BinaryFile)),
+        (status = 404, description = "No such sweep", body = ErrorBody),
+        (status = 422, description = "A query parameter is not valid; `field` names it", body = ErrorBody),
+    )
+)]
 pub async fn png(state: State<AppState>, id: Path<String>, q: RawQuery) -> ApiResult<Response> {
     figure(state, id, q, Format::Png).await
 }
@@ -46,8 +82,8 @@ async fn figure(
 ) -> ApiResult<Response> {
     let q = parse_figure_query(raw.as_deref().unwrap_or_default())?;
     let id = parse_id(&raw_id, "sweep")?;
-    let width = size_param(q.width, "width", 1100, 4000, outcome_map::MIN_WIDTH)?;
-    let height = size_param(q.height, "height", 760, 4000, outcome_map::MIN_HEIGHT)?;
+    let width = size_param(q.width, "width", DEFAULT_WIDTH, MAX_SIZE, outcome_map::MIN_WIDTH)?;
+    let height = size_param(q.height, "height", DEFAULT_HEIGHT, MAX_SIZE, outcome_map::MIN_HEIGHT)?;
     let mut map_query = q.map;
     if map_query.format.is_some() {
         return Err(ApiError::invalid("format", "is given by the path (.svg or .png)"));

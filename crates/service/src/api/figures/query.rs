@@ -1,17 +1,32 @@
 //! The query of a figure: size, what the colours show, marks and their label, and the map
 //! drawn (`OutcomeQuery`), each checked with a message naming the parameter.
 
-use accrete_output::outcome_map::{ColourScale, Colouring};
-use serde::Deserialize;
+use accrete_output::outcome_map::{ColourScale, Colouring, DEFAULT_MARK_LABEL, MIN_HEIGHT, MIN_WIDTH};
+use serde::{Deserialize, Serialize};
+use utoipa::openapi::path::{Parameter, ParameterIn, ParameterStyle};
+use utoipa::openapi::schema::{ArrayBuilder, Type};
+use utoipa::{IntoParams, PartialSchema, ToSchema};
 
 use super::super::outcomes::{self, OutcomeQuery};
 use super::super::query;
+use super::super::schemas::{fixed_axes_param, query_param, typed};
 use crate::error::{ApiError, ApiResult};
 
 /// Marks at most.
 pub const MAX_MARKS: usize = 50;
 /// Characters of `mark_label` at most.
 pub const MAX_MARK_LABEL: usize = 80;
+/// Width and height of a figure at most.
+pub const MAX_SIZE: u32 = 4000;
+/// Size of a figure unless asked.
+pub const DEFAULT_WIDTH: u32 = 1100;
+/// See [`DEFAULT_WIDTH`].
+pub const DEFAULT_HEIGHT: u32 = 760;
+/// A mark as the query gives it: `X,Y` or `X`, numbers with optional spaces round them.
+const MARK_PATTERN: &str = r"^ *[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)? *(, *[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)? *)?$";
+/// `mark_label`: one line, not blank.
+const LABEL_PATTERN: &str =
+    r"^[^\u0000-\u001f\u007f-\u009f]*[^\s\u0000-\u001f\u007f-\u009f][^\u0000-\u001f\u007f-\u009f]*$";
 
 /// The query of a figure: its size in pixels, what the cells' colours show, and the map it
 /// draws (which is always a map: `x` and `y` default to the sweep's first two axes; the
@@ -39,6 +54,58 @@ pub struct FigureQuery {
     #[serde(flatten)]
     pub map: OutcomeQuery,
 }
+
+/// The parameters of a figure in the OpenAPI document, with the bounds [`parse_figure_query`]
+/// and the size checks apply.
+impl IntoParams for FigureQuery {
+    fn into_params(_: impl Fn() -> Option<ParameterIn>) -> Vec<Parameter> {
+        let axis = || typed(Type::String).min_length(Some(1));
+        let size = |min: u32, default: u32| {
+            typed(Type::Integer).minimum(Some(min)).maximum(Some(MAX_SIZE)).default(Some(default.into()))
+        };
+        let mut mark = query_param(
+            "mark",
+            ArrayBuilder::new().items(typed(Type::String).pattern(Some(MARK_PATTERN))).max_items(Some(MAX_MARKS)),
+            Some(MARK_DESCRIPTION),
+        );
+        mark.style = Some(ParameterStyle::Form);
+        mark.explode = Some(true);
+        let label = typed(Type::String)
+            .min_length(Some(1))
+            .max_length(Some(MAX_MARK_LABEL))
+            .pattern(Some(LABEL_PATTERN))
+            .default(Some(DEFAULT_MARK_LABEL.into()));
+        let mut colour = FigureColour::schema();
+        if let utoipa::openapi::RefOr::T(utoipa::openapi::Schema::Object(o)) = &mut colour {
+            o.default = Some(serde_json::to_value(FigureColour::default()).expect("a name"));
+            o.description = None;
+        }
+        vec![
+            query_param("x", axis(), Some("Axis along x (default: the first axis)")),
+            query_param("y", axis(), Some("Axis along y (default: the second axis, if any)")),
+            query_param("width", size(MIN_WIDTH, DEFAULT_WIDTH), Some("Pixels (PNG) or user units (SVG), from 320")),
+            query_param("height", size(MIN_HEIGHT, DEFAULT_HEIGHT), Some("Pixels (PNG) or user units (SVG), from 240")),
+            query_param("colour", colour, Some(COLOUR_DESCRIPTION)),
+            mark,
+            query_param("mark_label", label, Some(LABEL_DESCRIPTION)),
+            fixed_axes_param(),
+        ]
+    }
+}
+
+const COLOUR_DESCRIPTION: &str = "What the cells' colours show, by the dashboard's names: `class` (outcome class, \
+    class legend), `q` (Q = E_kin,end / E_kin,start, log scale), `density` (the largest remnant's density ρ in \
+    kg/m³, linear over the values shown), `m1` (the largest remnant's mass fraction M₁/M, 0 to 1). The scales are \
+    viridis with a colour bar; failed and not computed points keep their class colours, computed points without a \
+    value are white. Another value is a 422 naming `colour`.";
+const MARK_DESCRIPTION: &str = "A reference point to ring on the map (e.g. a study's own runs), repeatable: \
+    `mark=X,Y` in the map's axis values (`X` alone on a map over one axis), at most 50. Each is drawn at its values, \
+    interpolated between grid values in the axis's scale (a refined axis's refinement scale, else logarithmic where \
+    the values are log-spaced), as a black ring with a white halo that leaves the cell's colour to be seen, with one \
+    legend entry (`mark_label`). A mark outside an axis's values is a 422 naming `mark` and giving the range; so are \
+    numbers that do not parse or are not finite, the wrong count for the map's axes, and more than 50 marks.";
+const LABEL_DESCRIPTION: &str = "Legend text of the marks: one line (no control characters, not blank), at most 80 \
+    characters; needs `mark`. Another is a 422 naming `mark_label`.";
 
 /// The query of a figure: every `mark` parameter parsed (at most [`MAX_MARKS`], finite
 /// numbers), `mark_label` checked, the rest read as [`FigureQuery`].
@@ -98,7 +165,7 @@ fn parse_mark(k: usize, text: &str) -> ApiResult<Vec<f64>> {
 /// `?colour=`: the dashboard's "colour by" choices, by the same names (`MEASURES` in
 /// `ui/app.js`), drawn on the same scales: Q on a log scale, the remnant density linear over
 /// the values shown, M₁/M linear from 0 to 1, all in viridis.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum FigureColour {
     /// Outcome class, with the class legend (the default).

@@ -24,25 +24,32 @@ pub const MAX_DEPTH: u32 = 8;
 /// More axes would add 3^k − 2^k points per split.
 pub const MAX_AXES: usize = 3;
 
-/// `refine` of a sweep request.
-#[derive(Clone, Debug, Deserialize)]
+/// Adaptive refinement: once the grid's runs have finished, points are added where
+/// neighbouring points differ in class (or one failed or has not settled), splitting cells
+/// of the chosen axes level by level until the budget is spent or max_depth reached
+/// (`refine` of a sweep request).
+#[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RefineRequest {
-    /// Names of the sweep axes to refine over (two or three).
+    /// Axes of the sweep (not particles), each with at least two values
+    #[schema(min_items = 2, max_items = 3)]
     pub axes: Vec<String>,
-    /// Points refinement may add, at most.
+    /// Points refinement may add; the grid's points plus the budget are at most --max-points
     #[serde(deserialize_with = "super::whole::required")]
+    #[schema(minimum = 1)]
     pub budget: u64,
-    /// Levels of splitting, at most.
+    /// Levels of splitting: the finest spacing is the grid's over 2^max_depth
     #[serde(deserialize_with = "super::whole::required")]
+    #[schema(minimum = 1, maximum = 8)]
     pub max_depth: u32,
-    /// `linear` (default) or `log` per refined axis: where bisection happens.
+    /// Per refined axis: bisect in the value (linear, the default) or its logarithm (log:
+    /// every value > 0)
     #[serde(default)]
     pub scale: BTreeMap<String, Scale>,
 }
 
-/// How an axis is bisected.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+/// How an axis is bisected: half-way in the value (`linear`) or in its logarithm (`log`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Scale {
     /// Half-way in the value.
