@@ -21,7 +21,7 @@ pub struct ApiError {
     pub field: Option<String>,
 }
 
-/// The body of every error answer (`Error` in the OpenAPI document).
+/// The body of every error answer.
 #[derive(Serialize, utoipa::ToSchema)]
 #[schema(as = Error)]
 pub(crate) struct ErrorBody<'a> {

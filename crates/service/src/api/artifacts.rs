@@ -25,7 +25,7 @@ async fn run_with_result(state: &AppState, raw: &str) -> ApiResult<(RunRow, Opti
     Ok((run, result))
 }
 
-/// The files of a run's result (`ArtifactList` in the OpenAPI document).
+/// The files of a run's result.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ArtifactList {
     pub run_id: i64,

@@ -179,8 +179,16 @@ fn unwrap_lines(text: &mut Option<String>) {
     }
 }
 
+/// Descriptions unwrapped; an `Option<T>` field's description moved from inside its
+/// `oneOf` (where utoipa puts it) to the field.
 fn tidy_schema(schema: &mut RefOr<Schema>) {
-    let RefOr::T(schema) = schema else { return };
+    let schema = match schema {
+        RefOr::Ref(r) => {
+            r.description = r.description.split("\n\n").map(|p| p.replace('\n', " ")).collect::<Vec<_>>().join("\n\n");
+            return;
+        }
+        RefOr::T(schema) => schema,
+    };
     match schema {
         Schema::Object(o) => {
             unwrap_lines(&mut o.description);
@@ -193,6 +201,17 @@ fn tidy_schema(schema: &mut RefOr<Schema>) {
             }
         }
         Schema::OneOf(o) => {
+            if o.description.is_none()
+                && o.items
+                    .iter()
+                    .any(|i| matches!(i, RefOr::T(Schema::Object(n)) if n.schema_type == Type::Null.into()))
+            {
+                o.description = o.items.iter_mut().find_map(|item| match item {
+                    RefOr::Ref(r) if !r.description.is_empty() => Some(std::mem::take(&mut r.description)),
+                    RefOr::T(Schema::Object(n)) => n.description.take(),
+                    _ => None,
+                });
+            }
             unwrap_lines(&mut o.description);
             o.items.iter_mut().for_each(tidy_schema);
         }
@@ -216,8 +235,8 @@ mod tests {
         serde_json::from_str(&json()).unwrap()
     }
 
-    fn param<'a>(doc: &'a Value, path: &str, name: &str) -> &'a Value {
-        let op = doc["paths"][path].as_object().unwrap().values().next().unwrap();
+    fn param<'a>(doc: &'a Value, method: &str, path: &str, name: &str) -> &'a Value {
+        let op = &doc["paths"][path][method];
         let params = op["parameters"].as_array().unwrap();
         &params.iter().find(|p| p["name"] == name).unwrap_or_else(|| panic!("{path} has no {name}"))["schema"]
     }
@@ -229,7 +248,7 @@ mod tests {
         let schemas = &doc["components"]["schemas"];
         let request = &schemas["SweepRequest"]["properties"];
         let refine = &schemas["RefineRequest"]["properties"];
-        let limit = |path: &str| param(&doc, path, "limit").clone();
+        let limit = |path: &str| param(&doc, "get", path, "limit").clone();
         for (what, got, want) in [
             ("name", &request["name"]["maxLength"], MAX_NAME_LEN as u64),
             ("max_attempts", &request["max_attempts"]["maximum"], MAX_ATTEMPTS_LIMIT.into()),
@@ -239,7 +258,7 @@ mod tests {
             ("sweeps limit", &limit("/api/v1/sweeps")["default"], super::super::query::DEFAULT_LIMIT.into()),
             ("runs limit", &limit("/api/v1/sweeps/{id}/runs")["maximum"], runs::MAX_LIMIT.into()),
             ("runs limit", &limit("/api/v1/sweeps/{id}/runs")["default"], super::super::query::DEFAULT_LIMIT.into()),
-            ("key", &param(&doc, "/api/v1/sweeps", "Idempotency-Key")["maxLength"], sweeps::MAX_KEY_LEN as u64),
+            ("key", &param(&doc, "post", "/api/v1/sweeps", "Idempotency-Key")["maxLength"], sweeps::MAX_KEY_LEN as u64),
         ] {
             assert_eq!(got.as_u64(), Some(want), "{what}: {got}");
         }

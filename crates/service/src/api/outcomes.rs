@@ -54,7 +54,8 @@ pub enum MapFormat {
     Csv,
 }
 
-/// The outcome map (`OutcomeMap` in the OpenAPI document).
+/// The outcome map of a sweep: the map's axes, the fixed values of the others, and one cell
+/// per grid point shown.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct OutcomeMap {
     pub sweep_id: i64,

@@ -12,7 +12,7 @@ use crate::plan::refinement::{boundary, Lattice, PointId, RefineSpec};
 use crate::plan::Axis;
 use crate::storage::{OutcomeCell, RunState, SweepRow};
 
-/// What a refined map says about its refinement (`Refinement` in the OpenAPI document).
+/// What a refined map says about its refinement.
 #[derive(Debug, Serialize, utoipa::ToSchema)]
 #[schema(as = Refinement)]
 pub struct RefineView {

@@ -13,10 +13,11 @@ use accrete_runner::profiles::Profile;
 use accrete_runner::EndReason;
 use accrete_sph::{SettledStop, StopRule};
 use serde_json::{json, Value};
-use utoipa::openapi::schema::{
-    AdditionalProperties, ArrayBuilder, KnownFormat, ObjectBuilder, OneOfBuilder, Schema, SchemaFormat, SchemaType, Type,
-};
 use utoipa::openapi::path::{Parameter, ParameterBuilder, ParameterIn, ParameterStyle};
+use utoipa::openapi::schema::{
+    AdditionalProperties, ArrayBuilder, KnownFormat, ObjectBuilder, OneOfBuilder, Schema, SchemaFormat, SchemaType,
+    Type,
+};
 use utoipa::openapi::{Ref, RefOr, Required};
 use utoipa::{PartialSchema, ToSchema};
 
@@ -204,17 +205,21 @@ const AXIS_VALUES: [&str; 3] = ["values", "linear", "log"];
 
 impl PartialSchema for AxisSpec {
     fn schema() -> RefOr<Schema> {
-        let name = || typed(Type::String).min_length(Some(1)).pattern(Some(r"\S")).description(Some(
+        let name = || {
+            typed(Type::String).min_length(Some(1)).pattern(Some(r"\S")).description(Some(
             "sigma0, t0, b, v, particles, or a dotted scenario path such as material.bulk_modulus; an axis sets one \
              field (two axes may not set the same one)",
-        ));
+        ))
+        };
         let mut one_of = OneOfBuilder::new();
         for own in AXIS_VALUES {
             let mut variant = closed_object().required("name").required(own).property("name", name());
             for field in AXIS_VALUES {
                 let schema: RefOr<Schema> = match field {
                     _ if field != own => null().into(),
-                    "values" => ArrayBuilder::new().items(typed(Type::Number)).min_items(Some(1)).unique_items(true).into(),
+                    "values" => {
+                        ArrayBuilder::new().items(typed(Type::Number)).min_items(Some(1)).unique_items(true).into()
+                    }
                     _ => Ref::from_schema_name(RangeSpec::name()).into(),
                 };
                 variant = variant.property(field, schema);

@@ -23,7 +23,7 @@ pub(super) const MAX_KEY_LEN: usize = 255;
 /// A page of sweeps carries each sweep's run counts: keep pages small enough to be cheap.
 pub(super) const MAX_SWEEPS_PER_PAGE: u32 = 100;
 
-/// The answer to a submission (`SweepCreated`); `reused` only for a new sweep.
+/// The answer to a submission; `reused` only for a new sweep.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SweepCreated {
     pub id: i64,
@@ -64,7 +64,7 @@ pub struct FailedRequeued {
     path = "/api/v1/sweeps",
     operation_id = "createSweep",
     params((
-        "Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 255,
+        "Idempotency-Key" = Option<String>, Header, nullable = false, min_length = 1, max_length = 255,
         pattern = r"^[\x20-\x7e]*[\x21-\x7e][\x20-\x7e]*$",
         description = "1 to 255 visible ASCII characters (spaces inside allowed; leading and trailing spaces are ignored)"
     )),
@@ -302,8 +302,10 @@ pub struct Preset {
     responses((status = 200, description = "Presets", body = inline(PresetList)))
 )]
 pub async fn presets() -> Json<PresetList> {
-    let presets =
-        accrete_runner::presets::list().into_iter().map(|p| Preset { name: p.name, description: p.description }).collect();
+    let presets = accrete_runner::presets::list()
+        .into_iter()
+        .map(|p| Preset { name: p.name, description: p.description })
+        .collect();
     Json(PresetList { presets })
 }
 

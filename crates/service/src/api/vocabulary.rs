@@ -34,7 +34,7 @@ pub struct Vocabulary {
     pub states: Vec<Style>,
     #[schema(inline)]
     pub fallback: Vec<Colour>,
-    /// RGB stops from low to high.
+    /// RGB stops from low to high (the description is `rgb_list`'s).
     #[schema(schema_with = rgb_list)]
     pub viridis: Vec<[u8; 3]>,
 }
@@ -88,7 +88,8 @@ impl ToSchema for Colour {}
 /// RGB colours, each channel from 0 to 255.
 fn rgb_list() -> ArrayBuilder {
     let channel = typed(Type::Integer).minimum(Some(0)).maximum(Some(255));
-    ArrayBuilder::new().items(ArrayBuilder::new().items(channel).min_items(Some(3)).max_items(Some(3)))
+    let rgb = ArrayBuilder::new().items(channel).min_items(Some(3)).max_items(Some(3));
+    ArrayBuilder::new().items(rgb).description(Some("RGB stops from low to high."))
 }
 
 /// The figures' vocabulary: axes, class palette, viridis
@@ -122,7 +123,13 @@ fn styles(list: &[ClassStyle]) -> Vec<Style> {
 pub(super) fn vocabulary() -> Vocabulary {
     let axes = AXES
         .iter()
-        .map(|a| AxisWords { name: a.name, path: a.path, label: a.label, unit: a.unit, axis_label: a.label_with_unit() })
+        .map(|a| AxisWords {
+            name: a.name,
+            path: a.path,
+            label: a.label,
+            unit: a.unit,
+            axis_label: a.label_with_unit(),
+        })
         .collect();
     Vocabulary {
         axes,

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// An axis after expansion: its name and its values in order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Axis {
-    /// As requested.
+    /// The axis's name, as the sweep request gives it.
     pub name: String,
     /// In grid order.
     pub values: Vec<f64>,

@@ -12,9 +12,10 @@ use super::refinement::{RefineRequest, RefineSpec};
 use super::{whole, PlanError};
 use crate::numbers::show;
 
-/// The body of `POST /api/v1/sweeps`. Its schema in the OpenAPI document is derived from
-/// these fields (the doc comments are the descriptions); its bounds are the checks of
-/// [`SweepRequest::plan`] (a test in `api::openapi` compares them).
+/// The body of `POST /api/v1/sweeps`.
+// Its schema in the OpenAPI document is derived from these fields (the doc comments are the
+// descriptions); its bounds are the checks of `SweepRequest::plan` (a test in
+// `api::openapi` compares them).
 #[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(examples(json!({
@@ -84,8 +85,7 @@ pub struct AxisSpec {
     pub log: Option<RangeSpec>,
 }
 
-/// A range of `count` values from `start` to `stop`, both included (`Range` in the OpenAPI
-/// document).
+/// A range of `count` values from `start` to `stop`, both included.
 #[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(as = Range)]

@@ -11,8 +11,8 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 mod query;
 
-use query::{size_param, FigureQuery, DEFAULT_HEIGHT, DEFAULT_WIDTH, MAX_SIZE};
-pub use query::{parse_figure_query, FigureColour};
+pub use query::{parse_figure_query, FigureColour, FigureQuery};
+use query::{size_param, DEFAULT_HEIGHT, DEFAULT_WIDTH, MAX_SIZE};
 
 use super::outcomes::{self, OutcomeMap};
 use super::refined::Refined;
