@@ -14,7 +14,7 @@
 use axum::http::Method;
 use utoipa::openapi::header::HeaderBuilder;
 use utoipa::openapi::path::{Operation, PathItem};
-use utoipa::openapi::schema::{ArrayItems, Schema, Type};
+use utoipa::openapi::schema::{AdditionalProperties, ArrayItems, Schema, Type};
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme};
 use utoipa::openapi::{ContentBuilder, Ref, RefOr, Response, ResponseBuilder};
 use utoipa::OpenApi;
@@ -173,9 +173,13 @@ fn describe_middleware(doc: &mut utoipa::openapi::OpenApi) {
 }
 
 /// Doc comments are wrapped at the source's width: one line per paragraph in the document.
+fn unwrapped(text: &str) -> String {
+    text.split("\n\n").map(|p| p.replace('\n', " ")).collect::<Vec<_>>().join("\n\n")
+}
+
 fn unwrap_lines(text: &mut Option<String>) {
     if let Some(t) = text {
-        *t = t.split("\n\n").map(|p| p.replace('\n', " ")).collect::<Vec<_>>().join("\n\n");
+        *t = unwrapped(t);
     }
 }
 
@@ -184,7 +188,7 @@ fn unwrap_lines(text: &mut Option<String>) {
 fn tidy_schema(schema: &mut RefOr<Schema>) {
     let schema = match schema {
         RefOr::Ref(r) => {
-            r.description = r.description.split("\n\n").map(|p| p.replace('\n', " ")).collect::<Vec<_>>().join("\n\n");
+            r.description = unwrapped(&r.description);
             return;
         }
         RefOr::T(schema) => schema,
@@ -193,6 +197,9 @@ fn tidy_schema(schema: &mut RefOr<Schema>) {
         Schema::Object(o) => {
             unwrap_lines(&mut o.description);
             o.properties.values_mut().for_each(tidy_schema);
+            if let Some(AdditionalProperties::RefOr(values)) = o.additional_properties.as_deref_mut() {
+                tidy_schema(values);
+            }
         }
         Schema::Array(a) => {
             unwrap_lines(&mut a.description);

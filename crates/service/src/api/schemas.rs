@@ -248,15 +248,30 @@ impl ToSchema for AxisSpec {
 mod tests {
     use super::*;
 
-    /// The axis spec's fields are the struct's (a new way to give values needs a variant).
+    /// Every property of every variant of `schema`, as JSON.
+    fn properties<T: PartialSchema>() -> Vec<String> {
+        let schema = serde_json::to_value(T::schema()).unwrap();
+        let variants = schema["oneOf"].as_array().unwrap().clone();
+        variants.iter().flat_map(|v| v["properties"].as_object().unwrap().keys().cloned().collect::<Vec<_>>()).collect()
+    }
+
+    /// The hand-built schemas name the structs' fields: each property is a field (the
+    /// structs refuse unknown fields), and a new field fails to compile here until it is
+    /// described.
     #[test]
-    fn an_axis_names_the_fields_it_takes() {
-        let spec: AxisSpec = serde_json::from_value(json!({ "name": "v", "values": [1] })).unwrap();
-        let AxisSpec { name: _, values: _, linear: _, log: _ } = spec;
-        for field in AXIS_VALUES {
-            let mut body = json!({ "name": "v" });
-            body[field] = Value::Null;
-            assert!(serde_json::from_value::<AxisSpec>(body).is_ok(), "{field} is a field of AxisSpec");
+    fn the_built_schemas_are_the_structs_fields() {
+        let mut base = json!({});
+        for name in properties::<BaseSpec>() {
+            base[name] = Value::Null;
         }
+        let BaseSpec { preset: _, scenario: _, particles: _, t_end: _, profile: _, stop: _ } =
+            serde_json::from_value(base).expect("every property of BaseSpec is a field");
+        let mut axis = json!({});
+        for name in properties::<AxisSpec>() {
+            axis[name] = Value::Null;
+        }
+        axis["name"] = json!("v");
+        let AxisSpec { name: _, values: _, linear: _, log: _ } =
+            serde_json::from_value(axis).expect("every property of AxisSpec is a field");
     }
 }
