@@ -411,7 +411,7 @@ async fn a_run_without_a_result_has_no_artifacts_and_the_dashboard_is_served() {
     let page = server.client.get(server.url("/")).send().await.unwrap();
     assert!(page.headers()["content-type"].to_str().unwrap().starts_with("text/html"));
     let html = page.text().await.unwrap();
-    for asset in ["/ui/app.js", "/ui/style.css"] {
+    for asset in ["/ui/common.js", "/ui/map.js", "/ui/app.js", "/ui/style.css"] {
         assert!(html.contains(asset));
         let r = server.client.get(server.url(asset)).send().await.unwrap();
         assert_eq!(r.status().as_u16(), 200, "{asset}");

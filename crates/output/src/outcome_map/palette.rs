@@ -47,7 +47,7 @@ pub const PENDING: ClassStyle = PALETTE[PALETTE.len() - 1];
 /// Colours for class names that are in no table entry (a classifier newer than this
 /// table, a sweep imported from one): two more Okabe–Ito colours, chosen by a byte sum so
 /// that a class keeps its colour across figures and in the browser
-/// (`crates/service/ui/app.js` does the same).
+/// (`crates/service/ui/common.js` does the same).
 pub const FALLBACK: [[u8; 3]; 2] = [[86, 180, 233], [204, 121, 167]];
 
 /// The style of a class (or state) by its exact name; `None` for one the table does not know.

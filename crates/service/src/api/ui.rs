@@ -1,5 +1,6 @@
-//! The dashboard at `/`: a page, a script and a style sheet compiled into the binary (no
-//! CDN, works offline). The script reads the figures' axis labels and colours from
+//! The dashboard at `/`: a page, its scripts (`common.js`, `map.js`, `app.js`, loaded in
+//! that order into one global scope) and a style sheet compiled into the binary (no CDN,
+//! works offline). The script reads the figures' axis labels and colours from
 //! `/api/v1/vocabulary`, so the browser colours classes and labels axes as `outcomes.svg` does.
 
 use axum::extract::Path;
@@ -16,7 +17,9 @@ use crate::error::{ApiError, ErrorBody};
 const INDEX_HTML: &str = include_str!("../../ui/index.html");
 
 /// The files under `/ui/`: name, content type and text.
-const ASSETS: [(&str, &str, &str); 2] = [
+const ASSETS: [(&str, &str, &str); 4] = [
+    ("common.js", "text/javascript; charset=utf-8", include_str!("../../ui/common.js")),
+    ("map.js", "text/javascript; charset=utf-8", include_str!("../../ui/map.js")),
     ("app.js", "text/javascript; charset=utf-8", include_str!("../../ui/app.js")),
     ("style.css", "text/css; charset=utf-8", include_str!("../../ui/style.css")),
 ];
@@ -53,8 +56,8 @@ impl IntoParams for AssetPath {
 
 /// Dashboard assets
 ///
-/// `app.js` and `style.css` (the script reads the figures' axis labels and colours from
-/// `/api/v1/vocabulary`).
+/// `common.js`, `map.js`, `app.js` and `style.css` (the scripts read the figures' axis labels
+/// and colours from `/api/v1/vocabulary`).
 #[utoipa::path(
     get,
     path = "/ui/{asset}",

@@ -172,7 +172,7 @@ mod tests {
         assert_eq!(stops.len(), VIRIDIS_STOPS);
         for k in 0..=1000 {
             let t = k as f64 / 1000.0;
-            // As app.js's viridis(t).
+            // As common.js's viridis(t).
             let x = t * (stops.len() - 1) as f64;
             let i = (x.floor() as usize).min(stops.len() - 2);
             let f = x - i as f64;

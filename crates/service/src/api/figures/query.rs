@@ -163,7 +163,7 @@ fn parse_mark(k: usize, text: &str) -> ApiResult<Vec<f64>> {
 }
 
 /// `?colour=`: the dashboard's "colour by" choices, by the same names (`MEASURES` in
-/// `ui/app.js`), drawn on the same scales: Q on a log scale, the remnant density linear over
+/// `ui/common.js`), drawn on the same scales: Q on a log scale, the remnant density linear over
 /// the values shown, M₁/M linear from 0 to 1, all in viridis.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "lowercase")]
