@@ -4,13 +4,15 @@
 //! 1200 × 900 titles fit, tick labels keep apart and the legend stays off the plot.
 //! [`layout`] returns the boxes; the renderer draws exactly them, and tests check them.
 //!
-//! `text` measures and fits the texts, `legend` builds the legend; this module places the
-//! title, the plot, the ticks, the axis labels and the legend.
+//! `rect` is the pixel box, `text` measures and fits the texts, `legend` builds the legend;
+//! this module places the title, the plot, the ticks, the axis labels and the legend.
 
 mod legend;
+mod rect;
 mod text;
 
 pub use legend::{BarTick, ColourBar, LegendEntry, Mark, NO_VALUE_LABEL, NO_VALUE_RGB};
+pub use rect::Rect;
 pub use text::{text_width, Align, TextBox};
 
 use legend::{legend_column, legend_rows, LegendParts};
@@ -19,56 +21,6 @@ use text::{fit, frac, stack_lines, text_box, vertical_box, widest_label, Metrics
 use super::{format_value, tick_stride, MapCell, OutcomeMapFigure};
 use crate::font::ensure_registered;
 use crate::Result;
-
-/// A box in figure pixels, `[x0, x1) × [y0, y1)`, y downwards.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Rect {
-    /// Left edge (the first column inside).
-    pub x0: i32,
-    /// Top edge (the first row inside).
-    pub y0: i32,
-    /// Right edge (the first column outside).
-    pub x1: i32,
-    /// Bottom edge (the first row outside).
-    pub y1: i32,
-}
-
-impl Rect {
-    /// The box `[x0, x1) × [y0, y1)`.
-    pub fn new(x0: i32, y0: i32, x1: i32, y1: i32) -> Self {
-        Rect { x0, y0, x1, y1 }
-    }
-
-    /// Width in pixels.
-    pub fn width(&self) -> i32 {
-        self.x1 - self.x0
-    }
-
-    /// Height in pixels.
-    pub fn height(&self) -> i32 {
-        self.y1 - self.y0
-    }
-
-    /// Whether the two boxes share a pixel (touching edges do not).
-    pub fn overlaps(&self, other: &Rect) -> bool {
-        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
-    }
-
-    /// Whether `other` lies wholly inside this box.
-    pub fn contains(&self, other: &Rect) -> bool {
-        other.x0 >= self.x0 && other.x1 <= self.x1 && other.y0 >= self.y0 && other.y1 <= self.y1
-    }
-
-    /// The smallest box holding both.
-    pub fn union(&self, other: &Rect) -> Rect {
-        Rect::new(self.x0.min(other.x0), self.y0.min(other.y0), self.x1.max(other.x1), self.y1.max(other.y1))
-    }
-
-    /// The box moved by `dx` pixels right and `dy` down.
-    pub fn translate(&self, dx: i32, dy: i32) -> Rect {
-        Rect::new(self.x0 + dx, self.y0 + dy, self.x1 + dx, self.y1 + dy)
-    }
-}
 
 /// The ring of a marked point: its centre in figure pixels (the middle of that pixel), the
 /// radius of the middle of its black line and the line's width; a white halo
