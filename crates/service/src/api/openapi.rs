@@ -11,7 +11,10 @@
 //! ([`describe_middleware`]). `api/openapi.json` is this document, committed for readers,
 //! the fuzzer and clients; a test fails when it is stale.
 
-use axum::http::Method;
+use std::sync::LazyLock;
+
+use axum::http::{header, Method};
+use axum::response::IntoResponse;
 use utoipa::openapi::header::HeaderBuilder;
 use utoipa::openapi::path::{Operation, PathItem};
 use utoipa::openapi::schema::{AdditionalProperties, ArrayItems, Schema, Type};
@@ -60,7 +63,7 @@ pub(super) fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(health::healthz))
         .routes(routes!(health::readyz))
         .routes(routes!(health::metrics))
-        .routes(routes!(docs::openapi))
+        .routes(routes!(serve))
         .routes(routes!(docs::page))
         .routes(routes!(ui::index))
         .routes(routes!(ui::asset))
@@ -288,4 +291,18 @@ mod tests {
         assert!(read["responses"]["401"].is_null() && read["responses"]["503"].is_object());
         assert_eq!(doc["paths"]["/readyz"]["get"]["responses"]["503"]["description"], "Database unavailable");
     }
+}
+
+/// The document as served, made once.
+static OPENAPI_JSON: LazyLock<String> = LazyLock::new(json);
+
+/// This document
+#[utoipa::path(
+    get,
+    path = "/api/openapi.json",
+    operation_id = "openapi",
+    responses((status = 200, description = "OpenAPI 3.1", body = Object))
+)]
+pub async fn serve() -> axum::response::Response {
+    ([(header::CONTENT_TYPE, "application/json")], OPENAPI_JSON.as_str()).into_response()
 }
