@@ -345,14 +345,4 @@ mod tests {
         let e = parse::<OutcomeQuery>("x=v&format=xml").unwrap_err();
         assert_eq!((e.status.as_u16(), e.field.as_deref()), (422, Some("format")), "{}", e.message);
     }
-
-    #[test]
-    fn a_figure_takes_its_size_and_passes_the_rest_to_the_map() {
-        use crate::api::figures::FigureQuery;
-        let q: FigureQuery = parse("width=800&x=v&b=0.5").unwrap();
-        assert_eq!((q.width, q.height, q.map.x.as_deref()), (Some(800), None, Some("v")));
-        assert_eq!(q.map.fixed.len(), 1);
-        let e = parse::<FigureQuery>("width=wide").unwrap_err();
-        assert_eq!(e.field.as_deref(), Some("width"), "{}", e.message);
-    }
 }

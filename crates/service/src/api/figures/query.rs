@@ -273,4 +273,14 @@ mod tests {
             assert!(e.message.contains(says), "{query}: {}", e.message);
         }
     }
+
+    #[test]
+    fn a_figure_takes_its_size_and_passes_the_rest_to_the_map() {
+        use crate::api::query::parse;
+        let q: FigureQuery = parse("width=800&x=v&b=0.5").unwrap();
+        assert_eq!((q.width, q.height, q.map.x.as_deref()), (Some(800), None, Some("v")));
+        assert_eq!(q.map.fixed.len(), 1);
+        let e = parse::<FigureQuery>("width=wide").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("width"), "{}", e.message);
+    }
 }
