@@ -95,7 +95,7 @@ pub fn outcome_class() -> ObjectBuilder {
 
 /// `kind` of a run's error.
 pub fn failure_kind() -> ObjectBuilder {
-    typed(Type::String).enum_values(Some(FailureKind::ALL.iter().map(|k| k.as_str()))).description(Some(
+    typed(Type::String).enum_values(Some(FailureKind::all().map(FailureKind::as_str))).description(Some(
         "Retried (up to max_attempts): panic, lease_expired, worker_lost. Final at once: the kernel's failures, \
          invalid_scenario, and invalid_result (the run finished but its result cannot be stored, e.g. Q undefined)",
     ))

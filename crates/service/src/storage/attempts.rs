@@ -104,18 +104,14 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
-    /// Every kind (the OpenAPI document lists their names).
-    pub const ALL: [FailureKind; 9] = [
-        FailureKind::InvalidScenario,
-        FailureKind::NonFinite,
-        FailureKind::TimeStepCollapse,
-        FailureKind::RunawayDensity,
-        FailureKind::Cancelled,
-        FailureKind::Panic,
-        FailureKind::LeaseExpired,
-        FailureKind::WorkerLost,
-        FailureKind::InvalidResult,
-    ];
+    /// The kinds only the service produces (after the runner's six).
+    const OWN: [FailureKind; 3] = [FailureKind::LeaseExpired, FailureKind::WorkerLost, FailureKind::InvalidResult];
+
+    /// Every kind: the runner's, then the service's own (the OpenAPI document lists their
+    /// names).
+    pub fn all() -> impl Iterator<Item = FailureKind> {
+        accrete_runner::FailureKind::ALL.into_iter().map(FailureKind::from).chain(Self::OWN)
+    }
 
     /// The snake_case name, as stored.
     pub fn as_str(self) -> &'static str {
