@@ -89,6 +89,35 @@ fn default_merge_fraction() -> f64 {
     0.5
 }
 
+/// Individual (block) time steps: hierarchical power-of-two bins (as in GADGET, SWIFT and
+/// Phantom). Particle i steps with dt_min · 2^k_i, k_i from its own limits, so the far
+/// side of a body does not take the compacted contact's step. Off (`max_level = 0`) by
+/// default; docs/benchmarks.md measures it against the global step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeBinning {
+    /// The highest bin: no particle steps longer than 2^max_level global steps (0: every
+    /// particle takes the global step).
+    pub max_level: u32,
+    /// Neighbour limiter (Saitoh & Makino 2009): no particle more than this many bins
+    /// above any of its neighbours, so a signal cannot cross a sleeping particle.
+    pub limiter_levels: u32,
+}
+
+impl TimeBinning {
+    /// Whether every particle takes the global step (not written then, so existing
+    /// scenarios keep their content hash).
+    pub fn is_off(&self) -> bool {
+        self.max_level == 0
+    }
+}
+
+impl Default for TimeBinning {
+    fn default() -> Self {
+        TimeBinning { max_level: 0, limiter_levels: 1 }
+    }
+}
+
 /// Monaghan–Gingold artificial viscosity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -156,6 +185,9 @@ pub struct Numerics {
     pub reorder_interval: u32,
     /// Largest number of particles this scenario may create.
     pub max_particles: u64,
+    /// Individual time steps (off by default).
+    #[serde(skip_serializing_if = "TimeBinning::is_off")]
+    pub time_bins: TimeBinning,
 }
 
 impl Default for Numerics {
@@ -180,6 +212,7 @@ impl Default for Numerics {
             neighbour_skin: 0.1,
             reorder_interval: 10,
             max_particles: 2_000_000,
+            time_bins: TimeBinning::default(),
         }
     }
 }

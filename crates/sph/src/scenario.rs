@@ -9,10 +9,17 @@ use std::f64::consts::{PI, SQRT_2};
 use serde::{Deserialize, Serialize};
 
 pub use crate::material::MaterialSpec;
-pub use crate::numerics::{ArtificialViscosity, BodyInterface, IntegratorKind, J2Convention, Numerics, PlasticReturn};
+pub use crate::numerics::{
+    ArtificialViscosity, BodyInterface, IntegratorKind, J2Convention, Numerics, PlasticReturn, TimeBinning,
+};
+
 use crate::skips::{StopRule, Symmetry};
 pub use crate::validate::ScenarioError;
 use crate::validate::{finite3, non_negative, positive};
+
+/// Highest `numerics.time_bins.max_level` (a step of 2^10 global steps is far beyond what
+/// any collision's spread of sound speeds needs).
+pub const MAX_TIME_BIN: u32 = 10;
 
 /// Everything that defines one simulation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -382,6 +389,21 @@ impl Numerics {
         }
         if self.max_particles == 0 {
             return Err(ScenarioError::new(format!("{n}.max_particles"), "must be at least 1"));
+        }
+        if self.time_bins.max_level > MAX_TIME_BIN {
+            return Err(ScenarioError::new(
+                format!("{n}.time_bins.max_level"),
+                format!("must be at most {MAX_TIME_BIN} (steps of 2^{MAX_TIME_BIN} global steps)"),
+            ));
+        }
+        if self.time_bins.limiter_levels == 0 {
+            return Err(ScenarioError::new(format!("{n}.time_bins.limiter_levels"), "must be at least 1"));
+        }
+        if !self.time_bins.is_off() && self.integrator != IntegratorKind::Leapfrog {
+            return Err(ScenarioError::new(
+                format!("{n}.time_bins.max_level"),
+                "individual time steps need the leapfrog integrator (numerics.integrator)",
+            ));
         }
         if let BodyInterface::LimitedTension { tension_fraction } = self.body_interface {
             let field = format!("{n}.body_interface.tension_fraction");

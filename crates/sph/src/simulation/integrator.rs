@@ -135,7 +135,7 @@ impl Simulation {
         let started = Instant::now();
         let input = committed_input(&sim.particles, &sim.shear_modulus, &midpoint, &sim.particles.velocity);
         symmetry::with_ghosts(&sim.mirror, input, |input| {
-            gradient_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates)
+            gradient_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates, None)
         });
         sim.timings.rates += started.elapsed().as_secs_f64();
 
@@ -155,10 +155,11 @@ impl Simulation {
         let started = Instant::now();
         let input = committed_input(&sim.particles, &sim.shear_modulus, &sim.particles.position, &predicted);
         symmetry::with_ghosts(&sim.mirror, input, |input| {
-            force_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates)
+            force_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates, None)
         });
         sim.timings.rates += started.elapsed().as_secs_f64();
         sim.particles.velocity.par_iter_mut().zip(&sim.rates).for_each(|(v, r)| *v += half * r.acceleration);
+        sim.timings.particle_steps += sim.particles.len() as u64;
     }
 
     /// Heun's predictor–corrector (RK2): Euler predictor, trapezoidal corrector, and a fresh
@@ -185,6 +186,7 @@ impl Simulation {
             });
         sim.commit_equation_of_state();
         sim.evaluate_committed_rates();
+        sim.timings.particle_steps += sim.particles.len() as u64;
     }
 
     /// Evaluate the equation of state on the committed state, move ρ′₀ where the particle
@@ -217,6 +219,36 @@ impl Simulation {
                 *s *= plasticity::deviator_scale(*f, rule);
                 *mu = m.shear_modulus(e.reference_density);
             });
+    }
+
+    /// [`Simulation::commit_equation_of_state`] for the particles `which` only.
+    pub(super) fn commit_equation_of_state_of(&mut self, which: &[u32]) {
+        let m = &self.material;
+        let (convention, rule) = (self.numerics.j2_convention, self.numerics.plastic_return);
+        let p = &self.particles;
+        let committed: Vec<_> = which
+            .par_iter()
+            .map(|&i| {
+                let i = i as usize;
+                let rho = p.density[i];
+                let e = m.equation_of_state(rho, p.reference_density[i]);
+                let mut s = p.deviatoric_stress[i];
+                let f = plasticity::yield_factor(&s, m.yield_strength(rho), convention);
+                s *= plasticity::deviator_scale(f, rule);
+                (e, f, s, m.shear_modulus(e.reference_density))
+            })
+            .collect();
+        let p = &mut self.particles;
+        for (&i, (e, f, s, mu)) in which.iter().zip(committed) {
+            let i = i as usize;
+            p.reference_density[i] = e.reference_density;
+            p.pressure[i] = e.pressure;
+            p.sound_speed[i] = e.sound_speed;
+            p.branch[i] = e.branch;
+            p.yield_factor[i] = f;
+            p.deviatoric_stress[i] = s;
+            self.shear_modulus[i] = mu;
+        }
     }
 
     /// Rates at the committed particle state (start of a step).

@@ -1,6 +1,7 @@
 //! The simulation: state, run loop, cancellation and failure detection (what it reports
 //! lives in `report`).
 
+mod block_steps;
 mod integrator;
 mod report;
 mod time_bins;
@@ -303,8 +304,14 @@ impl Simulation {
             let reorder = self.rebuilds % self.numerics.reorder_interval as u64 == 0;
             self.rebuild_neighbours(reorder);
         }
-        self.advance(dt);
-        self.commit_merging();
+        let dt = if self.numerics.time_bins.is_off() {
+            self.advance(dt);
+            self.commit_merging();
+            dt
+        } else {
+            let (top, level) = self.cycle_bins(dt);
+            self.block_cycle(dt, top, level)
+        };
         self.time += dt;
         self.step += 1;
         self.note_contact();
@@ -317,6 +324,20 @@ impl Simulation {
         self.timings.diagnostics += started.elapsed().as_secs_f64();
         self.check_health()?;
         Ok(&self.latest)
+    }
+
+    /// The bins of the next block-step cycle with global step `dt` (already clipped to the
+    /// end time): the highest bin, and each particle's. The cycle never runs past the end.
+    fn cycle_bins(&self, dt: f64) -> (u32, Vec<u32>) {
+        let bins = &self.numerics.time_bins;
+        let n = self.particles.len();
+        if dt < self.dt {
+            return (0, vec![0; n]); // clipped to the end time: one global step
+        }
+        let fits = ((self.stop_time() - self.time) / dt).log2().floor().max(0.0) as u32;
+        let levels = self.bin_levels(bins.max_level.min(fits), bins.limiter_levels);
+        let top = levels.limited.iter().copied().max().unwrap_or(0);
+        (top, levels.limited)
     }
 
     fn skin_distance(&self) -> f64 {

@@ -95,4 +95,8 @@ pub struct StageTimings {
     pub diagnostics: f64,
     /// How often the neighbour lists were built (a count, not seconds).
     pub neighbour_rebuilds: u64,
+    /// Force-pass evaluations of single particles (a count): N per global step, fewer with
+    /// individual time steps. The work measure of a run.
+    #[serde(default)]
+    pub particle_steps: u64,
 }

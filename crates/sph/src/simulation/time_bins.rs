@@ -1,5 +1,5 @@
-//! What individual (block) time steps would save, measured on the running state. A
-//! diagnostic for deciding whether to build them: the integrator does not use it.
+//! Power-of-two time bins: what individual (block) time steps save, and the bins the
+//! block-step integrator takes.
 //!
 //! Particle i's own stable step dt_i ([`Simulation::particle_time_step`]) puts it in the
 //! power-of-two bin k_i = ⌊log₂(dt_i / dt_min)⌋, dt_min being the global step, with
@@ -7,7 +7,8 @@
 //! every particle within `limiter_levels` bins of its neighbours, so that a fast signal
 //! cannot reach a particle that sleeps through it. With bins, particle i takes part in the
 //! pair passes once per 2^k_i global steps: the pair work per unit of simulated time is
-//! Σ_i 2^−k_i, against N with the global step.
+//! Σ_i 2^−k_i, against N with the global step. The same bins drive the block-step
+//! integrator (`block_steps.rs`) when `numerics.time_bins` is on.
 
 use rayon::prelude::*;
 
@@ -34,15 +35,38 @@ impl Simulation {
     /// `limiter_levels` bins. With mirror symmetry only the simulated half is binned and
     /// its ghost neighbours are not seen by the limiter.
     pub fn time_bins(&self, limiter_levels: u32) -> TimeBins {
+        let levels = self.bin_levels(MAX_LEVEL, limiter_levels);
+        let top = levels.top;
+        let mut counts = vec![0u64; top as usize + 1];
+        for &k in &levels.limited {
+            counts[k as usize] += 1;
+        }
+        TimeBins {
+            global_step: levels.global_step,
+            counts,
+            work_unlimited: work_of(&levels.own),
+            work: work_of(&levels.limited),
+        }
+    }
+
+    /// Every particle's bin at the committed state, at most `highest` (and never a step
+    /// above `numerics.dt_max`), before and after the neighbour limiter.
+    pub(super) fn bin_levels(&self, highest: u32, limiter_levels: u32) -> BinLevels {
         let n = self.particles.len();
-        let own: Vec<f64> = (0..n).into_par_iter().map(|i| self.particle_time_step(i).0).collect();
-        let global_step = own.iter().copied().fold(self.numerics.dt_max, f64::min);
-        let top = ((self.numerics.dt_max / global_step).log2().floor().max(0.0) as u32).min(MAX_LEVEL);
-        let mut level: Vec<u32> =
-            own.iter().map(|&dt| ((dt / global_step).log2().floor().max(0.0) as u32).min(top)).collect();
-        let work_unlimited = work_of(&level);
-        // Lowering a bin can lower its neighbours' limit in turn: repeat to the fixed point
-        // (each sweep only lowers levels, so it ends within `top` sweeps).
+        let own_step: Vec<f64> = (0..n).into_par_iter().map(|i| self.particle_time_step(i).0).collect();
+        let global_step = own_step.iter().copied().fold(self.numerics.dt_max, f64::min);
+        let top = ((self.numerics.dt_max / global_step).log2().floor().max(0.0) as u32).min(highest);
+        let own: Vec<u32> =
+            own_step.iter().map(|&dt| ((dt / global_step).log2().floor().max(0.0) as u32).min(top)).collect();
+        let limited = self.limit_by_neighbours(own.clone(), limiter_levels);
+        BinLevels { global_step, top, own, limited }
+    }
+
+    /// Lower bins until no particle is more than `limiter_levels` above a neighbour.
+    /// Lowering a bin can lower its neighbours' limit in turn: repeat to the fixed point
+    /// (each sweep only lowers levels, so it ends within as many sweeps as there are bins).
+    pub(super) fn limit_by_neighbours(&self, mut level: Vec<u32>, limiter_levels: u32) -> Vec<u32> {
+        let n = level.len();
         loop {
             let next: Vec<u32> = (0..n)
                 .into_par_iter()
@@ -53,16 +77,23 @@ impl Simulation {
                 })
                 .collect();
             if next == level {
-                break;
+                return level;
             }
             level = next;
         }
-        let mut counts = vec![0u64; top as usize + 1];
-        for &k in &level {
-            counts[k as usize] += 1;
-        }
-        TimeBins { global_step, counts, work_unlimited, work: work_of(&level) }
     }
+}
+
+/// The bins of [`Simulation::bin_levels`].
+pub(super) struct BinLevels {
+    /// The global step dt_min [s]: bin k steps with dt_min · 2^k.
+    pub global_step: f64,
+    /// The highest bin allowed.
+    pub top: u32,
+    /// Each particle's bin from its own limits.
+    pub own: Vec<u32>,
+    /// After the neighbour limiter.
+    pub limited: Vec<u32>,
 }
 
 fn work_of(level: &[u32]) -> f64 {

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::pairs::SupportPairs;
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
-use crate::kernel::SmoothingKernel;
+use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
 
@@ -131,23 +131,43 @@ pub struct ParticleRates {
     pub interface_acceleration: Vector3<f64>,
 }
 
-/// Velocity gradient, density rate, stress rate, neighbour count and contact flag.
+/// Velocity gradient, density rate, stress rate, neighbour count and contact flag, for
+/// every particle of `out` or (individual time steps) only the `active` ones.
 pub fn gradient_pass<K: SmoothingKernel>(
     kernel: &K,
     config: &TermsConfig,
     state: &StageInput<'_>,
     neighbours: &NeighbourList,
     out: &mut [ParticleRates],
+    active: Option<&[u32]>,
 ) {
     let h = config.smoothing_length;
     let scale = kernel.scale(h);
     let support2 = (kernel.support() * h).powi(2);
     let volume: Vec<f64> = state.mass.par_iter().zip(state.density).map(|(m, rho)| m / rho).collect();
-    let measure_mixing = config.interface == InterfaceRule::Merging;
-    out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
+    let pass = GradientPass { kernel, config, state, neighbours, scale, support2, volume };
+    for_particles(out, active, |pairs, i, rates| pass.particle(pairs, i, rates));
+}
+
+/// What the gradient pass reads, shared by the threads.
+struct GradientPass<'a, K> {
+    kernel: &'a K,
+    config: &'a TermsConfig,
+    state: &'a StageInput<'a>,
+    neighbours: &'a NeighbourList,
+    scale: KernelScale,
+    support2: f64,
+    volume: Vec<f64>,
+}
+
+impl<K: SmoothingKernel> GradientPass<'_, K> {
+    fn particle(&self, pairs: &mut SupportPairs, i: usize, rates: &mut ParticleRates) {
+        let (kernel, config, state, volume) = (self.kernel, self.config, self.state, &self.volume);
+        let h = config.smoothing_length;
+        let measure_mixing = config.interface == InterfaceRule::Merging;
         let xi = state.position[i];
         let vi = state.velocity[i];
-        pairs.gather(kernel, &scale, support2, &xi, state.position, neighbours.of(i));
+        pairs.gather(kernel, &self.scale, self.support2, &xi, state.position, self.neighbours.of(i));
         // B is symmetric (∇W ∥ x_ij): accumulate its upper triangle only.
         let (mut bxx, mut bxy, mut bxz, mut byy, mut byz, mut bzz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut g = Matrix3::zeros();
@@ -195,16 +215,18 @@ pub fn gradient_pass<K: SmoothingKernel>(
         rates.neighbours = count;
         rates.touches_other_body = touches;
         rates.other_body_fraction = if measure_mixing { w_other / w_all } else { 0.0 };
-    });
+    }
 }
 
-/// Acceleration from the symmetric momentum equation with artificial viscosity.
+/// Acceleration from the symmetric momentum equation with artificial viscosity, for every
+/// particle of `out` or (individual time steps) only the `active` ones.
 pub fn force_pass<K: SmoothingKernel>(
     kernel: &K,
     config: &TermsConfig,
     state: &StageInput<'_>,
     neighbours: &NeighbourList,
     out: &mut [ParticleRates],
+    active: Option<&[u32]>,
 ) {
     let h = config.smoothing_length;
     let scale = kernel.scale(h);
@@ -221,11 +243,30 @@ pub fn force_pass<K: SmoothingKernel>(
             }
         })
         .collect();
-    out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
+    let pass = ForcePass { kernel, config, state, neighbours, scale, support2, sigma };
+    for_particles(out, active, |pairs, i, rates| pass.particle(pairs, i, rates));
+}
+
+/// What the force pass reads, shared by the threads.
+struct ForcePass<'a, K> {
+    kernel: &'a K,
+    config: &'a TermsConfig,
+    state: &'a StageInput<'a>,
+    neighbours: &'a NeighbourList,
+    scale: KernelScale,
+    support2: f64,
+    sigma: Vec<Matrix3<f64>>,
+}
+
+impl<K: SmoothingKernel> ForcePass<'_, K> {
+    fn particle(&self, pairs: &mut SupportPairs, i: usize, rates: &mut ParticleRates) {
+        let (config, state, sigma) = (self.config, self.state, &self.sigma);
+        let h = config.smoothing_length;
+        let corrected = config.corrected_momentum;
         let xi = state.position[i];
         let vi = state.velocity[i];
         let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
-        pairs.gather(kernel, &scale, support2, &xi, state.position, neighbours.of(i));
+        pairs.gather(self.kernel, &self.scale, self.support2, &xi, state.position, self.neighbours.of(i));
         let mut acc = Vector3::zeros();
         let mut interface = Vector3::zeros();
         let mut max_mu: f64 = 0.0;
@@ -261,7 +302,35 @@ pub fn force_pass<K: SmoothingKernel>(
         rates.acceleration = acc;
         rates.interface_acceleration = interface;
         rates.max_viscous_mu = max_mu;
-    });
+    }
+}
+
+/// Run `particle` for every entry of `out`, or only for the `active` indices (computed in
+/// parallel into copies, then written back: the active particles of a time bin sit
+/// together in memory, so splitting the whole range would leave threads idle).
+fn for_particles<F>(out: &mut [ParticleRates], active: Option<&[u32]>, particle: F)
+where
+    F: Fn(&mut SupportPairs, usize, &mut ParticleRates) + Sync,
+{
+    match active {
+        None => out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
+            particle(pairs, i, rates);
+        }),
+        Some(active) => {
+            let shared: &[ParticleRates] = out;
+            let updated: Vec<ParticleRates> = active
+                .par_iter()
+                .map_init(SupportPairs::default, |pairs, &i| {
+                    let mut rates = shared[i as usize];
+                    particle(pairs, i as usize, &mut rates);
+                    rates
+                })
+                .collect();
+            for (&i, rates) in active.iter().zip(updated) {
+                out[i as usize] = rates;
+            }
+        }
+    }
 }
 
 /// Both passes at one state.
@@ -274,6 +343,6 @@ pub fn evaluate_rates<K: SmoothingKernel>(
 ) {
     out.clear();
     out.resize(state.position.len(), ParticleRates::default());
-    gradient_pass(kernel, config, state, neighbours, out);
-    force_pass(kernel, config, state, neighbours, out);
+    gradient_pass(kernel, config, state, neighbours, out, None);
+    force_pass(kernel, config, state, neighbours, out, None);
 }
