@@ -85,6 +85,10 @@ pub struct ProfilesArgs {
     /// Output directory (runs are cached in OUT/runs).
     #[arg(long, default_value = "bench-profiles")]
     pub out: PathBuf,
+    /// Also run every ladder resolution with individual time steps up to 2^LEVEL global
+    /// steps (`numerics.time_bins.max_level`) and compare them with the global step.
+    #[arg(long = "time-bins", value_name = "LEVEL")]
+    pub time_bins: Option<u32>,
     /// Reuse any run stored under OUT/runs with the same label, even from another code
     /// version (by default only runs of this code version and scenario are reused).
     #[arg(long = "reuse-runs")]
@@ -224,6 +228,18 @@ fn convergence_cmd(a: &ConvergenceArgs) -> Result<(), String> {
             }
             let title = format!("{}: stop when settled against fixed end time", a.preset);
             println!("{}", write_set(&a.out, "settle", &title, &both, &reference, false)?);
+        }
+        if let Some(level) = a.time_bins {
+            let mut both: Vec<Measurement> = Vec::new();
+            for (global, mut spec) in ladder.iter().zip(convergence::ladder(&base, &sorted)) {
+                eprintln!("time bins {} {}", a.preset, spec.label);
+                spec.scenario.numerics.time_bins.max_level = level;
+                spec.label = format!("{} bins 2^{level}", spec.label);
+                both.push(global.clone());
+                both.push(convergence::measure_run(&spec, a.threads, Some(&cache), reuse));
+            }
+            let title = format!("{}: individual time steps (up to 2^{level}) against the global step", a.preset);
+            println!("{}", write_set(&a.out, "time-bins", &title, &both, &reference, false)?);
         }
     }
     if let Some(n) = a.variations_at {

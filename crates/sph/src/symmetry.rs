@@ -78,6 +78,16 @@ impl MirrorGhosts {
         MirrorGhosts { source }
     }
 
+    /// The real particle whose image is particle `k` of the extended system (`n` real ones
+    /// first, then the ghosts): `k` itself for a real particle.
+    pub(crate) fn real_of(&self, k: usize, n: usize) -> usize {
+        if k < n {
+            k
+        } else {
+            self.source[k - n] as usize
+        }
+    }
+
     /// Real positions followed by the ghosts' (for the neighbour search).
     pub(crate) fn extend_positions(&self, position: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         let mut out = position.to_vec();

@@ -46,6 +46,13 @@ pub trait Material {
     /// Pressure, sound speed and updated reference density at density `density`, for a
     /// particle whose reference density was `reference_density`.
     fn equation_of_state(&self, density: f64, reference_density: f64) -> EosState;
+    /// The pressure and sound speed of [`Material::equation_of_state`], without the new
+    /// reference density: what a prediction of a sleeping particle's state needs
+    /// (individual time steps), so a material may skip solving for its history.
+    fn pressure_and_sound_speed(&self, density: f64, reference_density: f64) -> (f64, f64) {
+        let e = self.equation_of_state(density, reference_density);
+        (e.pressure, e.sound_speed)
+    }
     /// Bulk modulus on the elastic line through `reference_density` [Pa].
     fn bulk_modulus(&self, reference_density: f64) -> f64;
     /// Shear modulus μ at the reference state [Pa].
@@ -94,6 +101,13 @@ impl Material for MaterialSpec {
         match self {
             MaterialSpec::Sirono(m) => m.equation_of_state(density, reference_density),
             MaterialSpec::Elastic(m) => m.equation_of_state(density, reference_density),
+        }
+    }
+    #[inline]
+    fn pressure_and_sound_speed(&self, density: f64, reference_density: f64) -> (f64, f64) {
+        match self {
+            MaterialSpec::Sirono(m) => m.pressure_and_sound_speed(density, reference_density),
+            MaterialSpec::Elastic(m) => m.pressure_and_sound_speed(density, reference_density),
         }
     }
     #[inline]

@@ -285,6 +285,20 @@ impl Material for SironoPorous {
         }
     }
 
+    /// On the compaction cap p = Σ(ρ) and c = √(dΣ/dρ) whatever ρ′₀ becomes, so the
+    /// implicit solve for ρ′₀ (the costly part) is skipped there.
+    fn pressure_and_sound_speed(&self, density: f64, reference_density: f64) -> (f64, f64) {
+        let floor = self.reference_density_floor * self.initial_density;
+        if self.compaction_history {
+            let cap = self.compressive_strength_at(density);
+            if self.elastic_pressure(density, reference_density.max(floor)) > cap {
+                return (cap, self.compressive_strength_slope(density).sqrt());
+            }
+        }
+        let e = self.equation_of_state(density, reference_density);
+        (e.pressure, e.sound_speed)
+    }
+
     fn bulk_modulus(&self, reference_density: f64) -> f64 {
         self.bulk_modulus_at(reference_density)
     }
@@ -310,6 +324,26 @@ mod tests {
 
     fn study() -> SironoPorous {
         SironoPorous::default()
+    }
+
+    /// The shortcut for predictions gives the equation of state's pressure and sound
+    /// speed bit for bit, on every branch.
+    #[test]
+    fn pressure_and_sound_speed_match_the_equation_of_state() {
+        let m = study();
+        let rho0 = m.initial_density;
+        for reference in [0.8, 1.0, 1.3] {
+            for phi in [0.5, 0.9, 0.99, 1.0, 1.001, 1.05, 1.3, 2.0, 3.5] {
+                let (rho, r) = (phi * rho0, reference * rho0);
+                let e = m.equation_of_state(rho, r);
+                let (p, c) = m.pressure_and_sound_speed(rho, r);
+                assert_eq!(
+                    (p.to_bits(), c.to_bits()),
+                    (e.pressure.to_bits(), e.sound_speed.to_bits()),
+                    "ϕ {phi}, ϕ′ {reference}"
+                );
+            }
+        }
     }
 
     /// Loading beyond the critical density follows Σ(ρ) exactly, and the new reference

@@ -15,8 +15,8 @@
 //!
 //! Neighbours that are not at an event of their own enter the sums with their state
 //! *predicted* to the current time from their last rates (ρ and S, and from them p, c, μ by
-//! the equation of state with the committed ρ′₀; v for the viscosity as the leapfrog
-//! predicts it). Particles at an event use their committed state, exactly as the global
+//! the equation of state from ρ′₀ at the start of their step; v as the leapfrog predicts
+//! it). Particles at an event use their committed state, exactly as the global
 //! leapfrog does, so with every particle in bin 0 a cycle is one global leapfrog step.
 //!
 //! The cost: pair forces act on i and j at different times, so momentum is conserved only
@@ -145,15 +145,25 @@ impl Simulation {
     }
 
     /// The state at tick `now`: committed where `event[i]`, predicted from the start of the
-    /// step and the latest rates elsewhere. With `predict_velocity` the velocities are
-    /// predicted too (for the viscosity of the force pass), else they are the drift's.
-    fn predicted(&self, cycle: &Cycle, now: u64, event: &[bool], predict_velocity: bool) -> Predicted {
+    /// step and the latest rates elsewhere. The gradient pass (`predict_velocity` off)
+    /// reads the drift velocities: they are exactly how fast the particles move apart now,
+    /// so ρ and S change as the configuration does (predicting them to the current time
+    /// instead gave a larger momentum drift and head-on Q 3.9e-3 against 2.9e-3 at N =
+    /// 4000). The force pass predicts them for the viscosity, as the leapfrog does.
+    /// Only the particles the pass reads (the active ones and their neighbours) are
+    /// predicted; the equation of state is the costly part, and most particles sleep.
+    fn predicted(&self, cycle: &Cycle, now: u64, active: &[u32], predict_velocity: bool) -> Predicted {
         let m = &self.material;
         let (convention, rule) = (self.numerics.j2_convention, self.numerics.plastic_return);
         let p = &self.particles;
+        let event = mask(p.len(), active);
+        let read = self.read_by(active);
         let state: Vec<_> = (0..p.len())
             .into_par_iter()
             .map(|i| {
+                if !read[i] {
+                    return (p.velocity[i], p.density[i], p.deviatoric_stress[i], 0.0, 0.0, 0.0);
+                }
                 let r = &self.rates[i];
                 let tau = cycle.elapsed(i, now);
                 // The leapfrog's velocity at the end of a step, v + ½Δ a, generalised to
@@ -175,9 +185,10 @@ impl Simulation {
                 }
                 let rho = cycle.start_density[i] * (-tau * r.velocity_gradient.trace()).exp();
                 let mut s = cycle.start_stress[i] + tau * r.stress_rate;
-                let e = m.equation_of_state(rho, cycle.start_reference_density[i]);
+                let (pressure, c) = m.pressure_and_sound_speed(rho, cycle.start_reference_density[i]);
                 s *= plasticity::deviator_scale(plasticity::yield_factor(&s, m.yield_strength(rho), convention), rule);
-                (v, rho, s, e.pressure, e.sound_speed, m.shear_modulus(e.reference_density))
+                // μ enters only a particle's own stress rate, never a neighbour's sums.
+                (v, rho, s, pressure, c, self.shear_modulus[i])
             })
             .collect();
         let mut out = Predicted {
@@ -203,8 +214,7 @@ impl Simulation {
     /// over their whole step and the equation of state committed for them.
     fn block_gradient_pass(&mut self, cycle: &Cycle, now: u64, mid: &[u32]) {
         let started = Instant::now();
-        let event = mask(self.particles.len(), mid);
-        let state = self.predicted(cycle, now, &event, false);
+        let state = self.predicted(cycle, now, mid, false);
         self.timings.integration += started.elapsed().as_secs_f64();
         let started = Instant::now();
         let p = &self.particles;
@@ -240,8 +250,7 @@ impl Simulation {
     /// Force pass and closing half kick of the particles `end` at the end of their step.
     fn block_force_pass(&mut self, cycle: &Cycle, now: u64, end: &[u32]) {
         let started = Instant::now();
-        let event = mask(self.particles.len(), end);
-        let state = self.predicted(cycle, now, &event, true);
+        let state = self.predicted(cycle, now, end, true);
         self.timings.integration += started.elapsed().as_secs_f64();
         let started = Instant::now();
         let p = &self.particles;
@@ -300,6 +309,29 @@ impl Simulation {
             cycle.start_reference_density[i] = self.particles.reference_density[i];
         }
         self.open_steps(cycle, end);
+    }
+}
+
+impl Simulation {
+    /// Which particles a pair pass over `active` reads: the active ones and every particle
+    /// in their neighbour lists (through its ghost too, with mirror symmetry).
+    fn read_by(&self, active: &[u32]) -> Vec<bool> {
+        let n = self.particles.len();
+        // Past a quarter of the particles, marking costs more than it saves.
+        if 4 * active.len() > n {
+            return vec![true; n];
+        }
+        let mut read = mask(n, active);
+        for &i in active {
+            for &k in self.neighbours.of(i as usize) {
+                let j = match &self.mirror {
+                    Some(ghosts) => ghosts.real_of(k as usize, n),
+                    None => k as usize,
+                };
+                read[j] = true;
+            }
+        }
+        read
     }
 }
 

@@ -62,25 +62,46 @@ impl Simulation {
         BinLevels { global_step, top, own, limited }
     }
 
-    /// Lower bins until no particle is more than `limiter_levels` above a neighbour.
-    /// Lowering a bin can lower its neighbours' limit in turn: repeat to the fixed point
-    /// (each sweep only lowers levels, so it ends within as many sweeps as there are bins).
+    /// Lower bins until no particle is more than `limiter_levels` above a neighbour: the
+    /// fixed point, level_i = min over j of (own level_j + limiter · hops from j to i).
+    /// Found level by level from the lowest, like a shortest-path search: a particle at
+    /// level k caps its neighbours at k + limiter, and only the few particles more than
+    /// `limiter_levels` below the highest bin have anything to cap, so this costs a
+    /// neighbour walk of those few instead of sweeps over every list. Sequential, so the
+    /// order (and the result) does not depend on threads.
     pub(super) fn limit_by_neighbours(&self, mut level: Vec<u32>, limiter_levels: u32) -> Vec<u32> {
         let n = level.len();
-        loop {
-            let next: Vec<u32> = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    let lowest =
-                        self.neighbours.of(i).iter().filter(|&&j| (j as usize) < n).map(|&j| level[j as usize]);
-                    lowest.map(|k| k + limiter_levels).fold(level[i], u32::min)
-                })
-                .collect();
-            if next == level {
-                return level;
+        let top = level.iter().copied().max().unwrap_or(0);
+        let mut bucket: Vec<Vec<u32>> = vec![Vec::new(); top as usize + 1];
+        for (i, &k) in level.iter().enumerate() {
+            if k + limiter_levels < top {
+                bucket[k as usize].push(i as u32);
             }
-            level = next;
         }
+        for k in 0..=top {
+            let cap = k + limiter_levels;
+            if cap >= top {
+                break;
+            }
+            let mut at = 0;
+            while at < bucket[k as usize].len() {
+                let i = bucket[k as usize][at] as usize;
+                at += 1;
+                if level[i] != k {
+                    continue; // lowered further since it was queued here
+                }
+                for &j in self.neighbours.of(i) {
+                    let j = j as usize;
+                    if j < n && level[j] > cap {
+                        level[j] = cap;
+                        if cap + limiter_levels < top {
+                            bucket[cap as usize].push(j as u32);
+                        }
+                    }
+                }
+            }
+        }
+        level
     }
 }
 
@@ -106,6 +127,46 @@ fn work_of(level: &[u32]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::work_of;
+    use crate::{builders, Simulation};
+
+    /// The level-by-level limiter reaches the fixed point of the plain rule "lower every
+    /// bin to a neighbour's plus the limit, until nothing changes", on a collision whose
+    /// contact has spread the bins.
+    #[test]
+    fn limiter_reaches_the_fixed_point() {
+        let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.4, 0.05);
+        let mut sim = Simulation::new(&scenario).unwrap();
+        let mut compared = 0;
+        while !sim.is_finished() {
+            sim.step().unwrap();
+            if sim.step_count() % 20 != 0 {
+                continue;
+            }
+            for limiter in [1, 2] {
+                let levels = sim.bin_levels(20, limiter);
+                let mut naive = levels.own.clone();
+                loop {
+                    let next: Vec<u32> = (0..naive.len())
+                        .map(|i| {
+                            let n = naive.len();
+                            sim.neighbours
+                                .of(i)
+                                .iter()
+                                .filter(|&&j| (j as usize) < n)
+                                .fold(naive[i], |k, &j| k.min(naive[j as usize] + limiter))
+                        })
+                        .collect();
+                    if next == naive {
+                        break;
+                    }
+                    naive = next;
+                }
+                assert_eq!(levels.limited, naive, "limiter {limiter} at step {}", sim.step_count());
+                compared += usize::from(levels.limited != levels.own);
+            }
+        }
+        assert!(compared > 0, "the limiter never had anything to lower: the test proves nothing");
+    }
 
     /// Half the particles two bins up: they cost a quarter each, so the work is 5/8.
     #[test]
