@@ -85,10 +85,6 @@ pub struct ProfilesArgs {
     /// Output directory (runs are cached in OUT/runs).
     #[arg(long, default_value = "bench-profiles")]
     pub out: PathBuf,
-    /// Also run every ladder resolution with individual time steps up to 2^LEVEL global
-    /// steps (`numerics.time_bins.max_level`) and compare them with the global step.
-    #[arg(long = "time-bins", value_name = "LEVEL")]
-    pub time_bins: Option<u32>,
     /// Reuse any run stored under OUT/runs with the same label, even from another code
     /// version (by default only runs of this code version and scenario are reused).
     #[arg(long = "reuse-runs")]
@@ -121,6 +117,10 @@ pub struct ConvergenceArgs {
     /// Also run every ladder resolution with "stop when settled" and compare.
     #[arg(long)]
     pub settle: bool,
+    /// Also run every ladder resolution with individual time steps up to 2^LEVEL global
+    /// steps (`numerics.time_bins.max_level`) and compare them with the global step.
+    #[arg(long = "time-bins", value_name = "LEVEL")]
+    pub time_bins: Option<u32>,
     /// Reuse any run stored under OUT/runs with the same label, even from another code
     /// version (by default only runs of this code version and scenario are reused).
     #[arg(long = "reuse-runs")]

@@ -85,6 +85,8 @@ pub const RANGES: &[Range] = &[
     r("numerics.body_interface.tension_fraction", 0.0, 1.0, "1", FRACTION),
     r("numerics.neighbour_skin", 0.0, 1.0, "1", "a fraction of the kernel support"),
     r("numerics.reorder_interval", 1.0, 1e6, "1", "neighbour rebuilds"),
+    r("numerics.time_bins.max_level", 0.0, 10.0, "1", "individual time steps up to 2^max_level global steps"),
+    r("numerics.time_bins.limiter_levels", 1.0, 10.0, "1", "bins a particle may sit above a neighbour"),
     r("numerics.max_particles", 1.0, 1e9, "1", "a count"),
     r("stop.window_fraction", 1e-6, 0.5, "1", FRACTION),
     r("stop.speed_change_fraction", 1e-6, 1.0, "1", FRACTION),
@@ -232,6 +234,7 @@ mod documented {
             s["resolution"]["spacing"] = serde_json::json!(0.05);
             s["resolution"]["jitter"] = serde_json::json!(0.1);
             s["numerics"]["body_interface"] = serde_json::json!({ "kind": "limited_tension", "tension_fraction": 0.5 });
+            s["numerics"]["time_bins"] = serde_json::json!({ "max_level": 3, "limiter_levels": 1 });
             s["stop"] = serde_json::json!({ "when": "settled" });
         }));
         for s in &scenarios {

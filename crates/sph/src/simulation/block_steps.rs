@@ -30,7 +30,7 @@ use std::time::Instant;
 use super::Simulation;
 use crate::material::Material;
 use crate::symmetry;
-use crate::terms::{force_pass, gradient_pass, plasticity, StageInput};
+use crate::terms::{force_pass, gradient_pass, plasticity, InterfaceRule, StageInput};
 
 /// Where every particle stands in the current cycle. Times are counted in half global
 /// steps ("ticks") from the cycle's start.
@@ -145,7 +145,8 @@ impl Simulation {
     }
 
     /// The state at tick `now`: committed where `event[i]`, predicted from the start of the
-    /// step and the latest rates elsewhere. The gradient pass (`predict_velocity` off)
+    /// step and the latest rates elsewhere (for the gradient pass only what it reads of a
+    /// neighbour: ρ, v and, for the interface rule, p). The gradient pass (`predict_velocity` off)
     /// reads the drift velocities: they are exactly how fast the particles move apart now,
     /// so ρ and S change as the configuration does (predicting them to the current time
     /// instead gave a larger momentum drift and head-on Q 3.9e-3 against 2.9e-3 at N =
@@ -158,6 +159,7 @@ impl Simulation {
         let p = &self.particles;
         let event = mask(p.len(), active);
         let read = self.read_by(active);
+        let needs_pressure = !matches!(self.config.interface, InterfaceRule::Continuum);
         let state: Vec<_> = (0..p.len())
             .into_par_iter()
             .map(|i| {
@@ -184,11 +186,20 @@ impl Simulation {
                     );
                 }
                 let rho = cycle.start_density[i] * (-tau * r.velocity_gradient.trace()).exp();
-                let mut s = cycle.start_stress[i] + tau * r.stress_rate;
-                let (pressure, c) = m.pressure_and_sound_speed(rho, cycle.start_reference_density[i]);
-                s *= plasticity::deviator_scale(plasticity::yield_factor(&s, m.yield_strength(rho), convention), rule);
                 // μ enters only a particle's own stress rate, never a neighbour's sums.
-                (v, rho, s, pressure, c, self.shear_modulus[i])
+                let mu = self.shear_modulus[i];
+                if !predict_velocity && !needs_pressure {
+                    // The gradient pass reads a neighbour's volume and velocity only.
+                    return (v, rho, p.deviatoric_stress[i], p.pressure[i], p.sound_speed[i], mu);
+                }
+                let (pressure, c) = m.pressure_and_sound_speed(rho, cycle.start_reference_density[i]);
+                if !predict_velocity {
+                    // ... and its pressure where the interface rule asks for it.
+                    return (v, rho, p.deviatoric_stress[i], pressure, c, mu);
+                }
+                let mut s = cycle.start_stress[i] + tau * r.stress_rate;
+                s *= plasticity::deviator_scale(plasticity::yield_factor(&s, m.yield_strength(rho), convention), rule);
+                (v, rho, s, pressure, c, mu)
             })
             .collect();
         let mut out = Predicted {

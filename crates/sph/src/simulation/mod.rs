@@ -45,6 +45,8 @@ pub struct Simulation {
     dt: f64,
     dt_limit: StepLimit,
     rebuilds: u64,
+    /// The rebuild count at the last re-sort of the particles by cell.
+    sorted_at: u64,
     contact_time: Option<f64>,
     t_end: f64,
     no_contact_deadline: f64,
@@ -100,6 +102,7 @@ impl Simulation {
             dt: 0.0,
             dt_limit: StepLimit::Courant,
             rebuilds: 0,
+            sorted_at: 0,
             contact_time: if built.body_count <= 1 { Some(0.0) } else { None },
             t_end: scenario.t_end,
             no_contact_deadline: scenario.t_end + 2.0 * built.approach_time,
@@ -300,9 +303,19 @@ impl Simulation {
         }
         let dt = natural.min((self.stop_time() - self.time).max(0.0)).max(f64::MIN_POSITIVE);
         let drift = self.drift_bound(dt);
-        if self.neighbours.max_displacement(&self.particles.position) + drift > self.skin_distance() / 2.0 {
-            let reorder = self.rebuilds % self.numerics.reorder_interval as u64 == 0;
-            self.rebuild_neighbours(reorder);
+        let stale = self.neighbours.max_displacement(&self.particles.position) + drift > self.skin_distance() / 2.0;
+        let interval = self.numerics.reorder_interval as u64;
+        if self.numerics.time_bins.is_off() {
+            if stale {
+                self.rebuild_neighbours(self.rebuilds % interval == 0);
+            }
+        } else if stale || self.rebuilds >= self.sorted_at + interval {
+            // Within a cycle the lists are rebuilt without re-sorting (the cycle indexes
+            // particles), so the sort waits for the next cycle's start, where it is due
+            // once `reorder_interval` rebuilds have passed since the last one; without it
+            // the particles' memory order decays as they move and every pass slows down.
+            let sort = self.rebuilds >= self.sorted_at + interval;
+            self.rebuild_neighbours(sort);
         }
         let dt = if self.numerics.time_bins.is_off() {
             self.advance(dt);
@@ -364,6 +377,7 @@ impl Simulation {
         let started = Instant::now();
         let radius = self.neighbours.radius;
         if reorder {
+            self.sorted_at = self.rebuilds;
             let order = CellList::build(&self.particles.position, radius).order;
             self.particles.permute(&order);
             if self.rates.len() == order.len() {

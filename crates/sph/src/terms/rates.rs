@@ -58,11 +58,16 @@ impl TermsConfig {
     /// Whether the pair (i, j) takes part in the sums. Same bodies always do; different
     /// bodies by the interface rule, on the state both passes read (the rule is symmetric
     /// in i and j, so the pair terms stay exact negatives and momentum is conserved).
-    #[inline]
+    #[inline(always)]
     fn pair_interacts(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
-        if state.body[i] == state.body[j] {
-            return true;
-        }
+        // Same-body pairs are nearly all of them: the test that decides them stays in the
+        // loop, the interface rule does not (it kept the whole rule out of line).
+        state.body[i] == state.body[j] || self.contact_pair_interacts(state, i, j)
+    }
+
+    /// The interface rule for a pair of different bodies.
+    #[inline(never)]
+    fn contact_pair_interacts(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
         let pressed = |limit: f64| 0.5 * (state.pressure[i] + state.pressure[j]) >= -limit;
         match self.interface {
             InterfaceRule::Continuum => true,
@@ -73,9 +78,9 @@ impl TermsConfig {
     }
 
     /// Whether an interacting pair of different bodies slides without friction.
-    #[inline]
+    #[inline(always)]
     fn frictionless(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
-        self.interface == InterfaceRule::Frictionless && state.body[i] != state.body[j]
+        matches!(self.interface, InterfaceRule::Frictionless) && state.body[i] != state.body[j]
     }
 }
 
