@@ -29,6 +29,7 @@ use std::time::Instant;
 
 use super::Simulation;
 use crate::material::Material;
+use crate::particles::Particles;
 use crate::symmetry;
 use crate::terms::{force_pass, gradient_pass, plasticity, InterfaceRule, StageInput};
 
@@ -84,6 +85,24 @@ struct Predicted {
     pressure: Vec<f64>,
     sound_speed: Vec<f64>,
     shear_modulus: Vec<f64>,
+}
+
+impl Predicted {
+    /// What a pair pass reads: this state at the particles' current positions.
+    fn input<'a>(&'a self, p: &'a Particles) -> StageInput<'a> {
+        StageInput {
+            position: &p.position,
+            velocity: &self.velocity,
+            mass: &p.mass,
+            density: &self.density,
+            deviatoric_stress: &self.stress,
+            pressure: &self.pressure,
+            sound_speed: &self.sound_speed,
+            shear_modulus: &self.shear_modulus,
+            merged: &p.merged,
+            body: &p.body,
+        }
+    }
 }
 
 impl Simulation {
@@ -228,19 +247,7 @@ impl Simulation {
         let state = self.predicted(cycle, now, mid, false);
         self.timings.integration += started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let p = &self.particles;
-        let input = StageInput {
-            position: &p.position,
-            velocity: &state.velocity,
-            mass: &p.mass,
-            density: &state.density,
-            deviatoric_stress: &state.stress,
-            pressure: &state.pressure,
-            sound_speed: &state.sound_speed,
-            shear_modulus: &state.shear_modulus,
-            merged: &p.merged,
-            body: &p.body,
-        };
+        let input = state.input(&self.particles);
         symmetry::with_ghosts(&self.mirror, input, |input| {
             gradient_pass(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates, Some(mid))
         });
@@ -264,19 +271,7 @@ impl Simulation {
         let state = self.predicted(cycle, now, end, true);
         self.timings.integration += started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let p = &self.particles;
-        let input = StageInput {
-            position: &p.position,
-            velocity: &state.velocity,
-            mass: &p.mass,
-            density: &state.density,
-            deviatoric_stress: &state.stress,
-            pressure: &state.pressure,
-            sound_speed: &state.sound_speed,
-            shear_modulus: &state.shear_modulus,
-            merged: &p.merged,
-            body: &p.body,
-        };
+        let input = state.input(&self.particles);
         symmetry::with_ghosts(&self.mirror, input, |input| {
             force_pass(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates, Some(end))
         });

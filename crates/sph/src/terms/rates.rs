@@ -146,33 +146,55 @@ pub fn gradient_pass<K: SmoothingKernel>(
     out: &mut [ParticleRates],
     active: Option<&[u32]>,
 ) {
-    let h = config.smoothing_length;
-    let scale = kernel.scale(h);
-    let support2 = (kernel.support() * h).powi(2);
     let volume: Vec<f64> = state.mass.par_iter().zip(state.density).map(|(m, rho)| m / rho).collect();
-    let pass = GradientPass { kernel, config, state, neighbours, scale, support2, volume };
+    let pass = GradientPass { sums: PairSums::new(kernel, config, state, neighbours), volume };
     for_particles(out, active, |pairs, i, rates| pass.particle(pairs, i, rates));
 }
 
-/// What the gradient pass reads, shared by the threads.
-struct GradientPass<'a, K> {
+/// What both pair passes read, shared by the threads.
+struct PairSums<'a, K> {
     kernel: &'a K,
     config: &'a TermsConfig,
     state: &'a StageInput<'a>,
     neighbours: &'a NeighbourList,
     scale: KernelScale,
     support2: f64,
+}
+
+impl<'a, K: SmoothingKernel> PairSums<'a, K> {
+    fn new(kernel: &'a K, config: &'a TermsConfig, state: &'a StageInput<'a>, neighbours: &'a NeighbourList) -> Self {
+        let h = config.smoothing_length;
+        let (scale, support2) = (kernel.scale(h), (kernel.support() * h).powi(2));
+        PairSums { kernel, config, state, neighbours, scale, support2 }
+    }
+
+    /// The pairs of particle `i` inside the support, at the state's positions.
+    fn gather(&self, pairs: &mut SupportPairs, i: usize) {
+        let state = self.state;
+        pairs.gather(
+            self.kernel,
+            &self.scale,
+            self.support2,
+            &state.position[i],
+            state.position,
+            self.neighbours.of(i),
+        );
+    }
+}
+
+/// The gradient pass: the pair sums and each neighbour's volume m/ρ.
+struct GradientPass<'a, K> {
+    sums: PairSums<'a, K>,
     volume: Vec<f64>,
 }
 
 impl<K: SmoothingKernel> GradientPass<'_, K> {
     fn particle(&self, pairs: &mut SupportPairs, i: usize, rates: &mut ParticleRates) {
-        let (kernel, config, state, volume) = (self.kernel, self.config, self.state, &self.volume);
+        let (kernel, config, state, volume) = (self.sums.kernel, self.sums.config, self.sums.state, &self.volume);
         let h = config.smoothing_length;
         let measure_mixing = config.interface == InterfaceRule::Merging;
-        let xi = state.position[i];
         let vi = state.velocity[i];
-        pairs.gather(kernel, &self.scale, self.support2, &xi, state.position, self.neighbours.of(i));
+        self.sums.gather(pairs, i);
         // B is symmetric (∇W ∥ x_ij): accumulate its upper triangle only.
         let (mut bxx, mut bxy, mut bxz, mut byy, mut byz, mut bzz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut g = Matrix3::zeros();
@@ -233,9 +255,6 @@ pub fn force_pass<K: SmoothingKernel>(
     out: &mut [ParticleRates],
     active: Option<&[u32]>,
 ) {
-    let h = config.smoothing_length;
-    let scale = kernel.scale(h);
-    let support2 = (kernel.support() * h).powi(2);
     let corrected = config.corrected_momentum;
     // Per particle: σ/ρ² (study form) or σ Cᵀ (corrected form, divided by ρ_i ρ_j per pair).
     let sigma: Vec<Matrix3<f64>> = (0..state.position.len())
@@ -248,30 +267,24 @@ pub fn force_pass<K: SmoothingKernel>(
             }
         })
         .collect();
-    let pass = ForcePass { kernel, config, state, neighbours, scale, support2, sigma };
+    let pass = ForcePass { sums: PairSums::new(kernel, config, state, neighbours), sigma };
     for_particles(out, active, |pairs, i, rates| pass.particle(pairs, i, rates));
 }
 
-/// What the force pass reads, shared by the threads.
+/// The force pass: the pair sums and each particle's stress term.
 struct ForcePass<'a, K> {
-    kernel: &'a K,
-    config: &'a TermsConfig,
-    state: &'a StageInput<'a>,
-    neighbours: &'a NeighbourList,
-    scale: KernelScale,
-    support2: f64,
+    sums: PairSums<'a, K>,
     sigma: Vec<Matrix3<f64>>,
 }
 
 impl<K: SmoothingKernel> ForcePass<'_, K> {
     fn particle(&self, pairs: &mut SupportPairs, i: usize, rates: &mut ParticleRates) {
-        let (config, state, sigma) = (self.config, self.state, &self.sigma);
+        let (config, state, sigma) = (self.sums.config, self.sums.state, &self.sigma);
         let h = config.smoothing_length;
         let corrected = config.corrected_momentum;
-        let xi = state.position[i];
         let vi = state.velocity[i];
         let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
-        pairs.gather(self.kernel, &self.scale, self.support2, &xi, state.position, self.neighbours.of(i));
+        self.sums.gather(pairs, i);
         let mut acc = Vector3::zeros();
         let mut interface = Vector3::zeros();
         let mut max_mu: f64 = 0.0;
