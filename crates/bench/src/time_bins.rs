@@ -71,7 +71,7 @@ impl Sampler {
 
 impl Observer for Sampler {
     fn on_step(&mut self, sim: &Simulation) {
-        if sim.step_count() % self.every == 0 {
+        if sim.step_count().is_multiple_of(self.every) {
             self.sample(sim);
         }
     }

@@ -9,7 +9,7 @@ use accrete_sph::{material::SironoPorous, Observer, Scenario, Simulation};
 struct Log(u64);
 impl Observer for Log {
     fn on_step(&mut self, sim: &Simulation) {
-        if sim.step_count() % self.0 == 0 {
+        if sim.step_count().is_multiple_of(self.0) {
             let d = sim.diagnostics();
             println!(
                 "step {:6} t {:.4} dt {:.2e} Ekin {:.4e} P [{:.1e} {:.1e} {:.1e}] L {:.2e} rho [{:.1}, {:.1}] |S|max {:.3e} nb {}/{:.1}/{} limit {:?}",

@@ -307,7 +307,7 @@ impl Simulation {
         let interval = self.numerics.reorder_interval as u64;
         if self.numerics.time_bins.is_off() {
             if stale {
-                self.rebuild_neighbours(self.rebuilds % interval == 0);
+                self.rebuild_neighbours(self.rebuilds.is_multiple_of(interval));
             }
         } else if stale || self.rebuilds >= self.sorted_at + interval {
             // Within a cycle the lists are rebuilt without re-sorting (the cycle indexes

@@ -139,7 +139,7 @@ mod tests {
         let mut compared = 0;
         while !sim.is_finished() {
             sim.step().unwrap();
-            if sim.step_count() % 20 != 0 {
+            if !sim.step_count().is_multiple_of(20) {
                 continue;
             }
             for limiter in [1, 2] {
