@@ -27,6 +27,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::time::Instant;
 
+use super::time_bins::level_of;
 use super::Simulation;
 use crate::material::Material;
 use crate::particles::Particles;
@@ -177,66 +178,44 @@ impl Simulation {
         let (convention, rule) = (self.numerics.j2_convention, self.numerics.plastic_return);
         let p = &self.particles;
         let event = mask(p.len(), active);
-        let read = self.read_by(active);
+        let read = self.read_by(active, &event);
         let needs_pressure = !matches!(self.config.interface, InterfaceRule::Continuum);
-        let state: Vec<_> = (0..p.len())
+        // The committed state, then overwritten where a sleeping particle is read (μ
+        // enters only a particle's own stress rate, never a neighbour's sums: it stays).
+        let mut out = Predicted {
+            velocity: p.velocity.clone(),
+            density: p.density.clone(),
+            stress: p.deviatoric_stress.clone(),
+            pressure: p.pressure.clone(),
+            sound_speed: p.sound_speed.clone(),
+            shear_modulus: self.shear_modulus.clone(),
+        };
+        (&mut out.velocity, &mut out.density, &mut out.stress, &mut out.pressure, &mut out.sound_speed)
             .into_par_iter()
-            .map(|i| {
-                if !read[i] {
-                    return (p.velocity[i], p.density[i], p.deviatoric_stress[i], 0.0, 0.0, 0.0);
-                }
+            .enumerate()
+            .filter(|(i, _)| read[*i])
+            .for_each(|(i, (v, rho, s, pressure, c))| {
                 let r = &self.rates[i];
                 let tau = cycle.elapsed(i, now);
-                // The leapfrog's velocity at the end of a step, v + ½Δ a, generalised to
-                // any time: the drift velocity is the velocity at mid-step.
-                let v = if predict_velocity {
-                    p.velocity[i] + (tau - 0.5 * cycle.step(i)) * r.acceleration
-                } else {
-                    p.velocity[i]
-                };
+                if predict_velocity {
+                    // The leapfrog's velocity at the end of a step, v + ½Δ a, generalised
+                    // to any time: the drift velocity is the velocity at mid-step.
+                    *v += (tau - 0.5 * cycle.step(i)) * r.acceleration;
+                }
                 if event[i] {
-                    return (
-                        v,
-                        p.density[i],
-                        p.deviatoric_stress[i],
-                        p.pressure[i],
-                        p.sound_speed[i],
-                        self.shear_modulus[i],
-                    );
+                    return;
                 }
-                let rho = cycle.start_density[i] * (-tau * r.velocity_gradient.trace()).exp();
-                // μ enters only a particle's own stress rate, never a neighbour's sums.
-                let mu = self.shear_modulus[i];
+                *rho = cycle.start_density[i] * (-tau * r.velocity_gradient.trace()).exp();
                 if !predict_velocity && !needs_pressure {
-                    // The gradient pass reads a neighbour's volume and velocity only.
-                    return (v, rho, p.deviatoric_stress[i], p.pressure[i], p.sound_speed[i], mu);
+                    return; // the gradient pass reads a neighbour's volume and velocity only
                 }
-                let (pressure, c) = m.pressure_and_sound_speed(rho, cycle.start_reference_density[i]);
+                (*pressure, *c) = m.pressure_and_sound_speed(*rho, cycle.start_reference_density[i]);
                 if !predict_velocity {
-                    // ... and its pressure where the interface rule asks for it.
-                    return (v, rho, p.deviatoric_stress[i], pressure, c, mu);
+                    return; // ... and its pressure where the interface rule asks for it
                 }
-                let mut s = cycle.start_stress[i] + tau * r.stress_rate;
-                s *= plasticity::deviator_scale(plasticity::yield_factor(&s, m.yield_strength(rho), convention), rule);
-                (v, rho, s, pressure, c, mu)
-            })
-            .collect();
-        let mut out = Predicted {
-            velocity: Vec::with_capacity(p.len()),
-            density: Vec::with_capacity(p.len()),
-            stress: Vec::with_capacity(p.len()),
-            pressure: Vec::with_capacity(p.len()),
-            sound_speed: Vec::with_capacity(p.len()),
-            shear_modulus: Vec::with_capacity(p.len()),
-        };
-        for (v, rho, s, pressure, c, mu) in state {
-            out.velocity.push(v);
-            out.density.push(rho);
-            out.stress.push(s);
-            out.pressure.push(pressure);
-            out.sound_speed.push(c);
-            out.shear_modulus.push(mu);
-        }
+                *s = cycle.start_stress[i] + tau * r.stress_rate;
+                *s *= plasticity::deviator_scale(plasticity::yield_factor(s, m.yield_strength(*rho), convention), rule);
+            });
         out
     }
 
@@ -294,7 +273,7 @@ impl Simulation {
             .par_iter()
             .map(|&i| {
                 let i = i as usize;
-                let own = ((self.particle_time_step(i).0 / dt_min).log2().floor().max(0.0)) as u32;
+                let own = level_of(self.particle_time_step(i).0, dt_min);
                 let n = self.particles.len();
                 let by_neighbours = self
                     .neighbours
@@ -319,15 +298,16 @@ impl Simulation {
 }
 
 impl Simulation {
-    /// Which particles a pair pass over `active` reads: the active ones and every particle
-    /// in their neighbour lists (through its ghost too, with mirror symmetry).
-    fn read_by(&self, active: &[u32]) -> Vec<bool> {
+    /// Which particles a pair pass over `active` (flagged in `is_active`) reads: the active
+    /// ones and every particle in their neighbour lists (through its ghost too, with mirror
+    /// symmetry).
+    fn read_by(&self, active: &[u32], is_active: &[bool]) -> Vec<bool> {
         let n = self.particles.len();
         // Past a quarter of the particles, marking costs more than it saves.
         if 4 * active.len() > n {
             return vec![true; n];
         }
-        let mut read = mask(n, active);
+        let mut read = is_active.to_vec();
         for &i in active {
             for &k in self.neighbours.of(i as usize) {
                 let j = match &self.mirror {

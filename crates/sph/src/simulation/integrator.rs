@@ -10,9 +10,9 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 use super::Simulation;
-use crate::material::Material;
+use crate::material::{EosState, Material, MaterialSpec};
 use crate::particles::Particles;
-use crate::scenario::IntegratorKind;
+use crate::scenario::{IntegratorKind, J2Convention, PlasticReturn};
 use crate::symmetry;
 use crate::terms::{evaluate_rates, force_pass, gradient_pass, plasticity, ParticleRates, StageInput};
 
@@ -76,6 +76,39 @@ impl Stage {
         out.truncate(p.len());
         sim.timings.rates += started.elapsed().as_secs_f64();
         out
+    }
+}
+
+/// One particle's state once its history is committed at density `rho`.
+struct CommittedState {
+    /// Pressure, sound speed, branch and the moved reference density ρ′₀.
+    eos: EosState,
+    /// The von Mises factor f = min(Y²/(3J₂), 1) before the return.
+    yield_factor: f64,
+    /// The deviator brought back to the yield surface.
+    deviatoric_stress: Matrix3<f64>,
+    /// μ at the new reference state.
+    shear_modulus: f64,
+}
+
+/// The equation of state from the reference density `reference` (moving it where the
+/// particle flowed plastically) and the deviator `stress` scaled back to the yield surface.
+fn committed_state(
+    m: &MaterialSpec,
+    convention: J2Convention,
+    rule: PlasticReturn,
+    rho: f64,
+    reference: f64,
+    mut stress: Matrix3<f64>,
+) -> CommittedState {
+    let eos = m.equation_of_state(rho, reference);
+    let yield_factor = plasticity::yield_factor(&stress, m.yield_strength(rho), convention);
+    stress *= plasticity::deviator_scale(yield_factor, rule);
+    CommittedState {
+        eos,
+        yield_factor,
+        deviatoric_stress: stress,
+        shear_modulus: m.shear_modulus(eos.reference_density),
     }
 }
 
@@ -210,14 +243,10 @@ impl Simulation {
         )
             .into_par_iter()
             .for_each(|(&rho, reference, pressure, c, branch, s, f, mu)| {
-                let e = m.equation_of_state(rho, *reference);
-                *reference = e.reference_density;
-                *pressure = e.pressure;
-                *c = e.sound_speed;
-                *branch = e.branch;
-                *f = plasticity::yield_factor(s, m.yield_strength(rho), convention);
-                *s *= plasticity::deviator_scale(*f, rule);
-                *mu = m.shear_modulus(e.reference_density);
+                let state = committed_state(m, convention, rule, rho, *reference, *s);
+                (*reference, *pressure, *c, *branch) =
+                    (state.eos.reference_density, state.eos.pressure, state.eos.sound_speed, state.eos.branch);
+                (*f, *s, *mu) = (state.yield_factor, state.deviatoric_stress, state.shear_modulus);
             });
     }
 
@@ -226,28 +255,23 @@ impl Simulation {
         let m = &self.material;
         let (convention, rule) = (self.numerics.j2_convention, self.numerics.plastic_return);
         let p = &self.particles;
-        let committed: Vec<_> = which
+        let committed: Vec<CommittedState> = which
             .par_iter()
             .map(|&i| {
                 let i = i as usize;
-                let rho = p.density[i];
-                let e = m.equation_of_state(rho, p.reference_density[i]);
-                let mut s = p.deviatoric_stress[i];
-                let f = plasticity::yield_factor(&s, m.yield_strength(rho), convention);
-                s *= plasticity::deviator_scale(f, rule);
-                (e, f, s, m.shear_modulus(e.reference_density))
+                committed_state(m, convention, rule, p.density[i], p.reference_density[i], p.deviatoric_stress[i])
             })
             .collect();
         let p = &mut self.particles;
-        for (&i, (e, f, s, mu)) in which.iter().zip(committed) {
+        for (&i, state) in which.iter().zip(committed) {
             let i = i as usize;
-            p.reference_density[i] = e.reference_density;
-            p.pressure[i] = e.pressure;
-            p.sound_speed[i] = e.sound_speed;
-            p.branch[i] = e.branch;
-            p.yield_factor[i] = f;
-            p.deviatoric_stress[i] = s;
-            self.shear_modulus[i] = mu;
+            p.reference_density[i] = state.eos.reference_density;
+            p.pressure[i] = state.eos.pressure;
+            p.sound_speed[i] = state.eos.sound_speed;
+            p.branch[i] = state.eos.branch;
+            p.yield_factor[i] = state.yield_factor;
+            p.deviatoric_stress[i] = state.deviatoric_stress;
+            self.shear_modulus[i] = state.shear_modulus;
         }
     }
 

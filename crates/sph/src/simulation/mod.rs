@@ -304,18 +304,14 @@ impl Simulation {
         let dt = natural.min((self.stop_time() - self.time).max(0.0)).max(f64::MIN_POSITIVE);
         let drift = self.drift_bound(dt);
         let stale = self.neighbours.max_displacement(&self.particles.position) + drift > self.skin_distance() / 2.0;
-        let interval = self.numerics.reorder_interval as u64;
-        if self.numerics.time_bins.is_off() {
-            if stale {
-                self.rebuild_neighbours(self.rebuilds.is_multiple_of(interval));
-            }
-        } else if stale || self.rebuilds >= self.sorted_at + interval {
-            // Within a cycle the lists are rebuilt without re-sorting (the cycle indexes
-            // particles), so the sort waits for the next cycle's start, where it is due
-            // once `reorder_interval` rebuilds have passed since the last one; without it
-            // the particles' memory order decays as they move and every pass slows down.
-            let sort = self.rebuilds >= self.sorted_at + interval;
-            self.rebuild_neighbours(sort);
+        // The particles are re-sorted by cell with the first rebuild `reorder_interval`
+        // rebuilds after the last sort. Within a block-step cycle the lists are rebuilt
+        // without sorting (the cycle indexes particles), so a sort that fell due there is
+        // made at the next cycle's start, stale or not; without it the memory order decays
+        // as the particles move and every pass slows down.
+        let sort_due = self.rebuilds >= self.sorted_at + self.numerics.reorder_interval as u64;
+        if stale || (sort_due && !self.numerics.time_bins.is_off()) {
+            self.rebuild_neighbours(sort_due);
         }
         let dt = if self.numerics.time_bins.is_off() {
             self.advance(dt);

@@ -56,8 +56,7 @@ impl Simulation {
         let own_step: Vec<f64> = (0..n).into_par_iter().map(|i| self.particle_time_step(i).0).collect();
         let global_step = own_step.iter().copied().fold(self.numerics.dt_max, f64::min);
         let top = ((self.numerics.dt_max / global_step).log2().floor().max(0.0) as u32).min(highest);
-        let own: Vec<u32> =
-            own_step.iter().map(|&dt| ((dt / global_step).log2().floor().max(0.0) as u32).min(top)).collect();
+        let own: Vec<u32> = own_step.iter().map(|&dt| level_of(dt, global_step).min(top)).collect();
         let limited = self.limit_by_neighbours(own.clone(), limiter_levels);
         BinLevels { global_step, top, own, limited }
     }
@@ -103,6 +102,12 @@ impl Simulation {
         }
         level
     }
+}
+
+/// The bin of a particle whose own stable step is `step`: ⌊log₂(step / global_step)⌋, at
+/// least 0.
+pub(super) fn level_of(step: f64, global_step: f64) -> u32 {
+    (step / global_step).log2().floor().max(0.0) as u32
 }
 
 /// The bins of [`Simulation::bin_levels`].
