@@ -159,6 +159,23 @@ mod tests {
         }
     }
 
+    /// The batch (branch-free, both shells evaluated) gives bit for bit the scalar values,
+    /// on both shells, at the shell boundary and outside the support (the passes pad their
+    /// last lane group with pairs beyond it and rely on f = 0 there).
+    #[test]
+    fn cubic_spline_batch_matches_the_scalar_kernel() {
+        let h = 0.1;
+        let scale = CubicSpline.scale(h);
+        let r2: Vec<f64> = (1..=500).map(|k| (k as f64 * 0.5e-3).powi(2)).chain([h * h, 4.0 * h * h, 0.16]).collect();
+        let (mut r, mut f) = (vec![0.0; r2.len()], vec![0.0; r2.len()]);
+        CubicSpline.derivative_over_r_batch(&r2, &mut r, &mut f, &scale);
+        for k in 0..r2.len() {
+            assert_eq!(r[k].to_bits(), r2[k].sqrt().to_bits());
+            assert_eq!(f[k].to_bits(), CubicSpline.derivative_over_r(r[k], &scale).to_bits(), "r = {}", r[k]);
+        }
+        assert_eq!(f[r2.len() - 1], 0.0);
+    }
+
     #[test]
     fn cubic_spline_vanishes_outside_support() {
         assert_eq!(CubicSpline.value(2.0, 1.0), 0.0);

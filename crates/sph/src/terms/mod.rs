@@ -7,7 +7,13 @@ pub mod plasticity;
 pub mod stress_rate;
 pub mod velocity_gradient;
 
-mod pairs;
+mod force;
+mod gradient;
+mod lanes;
 mod rates;
+#[cfg(test)]
+mod reference;
 
-pub use rates::{evaluate_rates, force_pass, gradient_pass, InterfaceRule, ParticleRates, StageInput, TermsConfig};
+pub use force::force_pass;
+pub use gradient::gradient_pass;
+pub use rates::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};

@@ -13,8 +13,9 @@
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
-use super::pairs::SupportPairs;
-use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
+use super::force::force_pass;
+use super::gradient::gradient_pass;
+use super::lanes::{groups, PairGroup, LANES};
 use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
@@ -59,7 +60,7 @@ impl TermsConfig {
     /// bodies by the interface rule, on the state both passes read (the rule is symmetric
     /// in i and j, so the pair terms stay exact negatives and momentum is conserved).
     #[inline(always)]
-    fn pair_interacts(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
+    pub(super) fn pair_interacts(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
         // Same-body pairs are nearly all of them: the test that decides them stays in the
         // loop, the interface rule does not (it kept the whole rule out of line).
         state.body[i] == state.body[j] || self.contact_pair_interacts(state, i, j)
@@ -75,12 +76,6 @@ impl TermsConfig {
             InterfaceRule::Merging => (state.merged[i] && state.merged[j]) || pressed(0.0),
             InterfaceRule::Frictionless => pressed(0.0),
         }
-    }
-
-    /// Whether an interacting pair of different bodies slides without friction.
-    #[inline(always)]
-    fn frictionless(&self, state: &StageInput<'_>, i: usize, j: usize) -> bool {
-        matches!(self.interface, InterfaceRule::Frictionless) && state.body[i] != state.body[j]
     }
 }
 
@@ -136,211 +131,128 @@ pub struct ParticleRates {
     pub interface_acceleration: Vector3<f64>,
 }
 
-/// Velocity gradient, density rate, stress rate, neighbour count and contact flag, for
-/// every particle of `out` or (individual time steps) only the `active` ones.
-pub fn gradient_pass<K: SmoothingKernel>(
-    kernel: &K,
-    config: &TermsConfig,
-    state: &StageInput<'_>,
-    neighbours: &NeighbourList,
-    out: &mut [ParticleRates],
-    active: Option<&[u32]>,
-) {
-    let volume: Vec<f64> = state.mass.par_iter().zip(state.density).map(|(m, rho)| m / rho).collect();
-    let pass = GradientPass { sums: PairSums::new(kernel, config, state, neighbours), volume };
-    for_particles(out, active, |pairs, i, rates| pass.particle(pairs, i, rates));
-}
-
 /// What both pair passes read, shared by the threads.
-struct PairSums<'a, K> {
-    kernel: &'a K,
-    config: &'a TermsConfig,
-    state: &'a StageInput<'a>,
+pub(super) struct PairSums<'a, K> {
+    pub kernel: &'a K,
+    pub config: &'a TermsConfig,
+    pub state: &'a StageInput<'a>,
     neighbours: &'a NeighbourList,
     scale: KernelScale,
     support2: f64,
+    /// (x, y, z, body) of every particle in one record: the gather reads it for every
+    /// neighbour of the Verlet list.
+    located: Vec<[f64; 4]>,
 }
 
 impl<'a, K: SmoothingKernel> PairSums<'a, K> {
-    fn new(kernel: &'a K, config: &'a TermsConfig, state: &'a StageInput<'a>, neighbours: &'a NeighbourList) -> Self {
+    pub fn new(
+        kernel: &'a K,
+        config: &'a TermsConfig,
+        state: &'a StageInput<'a>,
+        neighbours: &'a NeighbourList,
+    ) -> Self {
         let h = config.smoothing_length;
         let (scale, support2) = (kernel.scale(h), (kernel.support() * h).powi(2));
-        PairSums { kernel, config, state, neighbours, scale, support2 }
+        let located =
+            (state.position, state.body).into_par_iter().map(|(x, &b)| [x.x, x.y, x.z, f64::from(b)]).collect();
+        PairSums { kernel, config, state, neighbours, scale, support2, located }
     }
 
-    /// The pairs of particle `i` inside the support, at the state's positions.
-    fn gather(&self, pairs: &mut SupportPairs, i: usize) {
+    /// The pairs of particle `i` inside the support (0 < r² < support²), in list order, into
+    /// `groups` with their geometry, the interface rule, and what `copy` writes of the
+    /// neighbour j into lane l; the last group padded with pairs outside the support. Gives
+    /// the number of pairs and whether one of them belongs to another body.
+    ///
+    /// Every neighbour of the Verlet list is written, and only those inside the support
+    /// advance the slot (no branch on the skin's misses, which the predictor cannot guess).
+    #[inline(always)]
+    pub fn gather<G: PairGroup>(
+        &self,
+        groups_buffer: &mut Vec<G>,
+        i: usize,
+        copy: impl Fn(&mut G, usize, usize),
+    ) -> (usize, bool) {
         let state = self.state;
-        pairs.gather(
-            self.kernel,
-            &self.scale,
-            self.support2,
-            &state.position[i],
-            state.position,
-            self.neighbours.of(i),
-        );
-    }
-}
-
-/// The gradient pass: the pair sums and each neighbour's volume m/ρ.
-struct GradientPass<'a, K> {
-    sums: PairSums<'a, K>,
-    volume: Vec<f64>,
-}
-
-impl<K: SmoothingKernel> GradientPass<'_, K> {
-    fn particle(&self, pairs: &mut SupportPairs, i: usize, rates: &mut ParticleRates) {
-        let (kernel, config, state, volume) = (self.sums.kernel, self.sums.config, self.sums.state, &self.volume);
-        let h = config.smoothing_length;
-        let measure_mixing = config.interface == InterfaceRule::Merging;
-        let vi = state.velocity[i];
-        self.sums.gather(pairs, i);
-        // B is symmetric (∇W ∥ x_ij): accumulate its upper triangle only.
-        let (mut bxx, mut bxy, mut bxz, mut byy, mut byz, mut bzz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        let mut g = Matrix3::zeros();
-        let mut count = 0u32;
-        let mut touches = false;
-        let (mut w_other, mut w_all) = (0.0, volume[i] * kernel.value(0.0, h));
-        for k in 0..pairs.len() {
-            let j = pairs.j[k] as usize;
-            let other = state.body[j] != state.body[i];
-            touches |= other;
-            if measure_mixing {
-                let w = volume[j] * kernel.value(pairs.r[k], h);
-                w_all += w;
-                if other {
-                    w_other += w;
+        let list = self.neighbours.of(i);
+        // One slot more than the list: a miss after the last pair is written there.
+        if groups_buffer.len() < groups(list.len() + 1) {
+            groups_buffer.resize(groups(list.len() + 1), G::default());
+        }
+        let here = self.located[i];
+        let mut m = 0;
+        let mut any_other = false;
+        for &j in list {
+            let there = self.located[j as usize];
+            let (x, y, z) = (here[0] - there[0], here[1] - there[1], here[2] - there[2]);
+            let r2 = x * x + y * y + z * z;
+            let inside = r2 < self.support2 && r2 != 0.0;
+            let other = there[3] != here[3];
+            let (group, l) = (&mut groups_buffer[m / LANES], m % LANES);
+            let g = group.geometry();
+            (g.j[l], g.x[l], g.y[l], g.z[l], g.r2[l]) = (j, x, y, z, r2);
+            g.other[l] = f64::from(u8::from(other));
+            any_other |= inside & other;
+            m += usize::from(inside);
+        }
+        // The neighbours' own quantities only for the pairs kept.
+        for k in 0..m {
+            let (group, l) = (&mut groups_buffer[k / LANES], k % LANES);
+            let j = group.geometry().j[l] as usize;
+            copy(group, l, j);
+        }
+        let used = groups(m);
+        if !m.is_multiple_of(LANES) {
+            // r² beyond the support gives f = 0 (no ∇W, no force) and a finite kernel.
+            let g = groups_buffer[m / LANES].geometry();
+            for l in m % LANES..LANES {
+                (g.r2[l], g.other[l]) = (4.0 * self.support2, 0.0);
+            }
+        }
+        for group in &mut groups_buffer[..used] {
+            let g = group.geometry();
+            self.kernel.derivative_over_r_batch(&g.r2, &mut g.r, &mut g.f, &self.scale);
+            g.interacts = [1.0; LANES];
+        }
+        if !m.is_multiple_of(LANES) {
+            let g = groups_buffer[m / LANES].geometry();
+            for l in m % LANES..LANES {
+                g.interacts[l] = 0.0;
+            }
+        }
+        if any_other {
+            for group in &mut groups_buffer[..used] {
+                let g = group.geometry();
+                for l in 0..LANES {
+                    if g.other[l] != 0.0 && !self.config.pair_interacts(state, i, g.j[l] as usize) {
+                        g.interacts[l] = 0.0;
+                    }
                 }
             }
-            if !config.pair_interacts(state, i, j) {
-                continue;
-            }
-            count += 1;
-            let x_ij = pairs.offset(k);
-            // V_j (v_j − v_i) ⊗ ∇W and V_j (x_j − x_i) ⊗ ∇W with ∇W = f x_ij.
-            let u = (volume[j] * pairs.f[k]) * x_ij;
-            let mut v_ij = vi - state.velocity[j];
-            if config.frictionless(state, i, j) {
-                v_ij = x_ij * (v_ij.dot(&x_ij) / pairs.r2[k]);
-            }
-            g -= v_ij * u.transpose();
-            bxx -= x_ij.x * u.x;
-            bxy -= x_ij.x * u.y;
-            bxz -= x_ij.x * u.z;
-            byy -= x_ij.y * u.y;
-            byz -= x_ij.y * u.z;
-            bzz -= x_ij.z * u.z;
         }
-        let b = Matrix3::new(bxx, bxy, bxz, bxy, byy, byz, bxz, byz, bzz);
-        let c = if config.correction_tensor { velocity_gradient::correction_tensor(&b) } else { Matrix3::identity() };
-        let grad_v = g * c;
-        rates.correction = c;
-        rates.velocity_gradient = grad_v;
-        rates.density_rate = continuity::density_rate(state.density[i], &grad_v);
-        rates.stress_rate =
-            stress_rate::jaumann_stress_rate(&grad_v, &state.deviatoric_stress[i], state.shear_modulus[i]);
-        rates.neighbours = count;
-        rates.touches_other_body = touches;
-        rates.other_body_fraction = if measure_mixing { w_other / w_all } else { 0.0 };
-    }
-}
-
-/// Acceleration from the symmetric momentum equation with artificial viscosity, for every
-/// particle of `out` or (individual time steps) only the `active` ones.
-pub fn force_pass<K: SmoothingKernel>(
-    kernel: &K,
-    config: &TermsConfig,
-    state: &StageInput<'_>,
-    neighbours: &NeighbourList,
-    out: &mut [ParticleRates],
-    active: Option<&[u32]>,
-) {
-    let corrected = config.corrected_momentum;
-    // Per particle: σ/ρ² (study form) or σ Cᵀ (corrected form, divided by ρ_i ρ_j per pair).
-    let sigma: Vec<Matrix3<f64>> = (0..state.position.len())
-        .into_par_iter()
-        .map(|i| {
-            if corrected {
-                momentum::stress(state.pressure[i], &state.deviatoric_stress[i]) * out[i].correction.transpose()
-            } else {
-                momentum::stress_over_density_squared(state.pressure[i], &state.deviatoric_stress[i], state.density[i])
-            }
-        })
-        .collect();
-    let pass = ForcePass { sums: PairSums::new(kernel, config, state, neighbours), sigma };
-    for_particles(out, active, |pairs, i, rates| pass.particle(pairs, i, rates));
-}
-
-/// The force pass: the pair sums and each particle's stress term.
-struct ForcePass<'a, K> {
-    sums: PairSums<'a, K>,
-    sigma: Vec<Matrix3<f64>>,
-}
-
-impl<K: SmoothingKernel> ForcePass<'_, K> {
-    fn particle(&self, pairs: &mut SupportPairs, i: usize, rates: &mut ParticleRates) {
-        let (config, state, sigma) = (self.sums.config, self.sums.state, &self.sigma);
-        let h = config.smoothing_length;
-        let corrected = config.corrected_momentum;
-        let vi = state.velocity[i];
-        let (rho_i, c_i) = (state.density[i], state.sound_speed[i]);
-        self.sums.gather(pairs, i);
-        let mut acc = Vector3::zeros();
-        let mut interface = Vector3::zeros();
-        let mut max_mu: f64 = 0.0;
-        for k in 0..pairs.len() {
-            let j = pairs.j[k] as usize;
-            if !config.pair_interacts(state, i, j) {
-                continue;
-            }
-            let x_ij = pairs.offset(k);
-            let grad_w = pairs.f[k] * x_ij;
-            let (pi, mu) = artificial_viscosity::viscous_pressure(
-                &config.artificial_viscosity,
-                h,
-                &x_ij,
-                &(vi - state.velocity[j]),
-                pairs.r2[k],
-                pairs.r[k],
-                0.5 * (c_i + state.sound_speed[j]),
-                0.5 * (rho_i + state.density[j]),
-            );
-            max_mu = max_mu.max(mu);
-            let weight = if corrected { state.mass[j] / (rho_i * state.density[j]) } else { state.mass[j] };
-            let a = if config.frictionless(state, i, j) {
-                momentum::normal_pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &x_ij, pairs.f[k])
-            } else {
-                momentum::pair_acceleration(weight, state.mass[j], &sigma[i], &sigma[j], pi, &grad_w)
-            };
-            acc += a;
-            if state.body[j] != state.body[i] {
-                interface += a;
-            }
-        }
-        rates.acceleration = acc;
-        rates.interface_acceleration = interface;
-        rates.max_viscous_mu = max_mu;
+        (m, any_other)
     }
 }
 
 /// Run `particle` for every entry of `out`, or only for the `active` indices (computed in
 /// parallel into copies, then written back: the active particles of a time bin sit
-/// together in memory, so splitting the whole range would leave threads idle).
-fn for_particles<F>(out: &mut [ParticleRates], active: Option<&[u32]>, particle: F)
+/// together in memory, so splitting the whole range would leave threads idle). `S` is
+/// the pass's scratch, one per thread.
+pub(super) fn for_particles<S, F>(out: &mut [ParticleRates], active: Option<&[u32]>, particle: F)
 where
-    F: Fn(&mut SupportPairs, usize, &mut ParticleRates) + Sync,
+    S: Default + Send,
+    F: Fn(&mut S, usize, &mut ParticleRates) + Sync,
 {
     match active {
-        None => out.par_iter_mut().enumerate().for_each_init(SupportPairs::default, |pairs, (i, rates)| {
-            particle(pairs, i, rates);
+        None => out.par_iter_mut().enumerate().for_each_init(S::default, |scratch, (i, rates)| {
+            particle(scratch, i, rates);
         }),
         Some(active) => {
             let shared: &[ParticleRates] = out;
             let updated: Vec<ParticleRates> = active
                 .par_iter()
-                .map_init(SupportPairs::default, |pairs, &i| {
+                .map_init(S::default, |scratch, &i| {
                     let mut rates = shared[i as usize];
-                    particle(pairs, i as usize, &mut rates);
+                    particle(scratch, i as usize, &mut rates);
                     rates
                 })
                 .collect();
