@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::force::force_pass;
 use super::gradient::gradient_pass;
-use super::lanes::{groups, PairGroup, LANES};
+use super::lanes::{groups, lanes, PairGroup, LANES};
 use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
@@ -211,13 +211,9 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
         for group in &mut groups_buffer[..used] {
             let g = group.geometry();
             self.kernel.derivative_over_r_batch(&g.r2, &mut g.r, &mut g.f, &self.scale);
-            g.interacts = [1.0; LANES];
-        }
-        if !m.is_multiple_of(LANES) {
-            let g = groups_buffer[m / LANES].geometry();
-            for l in m % LANES..LANES {
-                g.interacts[l] = 0.0;
-            }
+            // Every pair inside the support interacts until the interface rule says not;
+            // the padding lies beyond it.
+            g.interacts = lanes(|l| if g.r2[l] < self.support2 { 1.0 } else { 0.0 });
         }
         if any_other {
             for group in &mut groups_buffer[..used] {
