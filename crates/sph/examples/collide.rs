@@ -71,7 +71,7 @@ fn main() {
                 extent(2)
             );
             println!(
-                "done: {} steps, Q = {:.4e}, {:.0} particle-steps/s",
+                "done: {} steps, Q = {:e}, {:.0} particle-steps/s",
                 s.steps,
                 s.last.kinetic_energy / s.initial.kinetic_energy,
                 (s.steps as f64 * sim.particles().len() as f64) / wall
