@@ -5,7 +5,6 @@
 //! away costs one cell each instead of a grid over the empty space between.
 
 use std::collections::HashMap;
-use std::ops::Range;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -88,57 +87,6 @@ pub struct NeighbourList {
     pub radius: f64,
     /// Positions at build time, to decide when the skin is used up.
     anchor: Vec<Vector3<f64>>,
-    /// Every pair once: see [`PairNumbers`].
-    pairs: PairNumbers,
-}
-
-/// A number for every pair {i, j} of the list, for passes that evaluate a pair once and
-/// give both particles their part. Pairs are numbered row by row over each row's *upper*
-/// entries (j > i: the row's tail, rows being sorted); a *lower* entry (j < i) is the same
-/// pair as the upper entry i of row j, and `lower_pair` holds its number.
-struct PairNumbers {
-    /// Slot of the first upper entry of row i.
-    upper_start: Vec<u32>,
-    /// Pairs numbered before row i (`n + 1` entries).
-    pairs_before: Vec<u32>,
-    /// For the lower entries of all rows, row after row: the number of their pair.
-    lower_pair: Vec<u32>,
-}
-
-impl PairNumbers {
-    /// The numbering of a symmetric list (j in row i exactly when i is in row j, which the
-    /// search guarantees: both see the same distance).
-    fn of(offsets: &[u32], indices: &[u32]) -> Self {
-        let n = offsets.len() - 1;
-        let upper_start: Vec<u32> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let row = &indices[offsets[i] as usize..offsets[i + 1] as usize];
-                offsets[i] + row.partition_point(|&j| (j as usize) < i) as u32
-            })
-            .collect();
-        let mut pairs_before = Vec::with_capacity(n + 1);
-        pairs_before.push(0u32);
-        for i in 0..n {
-            pairs_before.push(pairs_before[i] + offsets[i + 1] - upper_start[i]);
-        }
-        let pairs = pairs_before[n] as usize;
-        assert_eq!(2 * pairs, indices.len(), "the neighbour list is not symmetric");
-        // Row j's upper entries, in order of j, reach each row i in the order of its lower
-        // entries (j ascending): one cursor per row places them. (Hand-written: one linear
-        // pass instead of a search per entry.)
-        let mut cursor: Vec<u32> = (0..n).map(|i| offsets[i] - pairs_before[i]).collect();
-        let mut lower_pair = vec![0u32; pairs];
-        for j in 0..n {
-            let upper = &indices[upper_start[j] as usize..offsets[j + 1] as usize];
-            for (t, &i) in upper.iter().enumerate() {
-                let at = &mut cursor[i as usize];
-                lower_pair[*at as usize] = pairs_before[j] + t as u32;
-                *at += 1;
-            }
-        }
-        PairNumbers { upper_start, pairs_before, lower_pair }
-    }
 }
 
 impl NeighbourList {
@@ -198,35 +146,13 @@ impl NeighbourList {
                 from += k as usize;
             }
         }
-        let pairs = PairNumbers::of(&offsets, &indices);
-        NeighbourList { offsets, indices, radius, anchor: positions.to_vec(), pairs }
+        NeighbourList { offsets, indices, radius, anchor: positions.to_vec() }
     }
 
     /// The neighbours of particle `i` within the search radius, sorted.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
         &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
-    }
-
-    /// Row `i`'s upper entries (j > i) as slots, and the number of the first of their pairs
-    /// (the others follow in order).
-    #[inline]
-    pub fn upper(&self, i: usize) -> (Range<usize>, usize) {
-        let p = &self.pairs;
-        (p.upper_start[i] as usize..self.offsets[i + 1] as usize, p.pairs_before[i] as usize)
-    }
-
-    /// The pair numbers of row `i`'s lower entries (j < i), in row order.
-    #[inline]
-    pub fn lower_pairs(&self, i: usize) -> &[u32] {
-        let p = &self.pairs;
-        let before = (self.offsets[i] - p.pairs_before[i]) as usize;
-        &p.lower_pair[before..before + (p.upper_start[i] - self.offsets[i]) as usize]
-    }
-
-    /// Pairs numbered in the first `rows` rows (those of rows i < `rows` with j > i).
-    pub fn pairs_before(&self, rows: usize) -> usize {
-        self.pairs.pairs_before[rows] as usize
     }
 
     /// Number of particles the list was built for (mirror ghosts included).
@@ -274,21 +200,5 @@ mod tests {
                 (0..pts.len()).filter(|&j| j != i && (pts[j] - pts[i]).norm() < radius).map(|j| j as u32).collect();
             assert_eq!(list.of(i), &brute[..], "particle {i}");
         }
-        // Every pair has one number, reached from both of its entries.
-        let mut seen = vec![0u32; list.pairs_before(pts.len())];
-        for i in 0..pts.len() {
-            let row = list.of(i);
-            let ((upper, first), lower) = (list.upper(i), list.lower_pairs(i));
-            assert_eq!(lower.len() + upper.len(), row.len());
-            assert!(row[..lower.len()].iter().all(|&j| (j as usize) < i));
-            assert!(row[lower.len()..].iter().all(|&j| (j as usize) > i));
-            for (t, &j) in row[lower.len()..].iter().enumerate() {
-                seen[first + t] += 1;
-                // i sits in j's lower entries: the same number from there.
-                let at = list.of(j as usize).iter().position(|&k| k as usize == i).unwrap();
-                assert_eq!(list.lower_pairs(j as usize)[at] as usize, first + t, "pair ({i}, {j})");
-            }
-        }
-        assert!(seen.iter().all(|&c| c == 1));
     }
 }

@@ -11,7 +11,7 @@ use accrete_sph::neighbours::NeighbourList;
 use accrete_sph::scenario::{ArtificialViscosity, Lattice};
 use accrete_sph::setup::{lattice_cell_volume, lattice_sphere};
 use accrete_sph::terms::momentum::normal_pair_acceleration;
-use accrete_sph::terms::{evaluate_rates, InterfaceRule, PairParts, ParticleRates, StageInput, TermsConfig};
+use accrete_sph::terms::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};
 
 const SPACING: f64 = 0.1;
 const RADIUS: f64 = 0.6;
@@ -57,7 +57,7 @@ fn rates(
     };
     let list = NeighbourList::build(&x, CubicSpline.support() * h);
     let mut out = Vec::new();
-    evaluate_rates(&CubicSpline, &config, &input, &list, &mut out, &mut PairParts::default());
+    evaluate_rates(&CubicSpline, &config, &input, &list, &mut out);
     (x, body, mass, out)
 }
 

@@ -8,7 +8,7 @@ use accrete_sph::kernel::{CubicSpline, SmoothingKernel};
 use accrete_sph::neighbours::NeighbourList;
 use accrete_sph::scenario::{ArtificialViscosity, Lattice};
 use accrete_sph::setup::{lattice_cell_volume, lattice_sphere};
-use accrete_sph::terms::{evaluate_rates, InterfaceRule, PairParts, ParticleRates, StageInput, TermsConfig};
+use accrete_sph::terms::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};
 
 const RADIUS: f64 = 0.6;
 const SPACING: f64 = 0.1;
@@ -44,7 +44,7 @@ fn gradients(a: &Matrix3<f64>, corrected: bool) -> (Vec<Vector3<f64>>, Vec<Parti
     };
     let list = NeighbourList::build(&x, CubicSpline.support() * h);
     let mut out = Vec::new();
-    evaluate_rates(&CubicSpline, &config, &input, &list, &mut out, &mut PairParts::default());
+    evaluate_rates(&CubicSpline, &config, &input, &list, &mut out);
     (x, out)
 }
 

@@ -252,15 +252,7 @@ impl Simulation {
         let started = Instant::now();
         let input = state.input(&self.particles);
         symmetry::with_ghosts(&self.mirror, input, |input| {
-            force_pass(
-                &self.kernel,
-                &self.config,
-                input,
-                &self.neighbours,
-                &mut self.rates,
-                Some(end),
-                &mut self.pair_parts,
-            )
+            force_pass(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates, Some(end))
         });
         self.timings.rates += started.elapsed().as_secs_f64();
         self.timings.particle_steps += end.len() as u64;

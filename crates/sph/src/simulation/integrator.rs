@@ -71,7 +71,7 @@ impl Stage {
         };
         let mut out = Vec::new();
         symmetry::with_ghosts(&sim.mirror, input, |input| {
-            evaluate_rates(&sim.kernel, &sim.config, input, &sim.neighbours, &mut out, &mut sim.pair_parts)
+            evaluate_rates(&sim.kernel, &sim.config, input, &sim.neighbours, &mut out)
         });
         out.truncate(p.len());
         sim.timings.rates += started.elapsed().as_secs_f64();
@@ -188,7 +188,7 @@ impl Simulation {
         let started = Instant::now();
         let input = committed_input(&sim.particles, &sim.shear_modulus, &sim.particles.position, &predicted);
         symmetry::with_ghosts(&sim.mirror, input, |input| {
-            force_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates, None, &mut sim.pair_parts)
+            force_pass(&sim.kernel, &sim.config, input, &sim.neighbours, &mut sim.rates, None)
         });
         sim.timings.rates += started.elapsed().as_secs_f64();
         sim.particles.velocity.par_iter_mut().zip(&sim.rates).for_each(|(v, r)| *v += half * r.acceleration);
@@ -282,7 +282,7 @@ impl Simulation {
         let input = committed_input(p, &self.shear_modulus, &p.position, &p.velocity);
         let n = p.len();
         symmetry::with_ghosts(&self.mirror, input, |input| {
-            evaluate_rates(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates, &mut self.pair_parts)
+            evaluate_rates(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates)
         });
         // Ghosts (if any) were evaluated too; only the real particles' rates are kept.
         self.rates.truncate(n);

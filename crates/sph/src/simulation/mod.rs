@@ -23,7 +23,7 @@ use crate::particles::Particles;
 use crate::scenario::{BodyInterface, Numerics, Scenario, ScenarioError};
 use crate::setup;
 use crate::symmetry::{self, MirrorGhosts};
-use crate::terms::{InterfaceRule, PairParts, ParticleRates, TermsConfig};
+use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
 
 /// A running simulation.
 pub struct Simulation {
@@ -38,8 +38,6 @@ pub struct Simulation {
     spacing: f64,
     neighbours: NeighbourList,
     rates: Vec<ParticleRates>,
-    /// Scratch of the force pass (each pair's parts), kept between steps.
-    pair_parts: PairParts,
     shear_modulus: Vec<f64>,
     time: f64,
     step: u64,
@@ -98,7 +96,6 @@ impl Simulation {
             config,
             spacing: built.spacing,
             rates: Vec::new(),
-            pair_parts: PairParts::default(),
             shear_modulus: Vec::new(),
             time: 0.0,
             step: 0,

@@ -75,7 +75,7 @@ impl<K: SmoothingKernel> GradientPass<'_, K> {
         let (kernel, config, state, neighbour) = (self.sums.kernel, self.sums.config, self.sums.state, &self.neighbour);
         let h = config.smoothing_length;
         let vi = neighbour[i].velocity;
-        let (n, touches) = self.sums.gather(buffer, i, self.sums.neighbours.of(i), |g, l, j| {
+        let (n, touches) = self.sums.gather(buffer, i, |g, l, j| {
             let nb = &neighbour[j];
             (g.vx[l], g.vy[l], g.vz[l]) = (vi[0] - nb.velocity[0], vi[1] - nb.velocity[1], vi[2] - nb.velocity[2]);
             g.volume[l] = nb.volume;

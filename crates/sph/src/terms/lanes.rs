@@ -51,9 +51,8 @@ pub fn groups(n: usize) -> usize {
 /// The geometry of `LANES` pairs (i, j).
 #[derive(Clone, Copy, Default)]
 pub struct Geometry {
-    /// Neighbour index j, and its place in the list gathered from.
+    /// Neighbour index j.
     pub j: [u32; LANES],
-    pub at: [u32; LANES],
     /// x_ij = x_i − x_j, r², r and (dW/dr)/r.
     pub x: Lane,
     pub y: Lane,

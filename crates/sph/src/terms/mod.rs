@@ -10,12 +10,10 @@ pub mod velocity_gradient;
 mod force;
 mod gradient;
 mod lanes;
-mod pair_parts;
 mod rates;
 #[cfg(test)]
 mod reference;
 
 pub use force::force_pass;
 pub use gradient::gradient_pass;
-pub use pair_parts::PairParts;
 pub use rates::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};

@@ -16,7 +16,6 @@ use rayon::prelude::*;
 use super::force::force_pass;
 use super::gradient::gradient_pass;
 use super::lanes::{groups, lanes, PairGroup, LANES};
-use super::pair_parts::PairParts;
 use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
@@ -137,7 +136,7 @@ pub(super) struct PairSums<'a, K> {
     pub kernel: &'a K,
     pub config: &'a TermsConfig,
     pub state: &'a StageInput<'a>,
-    pub neighbours: &'a NeighbourList,
+    neighbours: &'a NeighbourList,
     scale: KernelScale,
     support2: f64,
     /// (x, y, z, body) of every particle in one record: the gather reads it for every
@@ -159,8 +158,7 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
         PairSums { kernel, config, state, neighbours, scale, support2, located }
     }
 
-    /// The pairs of particle `i` with the neighbours `list` (its row of the list, or a
-    /// part of it) inside the support (0 < r² < support²), in list order, into
+    /// The pairs of particle `i` inside the support (0 < r² < support²), in list order, into
     /// `groups` with their geometry, the interface rule, and what `copy` writes of the
     /// neighbour j into lane l; the last group padded with pairs outside the support. Gives
     /// the number of pairs and whether one of them belongs to another body.
@@ -172,10 +170,10 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
         &self,
         groups_buffer: &mut Vec<G>,
         i: usize,
-        list: &[u32],
         copy: impl Fn(&mut G, usize, usize),
     ) -> (usize, bool) {
         let state = self.state;
+        let list = self.neighbours.of(i);
         // One slot more than the list: a miss after the last pair is written there.
         if groups_buffer.len() < groups(list.len() + 1) {
             groups_buffer.resize(groups(list.len() + 1), G::default());
@@ -183,7 +181,7 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
         let here = self.located[i];
         let mut m = 0;
         let mut any_other = false;
-        for (t, &j) in list.iter().enumerate() {
+        for &j in list {
             let there = self.located[j as usize];
             let (x, y, z) = (here[0] - there[0], here[1] - there[1], here[2] - there[2]);
             let r2 = x * x + y * y + z * z;
@@ -191,7 +189,7 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
             let other = there[3] != here[3];
             let (group, l) = (&mut groups_buffer[m / LANES], m % LANES);
             let g = group.geometry();
-            (g.j[l], g.at[l], g.x[l], g.y[l], g.z[l], g.r2[l]) = (j, t as u32, x, y, z, r2);
+            (g.j[l], g.x[l], g.y[l], g.z[l], g.r2[l]) = (j, x, y, z, r2);
             g.other[l] = f64::from(u8::from(other));
             any_other |= inside & other;
             m += usize::from(inside);
@@ -268,10 +266,9 @@ pub fn evaluate_rates<K: SmoothingKernel>(
     state: &StageInput<'_>,
     neighbours: &NeighbourList,
     out: &mut Vec<ParticleRates>,
-    parts: &mut PairParts,
 ) {
     out.clear();
     out.resize(state.position.len(), ParticleRates::default());
     gradient_pass(kernel, config, state, neighbours, out, None);
-    force_pass(kernel, config, state, neighbours, out, None, parts);
+    force_pass(kernel, config, state, neighbours, out, None);
 }

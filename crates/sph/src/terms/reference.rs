@@ -7,9 +7,6 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::force::force_pass;
-use super::gradient::gradient_pass;
-use super::pair_parts::PairParts;
 use super::rates::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
 use crate::kernel::{CubicSpline, SmoothingKernel};
@@ -232,7 +229,7 @@ fn lane_sums_equal_the_pair_by_pair_loop() {
                 interface,
             };
             let mut got = Vec::new();
-            evaluate_rates(&CubicSpline, &config, &s, &list, &mut got, &mut PairParts::default());
+            evaluate_rates(&CubicSpline, &config, &s, &list, &mut got);
             let want = reference(&config, &s, &list);
             assert_close(&format!("{interface:?}, corrected {corrected_momentum}"), &got, &want);
             touching = want.iter().filter(|r| r.touches_other_body).count();
@@ -251,57 +248,4 @@ fn lane_sums_equal_the_pair_by_pair_loop() {
     assert!(touching > 40, "{touching} particles at the contact");
     assert!(want.iter().filter(|r| r.max_viscous_mu > 0.0).count() > 40);
     assert!(want.iter().any(|r| r.neighbours % 4 != 0) && want.iter().map(|r| r.neighbours).max() > Some(20));
-}
-
-/// The force pass over all particles evaluates each pair once and gives j its part; over a
-/// subset (individual time steps) every particle gathers its own pairs. Both must give the
-/// same bits, for every rule and form (the list with many skin misses among its entries,
-/// rows in several blocks, the pair parts' scratch reused from pass to pass).
-#[test]
-fn pair_once_force_pass_is_bit_identical_to_the_gather() {
-    let mut c = cloud();
-    // More particles than one block of rows, by repeating the cloud beside itself.
-    let n = c.position.len();
-    for k in 0..n {
-        c.position.push(c.position[k] + Vector3::new(0.0, 0.0, 0.4));
-        c.velocity.push(-c.velocity[k]);
-        c.mass.push(c.mass[k]);
-        c.density.push(c.density[k]);
-        c.stress.push(c.stress[k]);
-        c.pressure.push(c.pressure[k]);
-        c.sound_speed.push(c.sound_speed[k]);
-        c.shear_modulus.push(c.shear_modulus[k]);
-        c.merged.push(c.merged[k]);
-        c.body.push(c.body[k]);
-    }
-    let s = input(&c);
-    let h = 0.055;
-    let list = NeighbourList::build(&c.position, 2.0 * h * 1.3);
-    let everyone: Vec<u32> = (0..c.position.len() as u32).collect();
-    let mut parts = PairParts::default();
-    let rules = [InterfaceRule::Continuum, InterfaceRule::Pressure { tension_limit: 1e3 }, InterfaceRule::Frictionless];
-    for interface in rules {
-        for corrected_momentum in [false, true] {
-            let config = TermsConfig {
-                smoothing_length: h,
-                correction_tensor: true,
-                corrected_momentum,
-                artificial_viscosity: ArtificialViscosity::default(),
-                interface,
-            };
-            let mut once = vec![ParticleRates::default(); c.position.len()];
-            gradient_pass(&CubicSpline, &config, &s, &list, &mut once, None);
-            let mut gathered = once.clone();
-            force_pass(&CubicSpline, &config, &s, &list, &mut once, None, &mut parts);
-            force_pass(&CubicSpline, &config, &s, &list, &mut gathered, Some(&everyone), &mut parts);
-            for (i, (a, b)) in once.iter().zip(&gathered).enumerate() {
-                let bits = |r: &ParticleRates| {
-                    let v = r.acceleration.iter().chain(&r.interface_acceleration).chain([&r.max_viscous_mu]);
-                    v.map(|x| x.to_bits()).collect::<Vec<_>>()
-                };
-                assert_eq!(bits(a), bits(b), "{interface:?}, corrected {corrected_momentum}: particle {i}");
-            }
-            assert!(once.iter().any(|r| r.interface_acceleration.norm() > 0.0));
-        }
-    }
 }
