@@ -317,12 +317,16 @@ fn parts_still_moving(
     // Parts that still approach each other have not finished colliding, and parts that
     // move apart while still in contact are about to part, however steady their speed
     // looks over a short window (seen on series 1 at b = 0.2 m: "settled" in contact at
-    // a quarter of t_end, separated by t_end).
+    // a quarter of t_end, separated by t_end). Parting counts from half the speed
+    // tolerance (1 % of the impact speed by default): at the end of the study's runs the
+    // parts of stuck bodies creep at ≤ 0.5 % of it, while parts that went on to separate
+    // or to open a waist moved apart at 1.3–2 % when the stop rule took them for settled
+    // at the full tolerance (docs/benchmarks.md §6.3).
     if let (Some(p), Some(v)) = (&last.parts, impact_speed.filter(|v| *v > 0.0)) {
         let tolerance = t.speed_change_fraction * v;
         if -p.normal_speed > tolerance {
             unsettled_by.push(format!("the parts still approach at {:.3} m/s", -p.normal_speed));
-        } else if p.normal_speed > tolerance && (p.same_fragment || p.gap.is_some()) {
+        } else if p.normal_speed > 0.5 * tolerance && (p.same_fragment || p.gap.is_some()) {
             unsettled_by.push(format!("the parts move apart at {:.3} m/s while still in contact", p.normal_speed));
         }
     }

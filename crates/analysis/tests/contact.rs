@@ -245,6 +245,14 @@ fn settledness_needs_motion_fragments_and_energy_to_stop_changing() {
     }
     assert!(assess_settledness(&flying, 1.0, Some(IMPACT_SPEED), e0, &t).settled);
 
+    // In contact, parting counts from half the speed tolerance: 0.3 m/s (1.5 % of 20 m/s,
+    // below the 2 % tolerance; the head-on discs at 1000 per body when `skips` stopped
+    // them) is parting, 0.08 m/s (0.4 %, stuck bodies' creep) is not.
+    let creeping = |speed: f64| vec![sample(0.8, 2.0, speed, 0.5, true), sample(1.0, 2.0, speed, 0.5, true)];
+    let s = assess_settledness(&creeping(0.3), 1.0, Some(IMPACT_SPEED), e0, &t);
+    assert!(!s.settled && s.unsettled_by[0].contains("apart"), "{:?}", s.unsettled_by);
+    assert!(assess_settledness(&creeping(0.08), 1.0, Some(IMPACT_SPEED), e0, &t).settled);
+
     // One sample is not enough to say anything.
     let s = assess_settledness(&quiet[3..], 1.0, Some(IMPACT_SPEED), e0, &t);
     assert!(!s.settled && s.samples == 1);
