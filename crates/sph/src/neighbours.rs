@@ -98,28 +98,23 @@ impl NeighbourList {
 
     fn from_cells(positions: &[Vector3<f64>], radius: f64, cells: &CellList) -> Self {
         let r2 = radius * radius;
-        // Per cell: the candidates of the 27 cells around it copied once into one
-        // contiguous buffer (index and position), then every member's list written into one
-        // flat buffer of the cell, each sorted. (Hand-written: a list per particle cost an
-        // allocation each and a walk over the cells' scattered members per particle.)
+        // Per cell: the candidates of the 27 cells around it gathered once, sorted by index,
+        // positions split by axis; then for every member one branch-free pass over them
+        // (the distance loop vectorises, and a pair inside the radius only advances the
+        // write position, so the 1-in-5 hits cost no mispredicted branch), which keeps
+        // each member's list sorted without a sort of its own. (Hand-written: a list per
+        // particle cost an allocation each and a walk over the cells' scattered members
+        // per particle; a sort per member was a fifth of a rebuild.)
         let per_cell: Vec<(Vec<u32>, Vec<u32>)> = (0..cells.cell_count())
             .into_par_iter()
-            .map(|c| {
-                let candidates: Vec<(u32, Vector3<f64>)> = cells
-                    .surrounding(c)
-                    .iter()
-                    .flat_map(|&n| cells.members(n).iter().map(|&j| (j, positions[j as usize])))
-                    .collect();
+            .map_init(Candidates::default, |cand, c| {
+                cand.gather(cells, c, positions);
                 let members = cells.members(c as u32);
                 let mut counts = Vec::with_capacity(members.len());
-                let mut flat = Vec::with_capacity(members.len() * candidates.len() / 2);
+                let mut flat = Vec::with_capacity(members.len() * cand.index.len() / 4);
                 for &i in members {
-                    let xi = positions[i as usize];
                     let start = flat.len();
-                    flat.extend(
-                        candidates.iter().filter(|(j, x)| *j != i && (x - xi).norm_squared() < r2).map(|(j, _)| *j),
-                    );
-                    flat[start..].sort_unstable();
+                    cand.within(positions[i as usize], i, r2, &mut flat);
                     counts.push((flat.len() - start) as u32);
                 }
                 (counts, flat)
@@ -172,6 +167,54 @@ impl NeighbourList {
             return f64::INFINITY;
         }
         positions.par_iter().zip(&self.anchor).map(|(x, a)| (x - a).norm_squared()).reduce(|| 0.0, f64::max).sqrt()
+    }
+}
+
+/// The candidates of one cell's neighbourhood, reused from cell to cell by a thread.
+#[derive(Default)]
+struct Candidates {
+    index: Vec<u32>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    /// Squared distances to the member at hand.
+    r2: Vec<f64>,
+    /// Hits of the member at hand, written branch-free (one slot more than candidates).
+    hits: Vec<u32>,
+}
+
+impl Candidates {
+    /// The members of the cells around `cell`, by index.
+    fn gather(&mut self, cells: &CellList, cell: usize, positions: &[Vector3<f64>]) {
+        self.index.clear();
+        for &n in &cells.surrounding(cell) {
+            self.index.extend_from_slice(cells.members(n));
+        }
+        // Members of a cell are sorted and, right after a re-sort, whole cells are runs of
+        // consecutive indices: this sort then only merges a few runs.
+        self.index.sort_unstable();
+        let at = |a: usize| self.index.iter().map(move |&j| positions[j as usize][a]);
+        self.x = at(0).collect();
+        self.y = at(1).collect();
+        self.z = at(2).collect();
+        self.r2.resize(self.index.len(), 0.0);
+        self.hits.resize(self.index.len() + 1, 0);
+    }
+
+    /// Append to `out`, in index order, the candidates closer than √`r2` to `xi` other than
+    /// `i` itself.
+    fn within(&mut self, xi: Vector3<f64>, i: u32, r2: f64, out: &mut Vec<u32>) {
+        // (x_j − x_i)² summed x, y, z as `norm_squared` does: the same lists to the bit.
+        for (((d, x), y), z) in self.r2.iter_mut().zip(&self.x).zip(&self.y).zip(&self.z) {
+            let (dx, dy, dz) = (x - xi.x, y - xi.y, z - xi.z);
+            *d = dx * dx + dy * dy + dz * dz;
+        }
+        let mut k = 0;
+        for (&j, &d) in self.index.iter().zip(&self.r2) {
+            self.hits[k] = j;
+            k += usize::from((d < r2) & (j != i));
+        }
+        out.extend_from_slice(&self.hits[..k]);
     }
 }
 
