@@ -82,6 +82,10 @@ pub struct ProfilesArgs {
     /// Worker threads per run [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Run the profiles with individual time steps up to 2^LEVEL global steps
+    /// (`numerics.time_bins`, limiter one bin); the full runs keep the global step.
+    #[arg(long = "time-bins", value_name = "LEVEL")]
+    pub time_bins: Option<u32>,
     /// Output directory (runs are cached in OUT/runs).
     #[arg(long, default_value = "bench-profiles")]
     pub out: PathBuf,
@@ -309,7 +313,7 @@ fn profiles_cmd(a: &ProfilesArgs) -> Result<(), String> {
     let cache = a.out.join("runs");
     std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
     let reuse = if a.reuse_runs { convergence::Reuse::SameLabel } else { convergence::Reuse::SameHash };
-    let rows = profiles::compare(&presets, a.particles, &a.profiles, a.threads, Some(&cache), reuse)?;
+    let rows = profiles::compare(&presets, a.particles, &a.profiles, a.time_bins, a.threads, Some(&cache), reuse)?;
     let md = profiles::markdown(&rows);
     write(&a.out.join("profiles.md"), &md)?;
     println!("{md}");

@@ -51,8 +51,8 @@ pub struct RunArgs {
     #[arg(long = "snapshot-every", allow_negative_numbers = true)]
     pub snapshot_every: Option<f64>,
     /// Run profile: `full` (the scenario as written), `skips` (mirror symmetry where exact
-    /// and stop when settled) or `screening` (the skips and Courant 0.6); see
-    /// docs/benchmarks.md for what each costs in accuracy.
+    /// and stop when settled) or `screening` (the skips, Courant 0.6 and individual time
+    /// steps); see docs/benchmarks.md for what each costs in accuracy.
     #[arg(long)]
     pub profile: Option<Profile>,
     /// End the run as soon as the outcome has settled (the classifier's own test, with its

@@ -30,7 +30,7 @@ OMP_NUM_THREADS=$THREADS "$PY" "$HERE/pysph_two_spheres.py" --particles 300 --st
 OMP_NUM_THREADS=$THREADS "$PY" "$HERE/pysph_two_spheres.py" --particles "$PARTICLES" --steps "$STEPS" \
   --openmp --summary "$ROOT/pysph.json" --out "$ROOT/pysph" > "$ROOT/pysph.log" 2>&1
 sed "s/^particles = 4000/particles = $PARTICLES/" "$HERE/elastic-4000.toml" > "$ROOT/accrete.toml"
-"$ACCRETE" run "$ROOT/accrete.toml" --threads "$THREADS" --snapshot-every 0 -q --out "$ROOT/accrete"
+"$ACCRETE" run "$ROOT/accrete.toml" --threads "$THREADS" --snapshot-every 0 -q --overwrite --out "$ROOT/accrete"
 
 "$PY" - "$ROOT" <<'PY'
 import json, sys

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use accrete_runner::profiles::Profile;
+use accrete_sph::numerics::TimeBinning;
 use accrete_sph::Scenario;
 
 use crate::convergence::{measure_run, Measurement, Reuse, RunSpec};
@@ -22,6 +23,8 @@ pub struct ProfileComparison {
     pub preset: String,
     /// The profile under test.
     pub profile: Profile,
+    /// Individual time steps added to the profile: bins up to 2^level global steps.
+    pub time_bins: Option<u32>,
     /// The preset at the full settings (the reference).
     pub full: Measurement,
     /// The preset under `profile`.
@@ -29,6 +32,14 @@ pub struct ProfileComparison {
 }
 
 impl ProfileComparison {
+    /// The profile's name, with the time bins if any (`screening + bins ≤ 2^3`).
+    pub fn label(&self) -> String {
+        match self.time_bins {
+            Some(level) => format!("{} + bins ≤ 2^{level}", self.profile.name()),
+            None => self.profile.name().to_string(),
+        }
+    }
+
     /// Same outcome class (measurements stored before the classes were written as the API
     /// names them spell them without underscores).
     pub fn class_agrees(&self) -> bool {
@@ -69,11 +80,21 @@ pub fn spec(base: &Scenario, preset: &str, particles: u64, profile: Profile) -> 
     RunSpec { label: format!("{preset}-N{particles}-{}", profile.name()), particles_per_body: particles, scenario }
 }
 
-/// Run every preset at the full settings and under every profile in `profiles`.
+/// [`spec`] with individual time steps up to 2^`level` global steps (limiter one bin).
+pub fn spec_with_bins(base: &Scenario, preset: &str, particles: u64, profile: Profile, level: u32) -> RunSpec {
+    let mut run = spec(base, preset, particles, profile);
+    run.scenario.numerics.time_bins = TimeBinning { max_level: level, limiter_levels: 1 };
+    run.label.push_str(&format!("-bins{level}"));
+    run
+}
+
+/// Run every preset at the full settings and under every profile in `profiles`, the
+/// profiles with individual time steps up to 2^`time_bins` global steps where given.
 pub fn compare(
     presets: &[String],
     particles: u64,
     profiles: &[Profile],
+    time_bins: Option<u32>,
     threads: Option<usize>,
     cache: Option<&Path>,
     reuse: Reuse,
@@ -85,8 +106,12 @@ pub fn compare(
         let full = measure_run(&spec(&base, preset, particles, Profile::Full), threads, cache, reuse);
         for &profile in profiles.iter().filter(|p| **p != Profile::Full) {
             eprintln!("profiles {preset} {}", profile.name());
-            let run = measure_run(&spec(&base, preset, particles, profile), threads, cache, reuse);
-            out.push(ProfileComparison { preset: preset.clone(), profile, full: full.clone(), run });
+            let run_spec = match time_bins {
+                Some(level) => spec_with_bins(&base, preset, particles, profile, level),
+                None => spec(&base, preset, particles, profile),
+            };
+            let run = measure_run(&run_spec, threads, cache, reuse);
+            out.push(ProfileComparison { preset: preset.clone(), profile, time_bins, full: full.clone(), run });
         }
     }
     Ok(out)
@@ -103,7 +128,7 @@ pub fn markdown(rows: &[ProfileComparison]) -> String {
             s,
             "| {} | {} | {} → {}{} | {:.3} | {:.4e} | {:.4e} | {:.1} | {:.2} | {:.4} | {} | {} | {:.1} | {:.1} | {:.1}× |",
             r.preset,
-            r.profile.name(),
+            r.label(),
             r.full.outcome,
             r.run.outcome,
             if r.class_agrees() { "" } else { " **(differs)**" },
@@ -133,7 +158,7 @@ pub fn markdown(rows: &[ProfileComparison]) -> String {
             s,
             "\n**{}**: class agrees in {agree} of {}; largest error in Q {:.1} %, in remnant density {:.2} %; \
              wall time {:.0} s against {:.0} s at full settings ({:.1}× faster).",
-            p.name(),
+            of[0].label(),
             of.len(),
             100.0 * worst_q,
             100.0 * worst_rho,
@@ -196,6 +221,10 @@ mod tests {
                 let s = spec(&base, preset, 500, profile);
                 s.scenario.validate().unwrap_or_else(|e| panic!("{preset} {}: {e}", profile.name()));
                 assert_eq!(s.scenario.resolution.particles, Some(500));
+                let binned = spec_with_bins(&base, preset, 500, profile, 3);
+                binned.scenario.validate().unwrap_or_else(|e| panic!("{preset} {} + bins: {e}", profile.name()));
+                assert_eq!(binned.scenario.numerics.time_bins.max_level, 3);
+                assert_ne!(binned.label, s.label, "binned runs are cached apart");
             }
         }
     }

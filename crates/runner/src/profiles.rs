@@ -3,6 +3,7 @@
 //! A profile rewrites the scenario, so what ran is recorded in the result and the hash.
 
 use accrete_analysis::SettleThresholds;
+use accrete_sph::numerics::TimeBinning;
 use accrete_sph::{Scenario, SettledStop, StopRule, Symmetry};
 use serde::{Deserialize, Serialize};
 
@@ -16,13 +17,21 @@ pub enum Profile {
     /// The skips that leave the outcome unchanged to within round-off or the settledness
     /// tolerances: mirror symmetry where exact, stop when settled.
     Skips,
-    /// The skips plus a Courant factor of 0.6 (twice the default): for a first look at a
-    /// parameter space, classes to be confirmed at `full`.
+    /// The skips plus a Courant factor of 0.6 (twice the default) and individual time
+    /// steps up to 2³ global steps: for a first look at a parameter space, classes to be
+    /// confirmed at `full`.
     Screening,
 }
 
 /// The screening profile's Courant factor.
 pub const SCREENING_COURANT: f64 = 0.6;
+
+/// The screening profile's individual time steps: up to 2³ global steps, no particle more
+/// than one bin above a neighbour. Chosen on the calibration runs at 1000 per body
+/// (docs/benchmarks.md §12): with them `screening` kept all seven classes (five without)
+/// and the remnant densities within 6.5 %, 1.26× faster; they move Q, which `screening`
+/// does not promise. Not in `skips`: there they turned two runs into false sticking.
+pub const SCREENING_TIME_BINS: TimeBinning = TimeBinning { max_level: 3, limiter_levels: 1 };
 
 /// `--profile NAME` and the like: an unknown name lists the known ones.
 impl std::str::FromStr for Profile {
@@ -66,7 +75,7 @@ impl Profile {
     }
 
     /// Apply to `scenario`. A stop rule the scenario already has is kept (its tolerances
-    /// are the user's), as is an explicit `numerics.mirror_symmetry`.
+    /// are the user's), as are an explicit `numerics.mirror_symmetry` and time bins.
     pub fn apply(&self, scenario: &mut Scenario) {
         if *self == Profile::Full {
             return;
@@ -77,6 +86,9 @@ impl Profile {
         }
         if *self == Profile::Screening {
             scenario.numerics.courant = SCREENING_COURANT;
+            if scenario.numerics.time_bins.is_off() {
+                scenario.numerics.time_bins = SCREENING_TIME_BINS;
+            }
         }
     }
 }
@@ -96,9 +108,19 @@ mod tests {
         assert!(skips.uses_mirror_symmetry(), "head-on equal bodies: mirror is exact");
         assert_eq!(skips.stop, StopRule::Settled(SettledStop::default()));
         assert_eq!(skips.numerics.courant, base.numerics.courant);
+        assert!(skips.numerics.time_bins.is_off(), "skips keeps the global step");
         let mut screening = base.clone();
         Profile::Screening.apply(&mut screening);
         assert_eq!(screening.numerics.courant, SCREENING_COURANT);
+        assert_eq!(screening.numerics.time_bins, SCREENING_TIME_BINS);
+        let mut own_bins = base.clone();
+        own_bins.numerics.time_bins = TimeBinning { max_level: 2, limiter_levels: 2 };
+        Profile::Screening.apply(&mut own_bins);
+        assert_eq!(
+            own_bins.numerics.time_bins,
+            TimeBinning { max_level: 2, limiter_levels: 2 },
+            "the user's bins stay"
+        );
         let mut oblique = crate::presets::get("study-v20-b0.8").unwrap();
         Profile::Screening.apply(&mut oblique);
         assert!(!oblique.uses_mirror_symmetry(), "b > 0: no mirror");

@@ -179,7 +179,8 @@ struct Candidates {
     z: Vec<f64>,
     /// Squared distances to the member at hand.
     r2: Vec<f64>,
-    /// Hits of the member at hand, written branch-free (one slot more than candidates).
+    /// Hits of the member at hand, written branch-free (every candidate is written, the
+    /// hits advance the write position).
     hits: Vec<u32>,
 }
 
@@ -193,12 +194,13 @@ impl Candidates {
         // Members of a cell are sorted and, right after a re-sort, whole cells are runs of
         // consecutive indices: this sort then only merges a few runs.
         self.index.sort_unstable();
-        let at = |a: usize| self.index.iter().map(move |&j| positions[j as usize][a]);
-        self.x = at(0).collect();
-        self.y = at(1).collect();
-        self.z = at(2).collect();
-        self.r2.resize(self.index.len(), 0.0);
-        self.hits.resize(self.index.len() + 1, 0);
+        let index = &self.index;
+        for (axis, a) in [&mut self.x, &mut self.y, &mut self.z].into_iter().zip(0..) {
+            axis.clear();
+            axis.extend(index.iter().map(|&j| positions[j as usize][a]));
+        }
+        self.r2.resize(index.len(), 0.0);
+        self.hits.resize(index.len(), 0);
     }
 
     /// Append to `out`, in index order, the candidates closer than √`r2` to `xi` other than

@@ -165,8 +165,9 @@ fn base_variant(description: &str, own: &str, own_schema: ObjectBuilder, other: 
             "profile",
             nullable(Type::String).enum_values(Some(profiles)).description(Some(
                 "Run profile applied to every point: `full` (the scenario as written), `skips` (mirror symmetry \
-                 where exact, stop when settled) or `screening` (the skips and Courant 0.6). Recorded in each run's \
-                 scenario, so in its hash; what each costs in accuracy is in docs/benchmarks.md.",
+                 where exact, stop when settled) or `screening` (the skips, Courant 0.6 and individual time steps up to \
+                 2^3 global steps). Recorded in each run's scenario, so in its hash; what each costs in accuracy is \
+                 in docs/benchmarks.md.",
             )),
         )
         .property("stop", stop_rule())
