@@ -6,7 +6,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use accrete_runner::profiles::Profile;
-use accrete_sph::numerics::TimeBinning;
 use accrete_sph::Scenario;
 
 use crate::convergence::{measure_run, Measurement, Reuse, RunSpec};
@@ -80,10 +79,11 @@ pub fn spec(base: &Scenario, preset: &str, particles: u64, profile: Profile) -> 
     RunSpec { label: format!("{preset}-N{particles}-{}", profile.name()), particles_per_body: particles, scenario }
 }
 
-/// [`spec`] with individual time steps up to 2^`level` global steps (limiter one bin).
+/// [`spec`] with individual time steps up to 2^`level` global steps (the limiter as the
+/// profile has it: one bin by default).
 pub fn spec_with_bins(base: &Scenario, preset: &str, particles: u64, profile: Profile, level: u32) -> RunSpec {
     let mut run = spec(base, preset, particles, profile);
-    run.scenario.numerics.time_bins = TimeBinning { max_level: level, limiter_levels: 1 };
+    run.scenario.numerics.time_bins.max_level = level;
     run.label.push_str(&format!("-bins{level}"));
     run
 }

@@ -51,10 +51,6 @@ struct Cycle {
     start_density: Vec<f64>,
     start_stress: Vec<Matrix3<f64>>,
     start_reference_density: Vec<f64>,
-    /// What the pair passes read, kept over the cycle: each tick rewrites only the entries
-    /// its pass reads (copying the whole state every tick cost more than the few active
-    /// particles' pairs).
-    state: Predicted,
 }
 
 impl Cycle {
@@ -65,6 +61,11 @@ impl Cycle {
     /// Δ_i [s].
     fn step(&self, i: usize) -> f64 {
         self.tick * self.step_ticks(i) as f64
+    }
+
+    /// Time since the start of i's step at tick `now` [s].
+    fn elapsed(&self, i: usize, now: u64) -> f64 {
+        self.tick * (now - self.start[i]) as f64
     }
 
     fn at_mid_step(&self, i: usize, now: u64) -> bool {
@@ -120,14 +121,17 @@ impl Simulation {
             start_density: p.density.clone(),
             start_stress: p.deviatoric_stress.clone(),
             start_reference_density: p.reference_density.clone(),
-            state: Predicted {
-                velocity: p.velocity.clone(),
-                density: p.density.clone(),
-                stress: p.deviatoric_stress.clone(),
-                pressure: p.pressure.clone(),
-                sound_speed: p.sound_speed.clone(),
-                shear_modulus: self.shear_modulus.clone(),
-            },
+        };
+        // What the pair passes read, kept over the cycle: each tick rewrites only the
+        // entries its pass reads (copying the whole state every tick cost more than the few
+        // active particles' pairs).
+        let mut state = Predicted {
+            velocity: p.velocity.clone(),
+            density: p.density.clone(),
+            stress: p.deviatoric_stress.clone(),
+            pressure: p.pressure.clone(),
+            sound_speed: p.sound_speed.clone(),
+            shear_modulus: self.shear_modulus.clone(),
         };
         let all: Vec<u32> = (0..p.len() as u32).collect();
         self.open_steps(&cycle, &all);
@@ -137,11 +141,11 @@ impl Simulation {
             let mid: Vec<u32> =
                 (0..self.particles.len() as u32).filter(|&i| cycle.at_mid_step(i as usize, now)).collect();
             if !mid.is_empty() {
-                self.block_gradient_pass(&mut cycle, now, &mid);
+                self.block_gradient_pass(&cycle, &mut state, now, &mid);
             }
             let end: Vec<u32> = (0..self.particles.len() as u32).filter(|&i| cycle.at_end(i as usize, now)).collect();
             if !end.is_empty() {
-                self.block_force_pass(&mut cycle, now, &end);
+                self.block_force_pass(&cycle, &mut state, now, &end);
                 if now < cycle.length {
                     self.next_steps(&mut cycle, now, &end);
                 }
@@ -171,16 +175,16 @@ impl Simulation {
         self.timings.integration += started.elapsed().as_secs_f64();
     }
 
-    /// The state at tick `now`: committed where `event[i]`, predicted from the start of the
-    /// step and the latest rates elsewhere (for the gradient pass only what it reads of a
-    /// neighbour: ρ, v and, for the interface rule, p). The gradient pass (`predict_velocity` off)
+    /// Write into `state` the state at tick `now`: committed where `event[i]`, predicted
+    /// from the start of the step and the latest rates elsewhere (for the gradient pass only
+    /// what it reads of a neighbour: ρ, v and, for the interface rule, p). The gradient pass (`predict_velocity` off)
     /// reads the drift velocities: they are exactly how fast the particles move apart now,
     /// so ρ and S change as the configuration does (predicting them to the current time
     /// instead gave a larger momentum drift and head-on Q 3.9e-3 against 2.9e-3 at N =
     /// 4000). The force pass predicts them for the viscosity, as the leapfrog does.
     /// Only the particles the pass reads (the active ones and their neighbours) are
     /// predicted; the equation of state is the costly part, and most particles sleep.
-    fn predict(&self, cycle: &mut Cycle, now: u64, active: &[u32], predict_velocity: bool) {
+    fn predict(&self, cycle: &Cycle, state: &mut Predicted, now: u64, active: &[u32], predict_velocity: bool) {
         let m = &self.material;
         let (convention, rule) = (self.numerics.j2_convention, self.numerics.plastic_return);
         let p = &self.particles;
@@ -188,8 +192,6 @@ impl Simulation {
         let read = self.read_by(active, &event);
         let needs_pressure = !matches!(self.config.interface, InterfaceRule::Continuum);
         let (rates, shear_modulus) = (&self.rates, &self.shear_modulus);
-        let Cycle { state, start, level, tick, start_density, start_stress, start_reference_density, .. } = cycle;
-        let (start, level, tick) = (&*start, &*level, *tick);
         // Every entry read is rewritten from the committed state, then predicted where its
         // particle sleeps; entries not read keep an older tick's values and are not read.
         (
@@ -207,37 +209,36 @@ impl Simulation {
                 (*v, *rho, *s) = (p.velocity[i], p.density[i], p.deviatoric_stress[i]);
                 (*pressure, *c, *mu) = (p.pressure[i], p.sound_speed[i], shear_modulus[i]);
                 let r = &rates[i];
-                let step = tick * (2u64 << level[i]) as f64;
-                let tau = tick * (now - start[i]) as f64;
+                let tau = cycle.elapsed(i, now);
                 if predict_velocity {
                     // The leapfrog's velocity at the end of a step, v + ½Δ a, generalised
                     // to any time: the drift velocity is the velocity at mid-step.
-                    *v += (tau - 0.5 * step) * r.acceleration;
+                    *v += (tau - 0.5 * cycle.step(i)) * r.acceleration;
                 }
                 if event[i] {
                     return;
                 }
-                *rho = start_density[i] * (-tau * r.velocity_gradient.trace()).exp();
+                *rho = cycle.start_density[i] * (-tau * r.velocity_gradient.trace()).exp();
                 if !predict_velocity && !needs_pressure {
                     return; // the gradient pass reads a neighbour's volume and velocity only
                 }
-                (*pressure, *c) = m.pressure_and_sound_speed(*rho, start_reference_density[i]);
+                (*pressure, *c) = m.pressure_and_sound_speed(*rho, cycle.start_reference_density[i]);
                 if !predict_velocity {
                     return; // ... and its pressure where the interface rule asks for it
                 }
-                *s = start_stress[i] + tau * r.stress_rate;
+                *s = cycle.start_stress[i] + tau * r.stress_rate;
                 *s *= plasticity::deviator_scale(plasticity::yield_factor(s, m.yield_strength(*rho), convention), rule);
             });
     }
 
     /// Velocity gradient of the particles `mid` at their mid-step, then ρ and S advanced
     /// over their whole step and the equation of state committed for them.
-    fn block_gradient_pass(&mut self, cycle: &mut Cycle, now: u64, mid: &[u32]) {
+    fn block_gradient_pass(&mut self, cycle: &Cycle, state: &mut Predicted, now: u64, mid: &[u32]) {
         let started = Instant::now();
-        self.predict(cycle, now, mid, false);
+        self.predict(cycle, state, now, mid, false);
         self.timings.integration += started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let input = cycle.state.input(&self.particles);
+        let input = state.input(&self.particles);
         symmetry::with_ghosts(&self.mirror, input, |input| {
             gradient_pass(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates, Some(mid))
         });
@@ -256,12 +257,12 @@ impl Simulation {
     }
 
     /// Force pass and closing half kick of the particles `end` at the end of their step.
-    fn block_force_pass(&mut self, cycle: &mut Cycle, now: u64, end: &[u32]) {
+    fn block_force_pass(&mut self, cycle: &Cycle, state: &mut Predicted, now: u64, end: &[u32]) {
         let started = Instant::now();
-        self.predict(cycle, now, end, true);
+        self.predict(cycle, state, now, end, true);
         self.timings.integration += started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let input = cycle.state.input(&self.particles);
+        let input = state.input(&self.particles);
         symmetry::with_ghosts(&self.mirror, input, |input| {
             force_pass(&self.kernel, &self.config, input, &self.neighbours, &mut self.rates, Some(end))
         });
