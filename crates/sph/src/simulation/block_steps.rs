@@ -25,6 +25,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use super::time_bins::level_of;
@@ -319,17 +320,18 @@ impl Simulation {
         if 4 * active.len() > n {
             return vec![true; n];
         }
-        let mut read = is_active.to_vec();
-        for &i in active {
+        // Marked in parallel (a flag set twice is set): the marks do not depend on order.
+        let read: Vec<AtomicBool> = is_active.iter().map(|&a| AtomicBool::new(a)).collect();
+        active.par_iter().with_min_len(64).for_each(|&i| {
             for &k in self.neighbours.of(i as usize) {
                 let j = match &self.mirror {
                     Some(ghosts) => ghosts.real_of(k as usize, n),
                     None => k as usize,
                 };
-                read[j] = true;
+                read[j].store(true, Ordering::Relaxed);
             }
-        }
-        read
+        });
+        read.into_iter().map(AtomicBool::into_inner).collect()
     }
 }
 

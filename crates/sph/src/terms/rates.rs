@@ -229,10 +229,11 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
     }
 }
 
-/// Run `particle` for every entry of `out`, or only for the `active` indices (computed in
-/// parallel into copies, then written back: the active particles of a time bin sit
-/// together in memory, so splitting the whole range would leave threads idle). `S` is
-/// the pass's scratch, one per thread.
+/// Run `particle` for every entry of `out`, or only for the `active` indices (ascending,
+/// each once), in place: the active entries are split off `out` as disjoint borrows, so
+/// no entry is copied out and back (a serial write-back and ~300 bytes a particle each
+/// way, which cost more than small bins' pairs). `S` is the pass's scratch, one per
+/// thread.
 pub(super) fn for_particles<S, F>(out: &mut [ParticleRates], active: Option<&[u32]>, particle: F)
 where
     S: Default + Send,
@@ -243,20 +244,25 @@ where
             particle(scratch, i, rates);
         }),
         Some(active) => {
-            let shared: &[ParticleRates] = out;
-            let updated: Vec<ParticleRates> = active
-                .par_iter()
-                .map_init(S::default, |scratch, &i| {
-                    let mut rates = shared[i as usize];
-                    particle(scratch, i as usize, &mut rates);
-                    rates
-                })
-                .collect();
-            for (&i, rates) in active.iter().zip(updated) {
-                out[i as usize] = rates;
-            }
+            entries(out, active).into_par_iter().zip(active).for_each_init(S::default, |scratch, (rates, &i)| {
+                particle(scratch, i as usize, rates);
+            })
         }
     }
+}
+
+/// The entries `which` (ascending, each once) of `out`, as disjoint mutable borrows.
+fn entries<'a>(mut out: &'a mut [ParticleRates], which: &[u32]) -> Vec<&'a mut ParticleRates> {
+    let mut refs = Vec::with_capacity(which.len());
+    let mut next = 0; // index in the original slice of out[0]
+    for &i in which {
+        let skip = (i as usize).checked_sub(next).expect("active particles ascending, each once");
+        let (entry, rest) = std::mem::take(&mut out)[skip..].split_first_mut().expect("active particle in range");
+        refs.push(entry);
+        out = rest;
+        next = i as usize + 1;
+    }
+    refs
 }
 
 /// Both passes at one state.
