@@ -12,7 +12,7 @@ use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
 
 /// Acceleration from the symmetric momentum equation with artificial viscosity, for every
-/// particle of `out` or (individual time steps) only the `active` ones.
+/// particle of `out` or (individual time steps) only the `active` ones (ascending).
 pub fn force_pass<K: SmoothingKernel>(
     kernel: &K,
     config: &TermsConfig,

@@ -11,7 +11,7 @@ use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
 
 /// Velocity gradient, density rate, stress rate, neighbour count and contact flag, for
-/// every particle of `out` or (individual time steps) only the `active` ones.
+/// every particle of `out` or (individual time steps) only the `active` ones (ascending).
 pub fn gradient_pass<K: SmoothingKernel>(
     kernel: &K,
     config: &TermsConfig,

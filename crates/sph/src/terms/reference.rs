@@ -8,6 +8,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::rates::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};
+use super::{force_pass, gradient_pass};
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
 use crate::kernel::{CubicSpline, SmoothingKernel};
 use crate::neighbours::NeighbourList;
@@ -248,4 +249,34 @@ fn lane_sums_equal_the_pair_by_pair_loop() {
     assert!(touching > 40, "{touching} particles at the contact");
     assert!(want.iter().filter(|r| r.max_viscous_mu > 0.0).count() > 40);
     assert!(want.iter().any(|r| r.neighbours % 4 != 0) && want.iter().map(|r| r.neighbours).max() > Some(20));
+}
+
+/// With individual time steps a pass evaluates only the active particles, in place: their
+/// rates must be those of the pass over all particles (to the bit: the same sums), and
+/// every other entry must be left exactly as it was.
+#[test]
+fn active_particles_get_the_full_pass_and_the_rest_is_untouched() {
+    let c = cloud();
+    let s = input(&c);
+    let h = 0.055;
+    let list = NeighbourList::build(&c.position, 2.0 * h * 1.1);
+    let config = TermsConfig {
+        smoothing_length: h,
+        correction_tensor: true,
+        corrected_momentum: false,
+        artificial_viscosity: ArtificialViscosity::default(),
+        interface: InterfaceRule::Pressure { tension_limit: 0.0 },
+    };
+    let mut all = Vec::new();
+    evaluate_rates(&CubicSpline, &config, &s, &list, &mut all);
+    // First, last, neighbours of each other and a gap: every case of the split borrows.
+    let active: Vec<u32> = vec![0, 1, 2, 17, 100, 101, 300, 511];
+    let stale = ParticleRates { density_rate: 7.0, neighbours: 3, ..ParticleRates::default() };
+    let mut some = vec![stale; c.position.len()];
+    gradient_pass(&CubicSpline, &config, &s, &list, &mut some, Some(&active));
+    force_pass(&CubicSpline, &config, &s, &list, &mut some, Some(&active));
+    for (i, (got, full)) in some.iter().zip(&all).enumerate() {
+        let want = if active.contains(&(i as u32)) { full } else { &stale };
+        assert_eq!(format!("{got:?}"), format!("{want:?}"), "particle {i}");
+    }
 }
