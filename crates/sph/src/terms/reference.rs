@@ -8,8 +8,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::rates::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};
-use super::{force_pass, gradient_pass};
 use super::{artificial_viscosity, continuity, momentum, stress_rate, velocity_gradient};
+use super::{force_pass, gradient_pass};
 use crate::kernel::{CubicSpline, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
