@@ -146,7 +146,9 @@ fn simulate(
     let params = analysis_params(scenario, &sim, options);
     let stepped = step(&mut sim, scenario, &initial, &params, observer, cancel)?;
     let (particles, simulated) = (sim.particles().len(), sim.simulated_particles());
+    let analysing = Instant::now();
     let analysis = analyse_end(&mut sim, scenario, &initial, &params, &stepped, cancel)?;
+    let end_analysis_seconds = analysing.elapsed().as_secs_f64();
     let Stepped { summary, stepping_seconds, settled_at, motion_history } = stepped;
     let ended = RunEnd {
         reason: if settled_at.is_some() { EndReason::Settled } else { EndReason::EndTime },
@@ -155,7 +157,7 @@ fn simulate(
     };
     let q = energy_ratio(summary.initial.kinetic_energy, summary.last.kinetic_energy).unwrap_or(f64::NAN);
     let remnants = remnants(&analysis, &params, scenario.material.initial_density());
-    let run = RunCost { started, stepping_seconds, simulated, particles, threads };
+    let run = RunCost { started, stepping_seconds, end_analysis_seconds, simulated, particles, threads };
     let diagnostics = diagnostics(&summary, &initial, &run);
     let fragments = listed_fragments(&analysis, options, summary.final_time);
     Ok(RunResult {
@@ -277,6 +279,8 @@ fn remnants(analysis: &Analysis, params: &AnalysisParams, rho0: f64) -> Vec<Remn
 struct RunCost {
     started: Instant,
     stepping_seconds: f64,
+    /// The test pull and the analysis of the final state, after the stepping [s].
+    end_analysis_seconds: f64,
     /// Particles the kernel stepped (the simulated half with mirror symmetry).
     simulated: usize,
     particles: usize,
@@ -311,8 +315,19 @@ fn diagnostics(summary: &RunSummary, initial: &InitialState, run: &RunCost) -> R
         density_min: last.density_min,
         density_max: last.density_max,
         neighbours_mean: last.neighbours_mean,
-        stage_timings: serde_json::to_value(&summary.timings).unwrap_or_default(),
+        stage_timings: stage_timings(summary, run),
     }
+}
+
+/// The kernel's stages to the end of the stepping, and `end_analysis`: the test pull (a
+/// continuation of the run, often a tenth of its steps) and the analysis of the final
+/// state, which the kernel's own timings do not see.
+fn stage_timings(summary: &RunSummary, run: &RunCost) -> serde_json::Value {
+    let mut timings = serde_json::to_value(&summary.timings).unwrap_or_default();
+    if let Some(map) = timings.as_object_mut() {
+        map.insert("end_analysis".into(), run.end_analysis_seconds.into());
+    }
+    timings
 }
 
 /// The fragments listed in the result; a spin period too long to have been measured in
