@@ -84,6 +84,13 @@ fn head_on_collision_gives_a_sane_analysis() {
     for key in ["steps", "wall_seconds", "particle_steps_per_second"] {
         assert!(json["diagnostics"][key].is_number(), "diagnostics.{key}");
     }
+    // The kernel's stages and the end analysis (test pull included) are disjoint parts of
+    // the run's wall time.
+    let t = &json["diagnostics"]["stage_timings"];
+    let end = t["end_analysis"].as_f64().expect("stage_timings.end_analysis");
+    let stages: f64 =
+        ["neighbours", "rates", "integration", "diagnostics"].iter().map(|k| t[k].as_f64().unwrap()).sum();
+    assert!(end > 0.0 && stages > 0.0 && stages + end <= d.wall_seconds, "{stages} + {end} s of {} s", d.wall_seconds);
     let back: RunResult = serde_json::from_value(json).unwrap();
     assert_eq!(back, result);
 }
