@@ -230,10 +230,11 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
 }
 
 /// Run `particle` for every entry of `out`, or only for the `active` indices (ascending,
-/// each once), in place: the active entries are split off `out` as disjoint borrows, so
-/// no entry is copied out and back (a serial write-back and ~300 bytes a particle each
-/// way, which cost more than small bins' pairs). `S` is the pass's scratch, one per
-/// thread.
+/// each once). The active list itself is split between the threads (a time bin's
+/// particles sit together in memory, so splitting the whole range would leave threads
+/// idle), and its entries are written in place as disjoint borrows of `out` (copying
+/// ~300 bytes a particle out and back on one thread cost more than small bins' pairs).
+/// `S` is the pass's scratch, one per thread.
 pub(super) fn for_particles<S, F>(out: &mut [ParticleRates], active: Option<&[u32]>, particle: F)
 where
     S: Default + Send,

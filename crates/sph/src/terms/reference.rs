@@ -206,6 +206,17 @@ fn assert_close(what: &str, got: &[ParticleRates], want: &[ParticleRates]) {
     }
 }
 
+/// The passes' settings for the cloud: correction tensor on, default viscosity.
+fn terms_config(h: f64, interface: InterfaceRule, corrected_momentum: bool) -> TermsConfig {
+    TermsConfig {
+        smoothing_length: h,
+        correction_tensor: true,
+        corrected_momentum,
+        artificial_viscosity: ArtificialViscosity::default(),
+        interface,
+    }
+}
+
 #[test]
 fn lane_sums_equal_the_pair_by_pair_loop() {
     let c = cloud();
@@ -222,13 +233,7 @@ fn lane_sums_equal_the_pair_by_pair_loop() {
     let mut touching = 0;
     for interface in rules {
         for corrected_momentum in [false, true] {
-            let config = TermsConfig {
-                smoothing_length: h,
-                correction_tensor: true,
-                corrected_momentum,
-                artificial_viscosity: ArtificialViscosity::default(),
-                interface,
-            };
+            let config = terms_config(h, interface, corrected_momentum);
             let mut got = Vec::new();
             evaluate_rates(&CubicSpline, &config, &s, &list, &mut got);
             let want = reference(&config, &s, &list);
@@ -238,13 +243,7 @@ fn lane_sums_equal_the_pair_by_pair_loop() {
     }
     // The cloud exercises what the lanes must get right: contact pairs, viscous pairs and
     // particles whose pair count is not a multiple of the lane width.
-    let config = TermsConfig {
-        smoothing_length: h,
-        correction_tensor: true,
-        corrected_momentum: false,
-        artificial_viscosity: ArtificialViscosity::default(),
-        interface: InterfaceRule::Continuum,
-    };
+    let config = terms_config(h, InterfaceRule::Continuum, false);
     let want = reference(&config, &s, &list);
     assert!(touching > 40, "{touching} particles at the contact");
     assert!(want.iter().filter(|r| r.max_viscous_mu > 0.0).count() > 40);
@@ -260,13 +259,7 @@ fn active_particles_get_the_full_pass_and_the_rest_is_untouched() {
     let s = input(&c);
     let h = 0.055;
     let list = NeighbourList::build(&c.position, 2.0 * h * 1.1);
-    let config = TermsConfig {
-        smoothing_length: h,
-        correction_tensor: true,
-        corrected_momentum: false,
-        artificial_viscosity: ArtificialViscosity::default(),
-        interface: InterfaceRule::Pressure { tension_limit: 0.0 },
-    };
+    let config = terms_config(h, InterfaceRule::Pressure { tension_limit: 0.0 }, false);
     let mut all = Vec::new();
     evaluate_rates(&CubicSpline, &config, &s, &list, &mut all);
     // First, last, neighbours of each other and a gap: every case of the split borrows.
