@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use accrete_bench::convergence::{self, Measurement};
 use accrete_bench::{profiles, report, stability, time_bins};
 use accrete_runner::profiles::Profile;
+use accrete_sph::numerics::TimeBinning;
 use accrete_sph::{SettledStop, StopRule};
 
 #[derive(clap::Args, Debug)]
@@ -47,6 +48,10 @@ pub struct TimeBinsArgs {
     /// Sample the bins every this many steps.
     #[arg(long, default_value_t = 50)]
     pub every: u64,
+    /// Bin each particle no higher than its neighbours' wave bins as well
+    /// (`numerics.time_bins.pair_signal`); the run itself keeps the global step.
+    #[arg(long = "pair-signal")]
+    pub pair_signal: bool,
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -86,6 +91,10 @@ pub struct ProfilesArgs {
     /// (`numerics.time_bins`, limiter one bin); the full runs keep the global step.
     #[arg(long = "time-bins", value_name = "LEVEL")]
     pub time_bins: Option<u32>,
+    /// With --time-bins: no particle steps longer than its fastest neighbour's own step
+    /// (`numerics.time_bins.pair_signal`).
+    #[arg(long = "pair-signal", requires = "time_bins")]
+    pub pair_signal: bool,
     /// Output directory (runs are cached in OUT/runs).
     #[arg(long, default_value = "bench-profiles")]
     pub out: PathBuf,
@@ -296,7 +305,11 @@ fn time_bins_cmd(a: &TimeBinsArgs) -> Result<(), String> {
     for preset in &a.presets {
         let base = accrete_runner::presets::resolve(preset, None, None).map_err(|e| e.to_string())?;
         eprintln!("time bins {preset} N={}", a.particles);
-        let run = profiles::spec(&base, preset, a.particles, a.profile);
+        let mut run = profiles::spec(&base, preset, a.particles, a.profile);
+        if a.pair_signal {
+            run.scenario.numerics.time_bins.pair_signal = true;
+            run.label.push_str("-signal");
+        }
         reports.push(time_bins::measure(&run, a.every, a.threads)?);
     }
     std::fs::create_dir_all(&a.out).map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
@@ -313,7 +326,9 @@ fn profiles_cmd(a: &ProfilesArgs) -> Result<(), String> {
     let cache = a.out.join("runs");
     std::fs::create_dir_all(&cache).map_err(|e| format!("cannot create {}: {e}", cache.display()))?;
     let reuse = if a.reuse_runs { convergence::Reuse::SameLabel } else { convergence::Reuse::SameHash };
-    let rows = profiles::compare(&presets, a.particles, &a.profiles, a.time_bins, a.threads, Some(&cache), reuse)?;
+    let bins =
+        a.time_bins.map(|max_level| TimeBinning { max_level, pair_signal: a.pair_signal, ..TimeBinning::default() });
+    let rows = profiles::compare(&presets, a.particles, &a.profiles, bins, a.threads, Some(&cache), reuse)?;
     let md = profiles::markdown(&rows);
     write(&a.out.join("profiles.md"), &md)?;
     println!("{md}");

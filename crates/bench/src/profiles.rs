@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use accrete_runner::profiles::Profile;
+use accrete_sph::numerics::TimeBinning;
 use accrete_sph::Scenario;
 
 use crate::convergence::{measure_run, Measurement, Reuse, RunSpec};
@@ -22,8 +23,8 @@ pub struct ProfileComparison {
     pub preset: String,
     /// The profile under test.
     pub profile: Profile,
-    /// Individual time steps added to the profile: bins up to 2^level global steps.
-    pub time_bins: Option<u32>,
+    /// Individual time steps given to the profile in place of its own.
+    pub time_bins: Option<TimeBinning>,
     /// The preset at the full settings (the reference).
     pub full: Measurement,
     /// The preset under `profile`.
@@ -31,10 +32,16 @@ pub struct ProfileComparison {
 }
 
 impl ProfileComparison {
-    /// The profile's name, with the time bins if any (`screening + bins ≤ 2^3`).
+    /// The profile's name, with the time bins if any (`screening + bins ≤ 2^3`, and
+    /// `, pair signal` with `pair_signal`).
     pub fn label(&self) -> String {
-        match self.time_bins {
-            Some(level) => format!("{} + bins ≤ 2^{level}", self.profile.name()),
+        match &self.time_bins {
+            Some(bins) => format!(
+                "{} + bins ≤ 2^{}{}",
+                self.profile.name(),
+                bins.max_level,
+                if bins.pair_signal { ", pair signal" } else { "" }
+            ),
             None => self.profile.name().to_string(),
         }
     }
@@ -79,22 +86,24 @@ pub fn spec(base: &Scenario, preset: &str, particles: u64, profile: Profile) -> 
     RunSpec { label: format!("{preset}-N{particles}-{}", profile.name()), particles_per_body: particles, scenario }
 }
 
-/// [`spec`] with individual time steps up to 2^`level` global steps (the limiter as the
-/// profile has it: one bin by default).
-pub fn spec_with_bins(base: &Scenario, preset: &str, particles: u64, profile: Profile, level: u32) -> RunSpec {
+/// [`spec`] with the individual time steps `bins` in place of the profile's.
+pub fn spec_with_bins(base: &Scenario, preset: &str, particles: u64, profile: Profile, bins: &TimeBinning) -> RunSpec {
     let mut run = spec(base, preset, particles, profile);
-    run.scenario.numerics.time_bins.max_level = level;
-    run.label.push_str(&format!("-bins{level}"));
+    run.scenario.numerics.time_bins = bins.clone();
+    run.label.push_str(&format!("-bins{}", bins.max_level));
+    if bins.pair_signal {
+        run.label.push_str("-signal");
+    }
     run
 }
 
 /// Run every preset at the full settings and under every profile in `profiles`, the
-/// profiles with individual time steps up to 2^`time_bins` global steps where given.
+/// profiles with the individual time steps `time_bins` where given.
 pub fn compare(
     presets: &[String],
     particles: u64,
     profiles: &[Profile],
-    time_bins: Option<u32>,
+    time_bins: Option<TimeBinning>,
     threads: Option<usize>,
     cache: Option<&Path>,
     reuse: Reuse,
@@ -106,12 +115,18 @@ pub fn compare(
         let full = measure_run(&spec(&base, preset, particles, Profile::Full), threads, cache, reuse);
         for &profile in profiles.iter().filter(|p| **p != Profile::Full) {
             eprintln!("profiles {preset} {}", profile.name());
-            let run_spec = match time_bins {
-                Some(level) => spec_with_bins(&base, preset, particles, profile, level),
+            let run_spec = match &time_bins {
+                Some(bins) => spec_with_bins(&base, preset, particles, profile, bins),
                 None => spec(&base, preset, particles, profile),
             };
             let run = measure_run(&run_spec, threads, cache, reuse);
-            out.push(ProfileComparison { preset: preset.clone(), profile, time_bins, full: full.clone(), run });
+            out.push(ProfileComparison {
+                preset: preset.clone(),
+                profile,
+                time_bins: time_bins.clone(),
+                full: full.clone(),
+                run,
+            });
         }
     }
     Ok(out)
@@ -221,10 +236,16 @@ mod tests {
                 let s = spec(&base, preset, 500, profile);
                 s.scenario.validate().unwrap_or_else(|e| panic!("{preset} {}: {e}", profile.name()));
                 assert_eq!(s.scenario.resolution.particles, Some(500));
-                let binned = spec_with_bins(&base, preset, 500, profile, 3);
+                let bins = TimeBinning { max_level: 3, ..TimeBinning::default() };
+                let binned = spec_with_bins(&base, preset, 500, profile, &bins);
                 binned.scenario.validate().unwrap_or_else(|e| panic!("{preset} {} + bins: {e}", profile.name()));
-                assert_eq!(binned.scenario.numerics.time_bins.max_level, 3);
+                assert_eq!(binned.scenario.numerics.time_bins, bins);
                 assert_ne!(binned.label, s.label, "binned runs are cached apart");
+                let signal = TimeBinning { pair_signal: true, ..bins.clone() };
+                let signalled = spec_with_bins(&base, preset, 500, profile, &signal);
+                signalled.scenario.validate().unwrap();
+                assert!(signalled.scenario.numerics.time_bins.pair_signal);
+                assert_ne!(signalled.label, binned.label, "and apart from the bins without the pair signal");
             }
         }
     }

@@ -31,7 +31,7 @@ pub const SCREENING_COURANT: f64 = 0.6;
 /// (docs/benchmarks.md §12): with them `screening` kept all seven classes (five without)
 /// and the remnant densities within 6.5 %, 1.26× faster; they move Q, which `screening`
 /// does not promise. Not in `skips`: there they turned two runs into false sticking.
-pub const SCREENING_TIME_BINS: TimeBinning = TimeBinning { max_level: 3, limiter_levels: 1 };
+pub const SCREENING_TIME_BINS: TimeBinning = TimeBinning { max_level: 3, limiter_levels: 1, pair_signal: false };
 
 /// `--profile NAME` and the like: an unknown name lists the known ones.
 impl std::str::FromStr for Profile {
@@ -114,11 +114,11 @@ mod tests {
         assert_eq!(screening.numerics.courant, SCREENING_COURANT);
         assert_eq!(screening.numerics.time_bins, SCREENING_TIME_BINS);
         let mut own_bins = base.clone();
-        own_bins.numerics.time_bins = TimeBinning { max_level: 2, limiter_levels: 2 };
+        own_bins.numerics.time_bins = TimeBinning { max_level: 2, limiter_levels: 2, pair_signal: false };
         Profile::Screening.apply(&mut own_bins);
         assert_eq!(
             own_bins.numerics.time_bins,
-            TimeBinning { max_level: 2, limiter_levels: 2 },
+            TimeBinning { max_level: 2, limiter_levels: 2, pair_signal: false },
             "the user's bins stay"
         );
         let mut oblique = crate::presets::get("study-v20-b0.8").unwrap();

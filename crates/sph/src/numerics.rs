@@ -102,19 +102,32 @@ pub struct TimeBinning {
     /// Neighbour limiter (Saitoh & Makino 2009): no particle more than this many bins
     /// above any of its neighbours, so a signal cannot cross a sleeping particle.
     pub limiter_levels: u32,
+    /// Each particle also steps no longer than the own step of its fastest neighbour: a
+    /// pair exchanges signals at the faster of its two speeds. Without it a slow particle
+    /// beside the compacting contact sleeps through the compaction that reaches it, and
+    /// the contact over-compacts (docs/benchmarks.md §14). Not written when off, so
+    /// existing scenarios keep their content hash.
+    #[serde(skip_serializing_if = "is_false")]
+    pub pair_signal: bool,
 }
 
 impl TimeBinning {
-    /// Whether every particle takes the global step (not written then, so existing
-    /// scenarios keep their content hash).
+    /// Whether every particle takes the global step.
     pub fn is_off(&self) -> bool {
         self.max_level == 0
+    }
+
+    /// Off and without the pair signal (which [`crate::Simulation::time_bins`] reads even
+    /// with the global step): not written then, so existing scenarios keep their content
+    /// hash.
+    pub fn is_unused(&self) -> bool {
+        self.is_off() && !self.pair_signal
     }
 }
 
 impl Default for TimeBinning {
     fn default() -> Self {
-        TimeBinning { max_level: 0, limiter_levels: 1 }
+        TimeBinning { max_level: 0, limiter_levels: 1, pair_signal: false }
     }
 }
 
@@ -186,7 +199,7 @@ pub struct Numerics {
     /// Largest number of particles this scenario may create.
     pub max_particles: u64,
     /// Individual time steps (off by default).
-    #[serde(skip_serializing_if = "TimeBinning::is_off")]
+    #[serde(skip_serializing_if = "TimeBinning::is_unused")]
     pub time_bins: TimeBinning,
 }
 

@@ -11,7 +11,7 @@ use accrete_sph::scenario::{IntegratorKind, TimeBinning};
 use accrete_sph::{builders, Scenario, Simulation};
 
 fn with_bins(mut scenario: Scenario, max_level: u32) -> Scenario {
-    scenario.numerics.time_bins = TimeBinning { max_level, limiter_levels: 1 };
+    scenario.numerics.time_bins = TimeBinning { max_level, limiter_levels: 1, pair_signal: false };
     scenario
 }
 
@@ -97,6 +97,45 @@ fn spread_bins_keep_the_collision() {
     assert!(blocks.momentum_drift < 2e-3, "momentum drift {:e}", blocks.momentum_drift);
     assert!(blocks.angular_momentum_drift < 2e-3, "angular momentum drift {:e}", blocks.angular_momentum_drift);
     assert!(global.momentum_drift < 1e-12, "the global step conserves momentum to round-off");
+}
+
+/// The same collision with `pair_signal`: no particle sleeps beside a neighbour whose wave
+/// speed it cannot follow. Measured (300 + 103 particles, 0.05 s): the pair signal does
+/// 0.79 of the global step's particle steps (the plain bins 0.59) and keeps 0.66140 of the
+/// kinetic energy against the global step's 0.66136 (plain bins 0.67079, Courant halved
+/// 0.63660); momentum drift 2e-5. So its error is asserted below the plain bins' (270
+/// times apart here) and the time step's, with some work still skipped.
+#[test]
+fn pair_signal_keeps_the_collision() {
+    let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 0.7], 20.0, 0.4, 0.05);
+    let global = run(&scenario);
+    let plain = run(&with_bins(scenario.clone(), 3));
+    let mut signalled = with_bins(scenario.clone(), 3);
+    signalled.numerics.time_bins.pair_signal = true;
+    let signal = run(&signalled);
+    let mut finer = scenario.clone();
+    finer.numerics.courant *= 0.5;
+    let finer = run(&finer);
+
+    let work = |o: &Outcome| o.summary.timings.particle_steps as f64 / global.summary.timings.particle_steps as f64;
+    assert!(work(&signal) < 0.9, "the pair signal left no work to skip ({:.2})", work(&signal));
+    assert!(work(&signal) > work(&plain), "the pair signal can only lower bins");
+    let error = |o: &Outcome| (o.energy_kept - global.energy_kept).abs();
+    assert!(
+        error(&signal) < error(&plain),
+        "pair signal {:.5} against plain bins {:.5}",
+        error(&signal),
+        error(&plain)
+    );
+    assert!(
+        error(&signal) < error(&finer),
+        "pair signal {:.5} against halving the step {:.5}",
+        error(&signal),
+        error(&finer)
+    );
+    let (g_rho, s_rho) = (global.summary.last.density_max, signal.summary.last.density_max);
+    assert!((s_rho - g_rho).abs() < 0.01 * g_rho, "compaction: ρ_max {s_rho:.1} against {g_rho:.1}");
+    assert!(signal.momentum_drift < 2e-3, "momentum drift {:e}", signal.momentum_drift);
 }
 
 /// Head-on with mirror symmetry (the presets' `symmetry = "auto"`): the ghosts of sleeping

@@ -52,6 +52,9 @@ struct Cycle {
     start_density: Vec<f64>,
     start_stress: Vec<Matrix3<f64>>,
     start_reference_density: Vec<f64>,
+    /// With `pair_signal`: each particle's wave bin (its Courant limit's) at the start
+    /// of its current step.
+    wave: Vec<u32>,
 }
 
 impl Cycle {
@@ -111,7 +114,7 @@ impl Simulation {
     /// One cycle from a synchronised state with the global step `dt_min` and the bins
     /// `level` (highest `top`); returns the time it covered [s]. Ends synchronised, with
     /// every particle's rates fresh.
-    pub(super) fn block_cycle(&mut self, dt_min: f64, top: u32, level: Vec<u32>) -> f64 {
+    pub(super) fn block_cycle(&mut self, dt_min: f64, top: u32, level: Vec<u32>, wave: Vec<u32>) -> f64 {
         let started = Instant::now();
         let p = &self.particles;
         let mut cycle = Cycle {
@@ -122,6 +125,7 @@ impl Simulation {
             start_density: p.density.clone(),
             start_stress: p.deviatoric_stress.clone(),
             start_reference_density: p.reference_density.clone(),
+            wave,
         };
         // What the pair passes read, kept over the cycle: each tick rewrites only the
         // entries its pass reads (copying the whole state every tick cost more than the few
@@ -276,26 +280,33 @@ impl Simulation {
     }
 
     /// The particles `end` open their next step at tick `now`, in a bin that may fall (to
-    /// their own limit, and to the limiter against their neighbours' current bins) but not
-    /// rise; every smaller step still ends on the cycle's ticks, as `now` is a multiple of
-    /// the old step.
+    /// their own limit, to the limiter against their neighbours' current bins and, with
+    /// `pair_signal`, to their neighbours' wave bins) but not rise; every smaller step
+    /// still ends on the cycle's ticks, as `now` is a multiple of the old step.
     fn next_steps(&mut self, cycle: &mut Cycle, now: u64, end: &[u32]) {
         let dt_min = 2.0 * cycle.tick;
         let limiter = self.numerics.time_bins.limiter_levels;
+        let signal = self.numerics.time_bins.pair_signal;
+        if signal {
+            let wave: Vec<u32> =
+                end.par_iter().map(|&i| level_of(self.courant_time_step(i as usize), dt_min)).collect();
+            for (&i, k) in end.iter().zip(wave) {
+                cycle.wave[i as usize] = k;
+            }
+        }
+        let n = self.particles.len();
         let new_level: Vec<u32> = end
             .par_iter()
             .map(|&i| {
                 let i = i as usize;
                 let own = level_of(self.particle_time_step(i).0, dt_min);
-                let n = self.particles.len();
-                let by_neighbours = self
-                    .neighbours
-                    .of(i)
-                    .iter()
-                    .filter(|&&j| (j as usize) < n)
-                    .map(|&j| cycle.level[j as usize] + limiter)
-                    .fold(u32::MAX, u32::min);
-                cycle.level[i].min(own).min(by_neighbours)
+                let neighbours = self.neighbours.of(i).iter().map(|&j| j as usize).filter(|&j| j < n);
+                let k = neighbours.clone().fold(cycle.level[i].min(own), |k, j| k.min(cycle.level[j] + limiter));
+                if signal {
+                    neighbours.fold(k, |k, j| k.min(cycle.wave[j]))
+                } else {
+                    k
+                }
             })
             .collect();
         for (&i, k) in end.iter().zip(new_level) {

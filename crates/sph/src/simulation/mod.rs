@@ -318,8 +318,8 @@ impl Simulation {
             self.commit_merging();
             dt
         } else {
-            let (top, level) = self.cycle_bins(dt);
-            self.block_cycle(dt, top, level)
+            let (top, level, wave) = self.cycle_bins(dt);
+            self.block_cycle(dt, top, level, wave)
         };
         self.time += dt;
         self.step += 1;
@@ -336,17 +336,18 @@ impl Simulation {
     }
 
     /// The bins of the next block-step cycle with global step `dt` (already clipped to the
-    /// end time): the highest bin, and each particle's. The cycle never runs past the end.
-    fn cycle_bins(&self, dt: f64) -> (u32, Vec<u32>) {
+    /// end time): the highest bin, each particle's, and (with `pair_signal`) each one's
+    /// wave bin. The cycle never runs past the end.
+    fn cycle_bins(&self, dt: f64) -> (u32, Vec<u32>, Vec<u32>) {
         let bins = &self.numerics.time_bins;
         let n = self.particles.len();
         if dt < self.dt {
-            return (0, vec![0; n]); // clipped to the end time: one global step
+            return (0, vec![0; n], vec![0; n]); // clipped to the end time: one global step
         }
         let fits = ((self.stop_time() - self.time) / dt).log2().floor().max(0.0) as u32;
         let levels = self.bin_levels(bins.max_level.min(fits), bins.limiter_levels);
         let top = levels.limited.iter().copied().max().unwrap_or(0);
-        (top, levels.limited)
+        (top, levels.limited, levels.wave)
     }
 
     fn skin_distance(&self) -> f64 {

@@ -5,7 +5,8 @@
 //! power-of-two bin k_i = ⌊log₂(dt_i / dt_min)⌋, dt_min being the global step, with
 //! dt_min · 2^k ≤ `numerics.dt_max`. A neighbour limiter (Saitoh & Makino 2009) then keeps
 //! every particle within `limiter_levels` bins of its neighbours, so that a fast signal
-//! cannot reach a particle that sleeps through it. With bins, particle i takes part in the
+//! cannot reach a particle that sleeps through it; with `pair_signal` no particle sits
+//! above the wave bin (the Courant limit's) of any neighbour. With bins, particle i takes part in the
 //! pair passes once per 2^k_i global steps: the pair work per unit of simulated time is
 //! Σ_i 2^−k_i, against N with the global step. The same bins drive the block-step
 //! integrator (`block_steps.rs`) when `numerics.time_bins` is on.
@@ -50,15 +51,40 @@ impl Simulation {
     }
 
     /// Every particle's bin at the committed state, at most `highest` (and never a step
-    /// above `numerics.dt_max`), before and after the neighbour limiter.
+    /// above `numerics.dt_max`), before and after the neighbour limiter (and, with
+    /// `time_bins.pair_signal`, the neighbours' wave bins).
     pub(super) fn bin_levels(&self, highest: u32, limiter_levels: u32) -> BinLevels {
         let n = self.particles.len();
         let own_step: Vec<f64> = (0..n).into_par_iter().map(|i| self.particle_time_step(i).0).collect();
         let global_step = own_step.iter().copied().fold(self.numerics.dt_max, f64::min);
         let top = ((self.numerics.dt_max / global_step).log2().floor().max(0.0) as u32).min(highest);
         let own: Vec<u32> = own_step.iter().map(|&dt| level_of(dt, global_step).min(top)).collect();
-        let limited = self.limit_by_neighbours(own.clone(), limiter_levels);
-        BinLevels { global_step, top, own, limited }
+        let (wave, signalled) = if self.numerics.time_bins.pair_signal {
+            let wave: Vec<u32> =
+                (0..n).into_par_iter().map(|i| level_of(self.courant_time_step(i), global_step).min(top)).collect();
+            let signalled = self.cap_at_neighbours_wave(&own, &wave);
+            (wave, signalled)
+        } else {
+            (Vec::new(), own.clone())
+        };
+        let limited = self.limit_by_neighbours(signalled, limiter_levels);
+        BinLevels { global_step, top, own, wave, limited }
+    }
+
+    /// Each particle's bin lowered to the wave bin (the Courant limit's) of every
+    /// neighbour: a pair exchanges signals at the faster of its two wave speeds.
+    fn cap_at_neighbours_wave(&self, own: &[u32], wave: &[u32]) -> Vec<u32> {
+        let n = own.len();
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                self.neighbours
+                    .of(i)
+                    .iter()
+                    .filter(|&&j| (j as usize) < n)
+                    .fold(own[i], |k, &j| k.min(wave[j as usize]))
+            })
+            .collect()
     }
 
     /// Lower bins until no particle is more than `limiter_levels` above a neighbour: the
@@ -118,6 +144,8 @@ pub(super) struct BinLevels {
     pub top: u32,
     /// Each particle's bin from its own limits.
     pub own: Vec<u32>,
+    /// Each particle's bin from its Courant limit alone (only with `pair_signal`).
+    pub wave: Vec<u32>,
     /// After the neighbour limiter.
     pub limited: Vec<u32>,
 }
@@ -171,6 +199,41 @@ mod tests {
             }
         }
         assert!(compared > 0, "the limiter never had anything to lower: the test proves nothing");
+    }
+
+    /// With `pair_signal` no particle sits above the wave bin of any neighbour, the
+    /// limiter still holds, and the global step is the same: the rule only lowers bins.
+    #[test]
+    fn pair_signal_caps_each_bin_at_its_neighbours_wave_bin() {
+        let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.4, 0.05);
+        let mut sim = Simulation::new(&scenario).unwrap();
+        let mut lowered = 0;
+        while !sim.is_finished() {
+            sim.step().unwrap();
+            if !sim.step_count().is_multiple_of(20) {
+                continue;
+            }
+            sim.numerics.time_bins.pair_signal = false;
+            let plain = sim.bin_levels(20, 1);
+            sim.numerics.time_bins.pair_signal = true;
+            let signalled = sim.bin_levels(20, 1);
+            assert_eq!(signalled.global_step, plain.global_step);
+            assert_eq!(signalled.own, plain.own);
+            let n = plain.own.len();
+            for i in 0..n {
+                let neighbours = || sim.neighbours.of(i).iter().map(|&j| j as usize).filter(|&j| j < n);
+                assert!(signalled.wave[i] >= plain.own[i], "the Courant limit is one of a particle's own limits");
+                let fastest = neighbours().fold(plain.own[i], |k, j| k.min(signalled.wave[j]));
+                assert!(signalled.limited[i] <= fastest, "particle {i} above a neighbour's wave bin");
+                assert!(signalled.limited[i] <= plain.limited[i], "the rule only lowers bins");
+                assert!(
+                    neighbours().all(|j| signalled.limited[i] <= signalled.limited[j] + 1),
+                    "limiter broken at {i}"
+                );
+            }
+            lowered += signalled.limited.iter().zip(&plain.limited).filter(|(a, b)| a < b).count();
+        }
+        assert!(lowered > 0, "the pair signal never lowered a bin: the test proves nothing");
     }
 
     /// Half the particles two bins up: they cost a quarter each, so the work is 5/8.

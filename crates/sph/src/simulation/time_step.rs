@@ -38,8 +38,6 @@ impl Simulation {
     pub(super) fn particle_time_step(&self, i: usize) -> (f64, StepLimit) {
         let h = self.config.smoothing_length;
         let n = &self.numerics;
-        let av = &n.artificial_viscosity;
-        let m = &self.material;
         let p = &self.particles;
         let limit = |dt: &mut (f64, StepLimit), candidate: f64, kind: StepLimit| {
             if candidate < dt.0 {
@@ -47,17 +45,7 @@ impl Simulation {
             }
         };
         let r = &self.rates[i];
-        // The equation of state's own sound speed can exceed the elastic P-wave speed on
-        // the compaction cap (√(dΣ/dρ) grows as ϕ^(α−1)/2 while K stays K(ρ′₀), e.g. with
-        // compaction history off), so the faster of the two sets the Courant limit.
-        let mut signal = m.longitudinal_wave_speed(p.density[i], p.reference_density[i]).max(p.sound_speed[i]);
-        // The viscous signal speed counts only where viscosity acted on this particle:
-        // with Sirono's switch most pairs are inviscid and the elastic Courant limit
-        // alone is stable there (this halves the step count of slow impacts).
-        if av.enabled && r.max_viscous_mu > 0.0 {
-            signal += 1.2 * (av.alpha * p.sound_speed[i] + av.beta * r.max_viscous_mu);
-        }
-        let mut dt = (n.courant * h / signal, StepLimit::Courant);
+        let mut dt = (self.courant_time_step(i), StepLimit::Courant);
         let a = r.acceleration.norm();
         if a > 0.0 {
             limit(&mut dt, n.acceleration_factor * (h / a).sqrt(), StepLimit::Acceleration);
@@ -72,5 +60,26 @@ impl Simulation {
             limit(&mut dt, n.rate_factor * scale / ds, StepLimit::StressRate);
         }
         dt
+    }
+
+    /// Particle `i`'s Courant limit alone: the smoothing length over the speed at which
+    /// signals cross it.
+    pub(super) fn courant_time_step(&self, i: usize) -> f64 {
+        let n = &self.numerics;
+        let av = &n.artificial_viscosity;
+        let p = &self.particles;
+        let r = &self.rates[i];
+        // The equation of state's own sound speed can exceed the elastic P-wave speed on
+        // the compaction cap (√(dΣ/dρ) grows as ϕ^(α−1)/2 while K stays K(ρ′₀), e.g. with
+        // compaction history off), so the faster of the two sets the Courant limit.
+        let mut signal =
+            self.material.longitudinal_wave_speed(p.density[i], p.reference_density[i]).max(p.sound_speed[i]);
+        // The viscous signal speed counts only where viscosity acted on this particle:
+        // with Sirono's switch most pairs are inviscid and the elastic Courant limit
+        // alone is stable there (this halves the step count of slow impacts).
+        if av.enabled && r.max_viscous_mu > 0.0 {
+            signal += 1.2 * (av.alpha * p.sound_speed[i] + av.beta * r.max_viscous_mu);
+        }
+        n.courant * self.config.smoothing_length / signal
     }
 }
