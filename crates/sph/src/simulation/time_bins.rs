@@ -162,19 +162,26 @@ mod tests {
     use super::work_of;
     use crate::{builders, Simulation};
 
+    /// The oblique 20 m/s collision whose contact spreads the bins, run to 0.05 s after
+    /// contact; `check` sees it every 20 steps.
+    fn every_20_steps(mut check: impl FnMut(&mut Simulation)) {
+        let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.4, 0.05);
+        let mut sim = Simulation::new(&scenario).unwrap();
+        while !sim.is_finished() {
+            sim.step().unwrap();
+            if sim.step_count().is_multiple_of(20) {
+                check(&mut sim);
+            }
+        }
+    }
+
     /// The level-by-level limiter reaches the fixed point of the plain rule "lower every
     /// bin to a neighbour's plus the limit, until nothing changes", on a collision whose
     /// contact has spread the bins.
     #[test]
     fn limiter_reaches_the_fixed_point() {
-        let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.4, 0.05);
-        let mut sim = Simulation::new(&scenario).unwrap();
         let mut compared = 0;
-        while !sim.is_finished() {
-            sim.step().unwrap();
-            if !sim.step_count().is_multiple_of(20) {
-                continue;
-            }
+        every_20_steps(|sim| {
             for limiter in [1, 2] {
                 let levels = sim.bin_levels(20, limiter);
                 let mut naive = levels.own.clone();
@@ -197,7 +204,7 @@ mod tests {
                 assert_eq!(levels.limited, naive, "limiter {limiter} at step {}", sim.step_count());
                 compared += usize::from(levels.limited != levels.own);
             }
-        }
+        });
         assert!(compared > 0, "the limiter never had anything to lower: the test proves nothing");
     }
 
@@ -205,14 +212,8 @@ mod tests {
     /// limiter still holds, and the global step is the same: the rule only lowers bins.
     #[test]
     fn pair_signal_caps_each_bin_at_its_neighbours_wave_bin() {
-        let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, 0.4, 0.05);
-        let mut sim = Simulation::new(&scenario).unwrap();
         let mut lowered = 0;
-        while !sim.is_finished() {
-            sim.step().unwrap();
-            if !sim.step_count().is_multiple_of(20) {
-                continue;
-            }
+        every_20_steps(|sim| {
             sim.numerics.time_bins.pair_signal = false;
             let plain = sim.bin_levels(20, 1);
             sim.numerics.time_bins.pair_signal = true;
@@ -232,7 +233,7 @@ mod tests {
                 );
             }
             lowered += signalled.limited.iter().zip(&plain.limited).filter(|(a, b)| a < b).count();
-        }
+        });
         assert!(lowered > 0, "the pair signal never lowered a bin: the test proves nothing");
     }
 
