@@ -154,6 +154,17 @@ fn bins_work_with_mirror_symmetry() {
     let time_step_error = (finer.energy_kept - global.energy_kept).abs();
     let bins_error = (blocks.energy_kept - global.energy_kept).abs();
     assert!(bins_error < time_step_error, "bins {bins_error:.4} against halving the step {time_step_error:.4}");
+    // The pair signal reads a ghost's wave bin from its real particle. Measured: energy
+    // kept 0.75095 against the global step's 0.75076 (plain bins 0.75955, Courant halved
+    // 0.73514), at 0.74 of the global step's particle steps (plain bins 0.54).
+    let mut signalled = with_bins(scenario.clone(), 3);
+    signalled.numerics.time_bins.pair_signal = true;
+    let signal = run(&signalled);
+    let signal_error = (signal.energy_kept - global.energy_kept).abs();
+    assert!(
+        signal_error < time_step_error,
+        "pair signal {signal_error:.4} against halving the step {time_step_error:.4}"
+    );
 }
 
 /// Cycles on 1 and 2 threads give the same bits.

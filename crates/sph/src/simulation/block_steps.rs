@@ -300,10 +300,15 @@ impl Simulation {
             .map(|&i| {
                 let i = i as usize;
                 let own = level_of(self.particle_time_step(i).0, dt_min);
-                let neighbours = self.neighbours.of(i).iter().map(|&j| j as usize).filter(|&j| j < n);
-                let k = neighbours.clone().fold(cycle.level[i].min(own), |k, j| k.min(cycle.level[j] + limiter));
+                let k = self
+                    .neighbours
+                    .of(i)
+                    .iter()
+                    .map(|&j| j as usize)
+                    .filter(|&j| j < n)
+                    .fold(cycle.level[i].min(own), |k, j| k.min(cycle.level[j] + limiter));
                 if signal {
-                    neighbours.fold(k, |k, j| k.min(cycle.wave[j]))
+                    k.min(self.lowest_neighbour_wave(i, &cycle.wave))
                 } else {
                     k
                 }

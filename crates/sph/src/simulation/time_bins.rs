@@ -74,17 +74,18 @@ impl Simulation {
     /// Each particle's bin lowered to the wave bin (the Courant limit's) of every
     /// neighbour: a pair exchanges signals at the faster of its two wave speeds.
     fn cap_at_neighbours_wave(&self, own: &[u32], wave: &[u32]) -> Vec<u32> {
-        let n = own.len();
-        (0..n)
-            .into_par_iter()
-            .map(|i| {
-                self.neighbours
-                    .of(i)
-                    .iter()
-                    .filter(|&&j| (j as usize) < n)
-                    .fold(own[i], |k, &j| k.min(wave[j as usize]))
-            })
-            .collect()
+        (0..own.len()).into_par_iter().map(|i| own[i].min(self.lowest_neighbour_wave(i, wave))).collect()
+    }
+
+    /// The lowest wave bin among particle `i`'s neighbours; a mirror ghost has its real
+    /// particle's (the same state), so the signal crosses the mirror plane too.
+    pub(super) fn lowest_neighbour_wave(&self, i: usize, wave: &[u32]) -> u32 {
+        let n = self.particles.len();
+        let real = |k: usize| match &self.mirror {
+            Some(ghosts) => ghosts.real_of(k, n),
+            None => k,
+        };
+        self.neighbours.of(i).iter().map(|&k| wave[real(k as usize)]).fold(u32::MAX, u32::min)
     }
 
     /// Lower bins until no particle is more than `limiter_levels` above a neighbour: the
