@@ -102,11 +102,12 @@ pub struct TimeBinning {
     /// Neighbour limiter (Saitoh & Makino 2009): no particle more than this many bins
     /// above any of its neighbours, so a signal cannot cross a sleeping particle.
     pub limiter_levels: u32,
-    /// Each particle also steps no longer than the own step of its fastest neighbour: a
-    /// pair exchanges signals at the faster of its two speeds. Without it a slow particle
-    /// beside the compacting contact sleeps through the compaction that reaches it, and
-    /// the contact over-compacts (docs/benchmarks.md §14). Not written when off, so
-    /// existing scenarios keep their content hash.
+    /// Each particle's bin is also capped at every neighbour's wave bin (the bin of the
+    /// neighbour's Courant limit): a pair exchanges signals at the faster of its two wave
+    /// speeds. Without it a particle beside the compacting contact steps through the
+    /// compaction its neighbour brings, and the contact over-compacts
+    /// (docs/benchmarks.md §14). Not written when off, so existing scenarios keep their
+    /// content hash.
     #[serde(skip_serializing_if = "is_false")]
     pub pair_signal: bool,
 }

@@ -6,9 +6,9 @@
 //! dt_min · 2^k ≤ `numerics.dt_max`. A neighbour limiter (Saitoh & Makino 2009) then keeps
 //! every particle within `limiter_levels` bins of its neighbours, so that a fast signal
 //! cannot reach a particle that sleeps through it; with `pair_signal` no particle sits
-//! above the wave bin (the Courant limit's) of any neighbour. With bins, particle i takes part in the
-//! pair passes once per 2^k_i global steps: the pair work per unit of simulated time is
-//! Σ_i 2^−k_i, against N with the global step. The same bins drive the block-step
+//! above the wave bin (the Courant limit's) of any neighbour. With bins, particle i takes
+//! part in the pair passes once per 2^k_i global steps: the pair work per unit of simulated
+//! time is Σ_i 2^−k_i, against N with the global step. The same bins drive the block-step
 //! integrator (`block_steps.rs`) when `numerics.time_bins` is on.
 
 use rayon::prelude::*;
