@@ -206,6 +206,14 @@ fn assert_close(what: &str, got: &[ParticleRates], want: &[ParticleRates]) {
     }
 }
 
+/// The smoothing length the cloud is evaluated with [m].
+const SMOOTHING_LENGTH: f64 = 0.055;
+
+/// The cloud's neighbour lists: support 2h with a 10 % skin, as the kernel builds them.
+fn cloud_neighbours(c: &Cloud) -> NeighbourList {
+    NeighbourList::build(&c.position, 2.0 * SMOOTHING_LENGTH * 1.1)
+}
+
 /// The passes' settings for the cloud: correction tensor on, default viscosity.
 fn terms_config(h: f64, interface: InterfaceRule, corrected_momentum: bool) -> TermsConfig {
     TermsConfig {
@@ -221,8 +229,7 @@ fn terms_config(h: f64, interface: InterfaceRule, corrected_momentum: bool) -> T
 fn lane_sums_equal_the_pair_by_pair_loop() {
     let c = cloud();
     let s = input(&c);
-    let h = 0.055;
-    let list = NeighbourList::build(&c.position, 2.0 * h * 1.1);
+    let (h, list) = (SMOOTHING_LENGTH, cloud_neighbours(&c));
     let rules = [
         InterfaceRule::Continuum,
         InterfaceRule::Pressure { tension_limit: 0.0 },
@@ -257,8 +264,7 @@ fn lane_sums_equal_the_pair_by_pair_loop() {
 fn active_particles_get_the_full_pass_and_the_rest_is_untouched() {
     let c = cloud();
     let s = input(&c);
-    let h = 0.055;
-    let list = NeighbourList::build(&c.position, 2.0 * h * 1.1);
+    let (h, list) = (SMOOTHING_LENGTH, cloud_neighbours(&c));
     let config = terms_config(h, InterfaceRule::Pressure { tension_limit: 0.0 }, false);
     let mut all = Vec::new();
     evaluate_rates(&CubicSpline, &config, &s, &list, &mut all);
