@@ -91,7 +91,7 @@ pub struct ProfilesArgs {
     /// (`numerics.time_bins`, limiter one bin); the full runs keep the global step.
     #[arg(long = "time-bins", value_name = "LEVEL")]
     pub time_bins: Option<u32>,
-    /// With --time-bins: no particle steps longer than its fastest neighbour's own step
+    /// With --time-bins: each particle's bin also capped at its neighbours' wave bins
     /// (`numerics.time_bins.pair_signal`).
     #[arg(long = "pair-signal", requires = "time_bins")]
     pub pair_signal: bool,

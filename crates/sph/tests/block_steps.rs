@@ -15,6 +15,13 @@ fn with_bins(mut scenario: Scenario, max_level: u32) -> Scenario {
     scenario
 }
 
+/// [`with_bins`] with each bin capped at the neighbours' wave bins.
+fn with_pair_signal(scenario: Scenario, max_level: u32) -> Scenario {
+    let mut scenario = with_bins(scenario, max_level);
+    scenario.numerics.time_bins.pair_signal = true;
+    scenario
+}
+
 /// Σ m |v| at the start: the scale momentum errors are measured against.
 fn momentum_scale(sim: &Simulation) -> f64 {
     sim.particles().mass.iter().zip(&sim.particles().velocity).map(|(m, v)| m * v.norm()).sum()
@@ -110,9 +117,7 @@ fn pair_signal_keeps_the_collision() {
     let scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 0.7], 20.0, 0.4, 0.05);
     let global = run(&scenario);
     let plain = run(&with_bins(scenario.clone(), 3));
-    let mut signalled = with_bins(scenario.clone(), 3);
-    signalled.numerics.time_bins.pair_signal = true;
-    let signal = run(&signalled);
+    let signal = run(&with_pair_signal(scenario.clone(), 3));
     let mut finer = scenario.clone();
     finer.numerics.courant *= 0.5;
     let finer = run(&finer);
@@ -157,9 +162,7 @@ fn bins_work_with_mirror_symmetry() {
     // The pair signal reads a ghost's wave bin from its real particle. Measured: energy
     // kept 0.75095 against the global step's 0.75076 (plain bins 0.75955, Courant halved
     // 0.73514), at 0.74 of the global step's particle steps (plain bins 0.54).
-    let mut signalled = with_bins(scenario.clone(), 3);
-    signalled.numerics.time_bins.pair_signal = true;
-    let signal = run(&signalled);
+    let signal = run(&with_pair_signal(scenario.clone(), 3));
     let signal_error = (signal.energy_kept - global.energy_kept).abs();
     assert!(
         signal_error < time_step_error,
