@@ -182,7 +182,10 @@ pub struct Numerics {
     /// Not written when off, so existing scenarios keep their content hash.
     #[serde(skip_serializing_if = "is_false")]
     pub mirror_symmetry: bool,
-    /// `auto`: mirror symmetry wherever it is exact ([`crate::Scenario::uses_mirror_symmetry`]).
+    /// `auto`: mirror symmetry across every plane where it is exact: the contact plane
+    /// ([`crate::Scenario::uses_mirror_symmetry`]) and the plane of motion
+    /// ([`crate::Scenario::uses_motion_plane_symmetry`]); a quarter of the work for a
+    /// head-on collision, half for an oblique one.
     #[serde(skip_serializing_if = "Symmetry::is_off")]
     pub symmetry: Symmetry,
     /// Monaghan–Gingold artificial viscosity and Sirono's switch.

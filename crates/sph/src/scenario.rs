@@ -198,6 +198,35 @@ impl Scenario {
         self.numerics.mirror_symmetry || (self.numerics.symmetry == Symmetry::Auto && self.mirror_problem().is_none())
     }
 
+    /// Whether the run simulates only the z ≤ 0 half of every body, the z > 0 half being
+    /// its mirror image across the plane of motion: chosen by `numerics.symmetry = "auto"`
+    /// where exact ([`Scenario::motion_plane_problem`]). With the contact plane's mirror too,
+    /// a quarter of the system is simulated.
+    pub fn uses_motion_plane_symmetry(&self) -> bool {
+        self.numerics.symmetry == Symmetry::Auto && self.motion_plane_problem().is_none()
+    }
+
+    /// Why mirror symmetry across the plane of motion z = 0 would not reproduce this
+    /// scenario, if it would not. It is exact for a two-sphere collision on the hexagonal
+    /// close-packed lattice: the centres, velocities and impact parameter lie in the plane,
+    /// each sphere is centred on a lattice site whose layer is that plane, and ABAB stacking
+    /// is symmetric about a layer (ABC stacking, `fcc`, is not).
+    pub fn motion_plane_problem(&self) -> Option<&'static str> {
+        if !matches!(self.setup, Setup::Collision(_)) {
+            return Some("needs a two-sphere collision");
+        }
+        if self.resolution.lattice != Lattice::Hcp {
+            return Some("needs the hcp lattice (fcc is not symmetric about a layer)");
+        }
+        if self.resolution.jitter > 0.0 {
+            return Some("cannot be combined with resolution.jitter (not mirror-symmetric)");
+        }
+        if self.numerics.corrected_momentum {
+            return Some("is not supported together with numerics.corrected_momentum yet");
+        }
+        None
+    }
+
     /// Why mirror symmetry would not reproduce this scenario, if it would not.
     pub fn mirror_problem(&self) -> Option<&'static str> {
         match &self.setup {

@@ -93,7 +93,8 @@ pub struct Built {
     pub particles: Particles,
     /// Nearest-neighbour lattice spacing [m].
     pub spacing: f64,
-    /// Number of bodies (with mirror symmetry including the image body, which is not built).
+    /// Number of bodies (with the contact plane's mirror including the image body, which is
+    /// not built).
     pub body_count: usize,
     /// Time the initial gap of a collision needs to close [s] (0 for the other setups).
     pub approach_time: f64,
@@ -109,7 +110,8 @@ pub fn build(s: &Scenario) -> Built {
     let mut approach_time = 0.0;
     let body_count = match &s.setup {
         Setup::Collision(c) => {
-            approach_time = build_collision(&mut p, c, lattice, d, mass, rho0, s.uses_mirror_symmetry());
+            let halves = Halves { only_first: s.uses_mirror_symmetry(), only_lower: s.uses_motion_plane_symmetry() };
+            approach_time = build_collision(&mut p, c, lattice, d, mass, rho0, halves);
             2
         }
         Setup::Bodies { bodies } => {
@@ -155,11 +157,20 @@ fn jitter(positions: &mut [Vector3<f64>], amplitude: f64) {
     }
 }
 
+/// Which parts of a collision are built (the rest are mirror images, `symmetry.rs`).
+struct Halves {
+    /// Body 0 only (the contact plane's mirror).
+    only_first: bool,
+    /// Only z ≤ 0 (the plane of motion's mirror; the centres lie at z = 0 exactly, so the
+    /// layer through them has z = 0 exactly).
+    only_lower: bool,
+}
+
 /// Two spheres in the centre-of-mass frame, approaching along x with impact parameter b
 /// along y, surfaces `gap_spacings` spacings apart along the approach. Equal spheres are
 /// built as exact images of each other (mirror in x for b = 0, a half-turn about z
-/// otherwise) so that symmetric collisions start exactly symmetric; with `only_first` body 1
-/// is left out (mirror symmetry). Returns the time the gap takes to close.
+/// otherwise) so that symmetric collisions start exactly symmetric. Returns the time the
+/// gap takes to close.
 fn build_collision(
     p: &mut Particles,
     c: &Collision,
@@ -167,7 +178,7 @@ fn build_collision(
     d: f64,
     mass: f64,
     rho0: f64,
-    only_first: bool,
+    halves: Halves,
 ) -> f64 {
     let [r0, r1] = c.radii;
     let b = c.impact_parameter;
@@ -180,11 +191,12 @@ fn build_collision(
     let centre1 = Vector3::new(dx * m0 / mt, b * m0 / mt, 0.0);
     let vel0 = Vector3::new(c.relative_speed * m1 / mt, 0.0, 0.0);
     let vel1 = Vector3::new(-c.relative_speed * m0 / mt, 0.0, 0.0);
+    let kept = |x: &Vector3<f64>| !halves.only_lower || x.z <= 0.0;
     let sphere0 = lattice_sphere(lattice, d, r0);
-    for q in &sphere0 {
-        p.push(centre0 + q, vel0, mass, rho0, 0);
+    for q in sphere0.iter().map(|q| centre0 + q).filter(kept) {
+        p.push(q, vel0, mass, rho0, 0);
     }
-    if only_first {
+    if halves.only_first {
         // Mirror symmetry: body 1 is body 0's image, supplied by ghosts (symmetry.rs).
         return approach_time(gap, c.relative_speed);
     }
@@ -192,11 +204,13 @@ fn build_collision(
         for q in &sphere0 {
             let x = centre0 + q;
             let image = if b == 0.0 { Vector3::new(-x.x, x.y, x.z) } else { Vector3::new(-x.x, -x.y, x.z) };
-            p.push(image, vel1, mass, rho0, 1);
+            if kept(&image) {
+                p.push(image, vel1, mass, rho0, 1);
+            }
         }
     } else {
-        for q in lattice_sphere(lattice, d, r1) {
-            p.push(centre1 + q, vel1, mass, rho0, 1);
+        for q in lattice_sphere(lattice, d, r1).iter().map(|q| centre1 + q).filter(kept) {
+            p.push(q, vel1, mass, rho0, 1);
         }
     }
     approach_time(gap, c.relative_speed)

@@ -92,3 +92,58 @@ fn mirror_symmetry_reproduces_the_full_run() {
     assert!((ka - kb).abs() < 1e-9 * ka, "kinetic energy {ka} vs {kb}");
     assert_eq!(full.body_masses(), half.body_masses());
 }
+
+/// For every particle of `sym` (by id), the id of the particle of `full` that starts at the
+/// same place: images are built exactly (a sign change), so positions match bit for bit.
+fn same_start(full: &Particles, sym: &Particles) -> Vec<u32> {
+    let key = |x: &Vector3<f64>| [x.x.to_bits(), x.y.to_bits(), (x.z + 0.0).to_bits()];
+    let at: std::collections::HashMap<_, u32> =
+        full.position.iter().zip(&full.id).map(|(x, &id)| (key(x), id)).collect();
+    let mut out = vec![u32::MAX; sym.id.iter().map(|&i| i as usize + 1).max().unwrap()];
+    for (x, &id) in sym.position.iter().zip(&sym.id) {
+        out[id as usize] = *at.get(&key(x)).unwrap_or_else(|| panic!("no full-run particle at {x:?}"));
+    }
+    out
+}
+
+/// `numerics.symmetry = "auto"` adds the plane of motion z = 0 (hcp lattice): a head-on
+/// collision is simulated as a quarter (both planes), an oblique one as two halves. Both
+/// must reproduce the full run (2 × 300, 20 m/s, 0.03 s after contact), particles matched
+/// by where they start; only the summation order differs, so the tolerances are the
+/// round-off growth bounds of the tests above (1e-9 m, 1e-9 relative in density and
+/// kinetic energy). The layer on the plane stays on it exactly, and the body masses (sums
+/// of equal masses) are the full run's.
+#[test]
+fn motion_plane_symmetry_reproduces_the_full_run() {
+    for (b, part) in [(0.0, 0.25), (0.4, 0.5)] {
+        let full_scenario = builders::collision(builders::sirono(600.0, 6000.0), 300, [1.0, 1.0], 20.0, b, 0.03);
+        let mut sym_scenario = full_scenario.clone();
+        sym_scenario.numerics.symmetry = accrete_sph::Symmetry::Auto;
+        assert!(sym_scenario.uses_motion_plane_symmetry());
+        let mut full = Simulation::new(&full_scenario).unwrap();
+        let mut sym = Simulation::new(&sym_scenario).unwrap();
+        let n = full.particles().len();
+        assert_eq!(sym.particles().len(), n, "b = {b}: the whole system");
+        let simulated = sym.simulated_particles() as f64 / n as f64;
+        assert!(simulated > part && simulated < part + 0.1, "b = {b}: simulated fraction {simulated}");
+        let twin = same_start(full.particles(), sym.particles());
+        full.run(&mut (), &AtomicBool::new(false)).unwrap();
+        sym.run(&mut (), &AtomicBool::new(false)).unwrap();
+        assert_eq!(full.step_count(), sym.step_count(), "b = {b}");
+        let (a, s) = (full.particles(), sym.particles());
+        let at_a = by_id(a);
+        let mut on_plane = 0;
+        for j in 0..s.len() {
+            let i = at_a[twin[s.id[j] as usize] as usize];
+            assert_eq!(a.body[i], s.body[j], "b = {b}");
+            assert!((a.position[i] - s.position[j]).norm() < 1e-9, "b = {b}: particle {}", s.id[j]);
+            assert!((a.density[i] - s.density[j]).abs() < 1e-9 * a.density[i], "b = {b}: particle {}", s.id[j]);
+            on_plane += (s.position[j].z == 0.0) as usize;
+        }
+        assert!(on_plane > 0, "b = {b}: the layer of the plane of motion stays on it");
+        assert!(a.density.iter().cloned().fold(0.0, f64::max) > 110.0, "b = {b}: the contact must have compacted");
+        let (ka, ks) = (full.diagnostics().kinetic_energy, sym.diagnostics().kinetic_energy);
+        assert!((ka - ks).abs() < 1e-9 * ka, "b = {b}: kinetic energy {ka} vs {ks}");
+        assert_eq!(full.body_masses(), sym.body_masses(), "b = {b}");
+    }
+}

@@ -36,6 +36,34 @@ fn auto_mirrors_only_where_exact() {
     }
 }
 
+/// `auto` also mirrors across the plane of motion wherever that is exact: every two-sphere
+/// collision on the hcp lattice (head-on, oblique, unequal radii), not on fcc, not with
+/// jitter, and never when the option is off.
+#[test]
+fn auto_uses_the_plane_of_motion_only_where_exact() {
+    let mut s = head_on();
+    assert!(!s.uses_motion_plane_symmetry(), "off by default");
+    s.numerics.mirror_symmetry = true;
+    assert!(!s.uses_motion_plane_symmetry(), "mirror_symmetry = true asks for the contact plane alone");
+    let auto = |mut s: Scenario| {
+        s.numerics.symmetry = Symmetry::Auto;
+        s
+    };
+    for (name, b, radii) in [("head-on", 0.0, [1.0, 1.0]), ("oblique", 0.4, [1.0, 1.0]), ("unequal", 0.3, [1.0, 0.3])] {
+        let case = auto(builders::collision(builders::sirono(600.0, 6000.0), 300, radii, 10.0, b, 0.03));
+        assert!(case.uses_motion_plane_symmetry(), "{name}");
+    }
+    let mut fcc = auto(head_on());
+    fcc.resolution.lattice = accrete_sph::scenario::Lattice::Fcc;
+    let mut jittered = auto(head_on());
+    jittered.resolution.jitter = 0.1;
+    for (name, case) in [("fcc", &fcc), ("jittered", &jittered)] {
+        assert!(case.motion_plane_problem().is_some() && !case.uses_motion_plane_symmetry(), "{name}");
+        case.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    assert!(fcc.uses_mirror_symmetry(), "fcc keeps the contact plane");
+}
+
 /// Off and end-time are not written, so scenarios without them keep their content
 /// hash; the settled rule is written with every tolerance.
 #[test]

@@ -22,15 +22,19 @@ use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::Particles;
 use crate::scenario::{BodyInterface, Numerics, Scenario, ScenarioError};
 use crate::setup;
-use crate::symmetry::{self, MirrorGhosts};
+use crate::symmetry::{MirrorGhosts, Mirrors};
 use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
 
 /// A running simulation.
 pub struct Simulation {
     particles: Particles,
-    /// Mirror symmetry: the ghosts, and the whole system (half + image) after each step.
+    /// Mirror symmetry: the planes, the ghosts, and the whole system (the simulated part
+    /// and its images) after each step with, for each of its particles, the simulated one
+    /// it is (an image of).
+    mirrors: Mirrors,
     mirror: Option<MirrorGhosts>,
     whole: Option<Particles>,
+    whole_source: Vec<u32>,
     material: MaterialSpec,
     numerics: Numerics,
     kernel: CubicSpline,
@@ -75,21 +79,23 @@ impl Simulation {
             artificial_viscosity: numerics.artificial_viscosity.clone(),
             interface: interface_rule(scenario),
         };
+        let mirrors =
+            Mirrors::new(scenario.uses_mirror_symmetry(), scenario.uses_motion_plane_symmetry(), &built.particles);
         let mut body_masses = vec![0.0; built.body_count];
-        for (b, m) in built.particles.body.iter().zip(&built.particles.mass) {
+        let whole = mirrors.any().then(|| mirrors.whole(&built.particles).0);
+        let all = whole.as_ref().unwrap_or(&built.particles);
+        for (b, m) in all.body.iter().zip(&all.mass) {
             body_masses[*b as usize] += m;
-        }
-        let mirror = scenario.uses_mirror_symmetry();
-        if mirror {
-            body_masses[1] = body_masses[0];
         }
         let kernel = CubicSpline;
         let radius = kernel.support() * h * (1.0 + numerics.neighbour_skin);
         let mut sim = Simulation {
             neighbours: NeighbourList::build(&built.particles.position, radius),
             particles: built.particles,
-            mirror: mirror.then(|| MirrorGhosts::select(&[], 0.0)),
+            mirror: mirrors.any().then(MirrorGhosts::none),
+            mirrors,
             whole: None,
+            whole_source: Vec::new(),
             material: scenario.material.clone(),
             numerics,
             kernel,
@@ -125,28 +131,29 @@ impl Simulation {
         Ok(sim)
     }
 
-    /// All particles of the system (with mirror symmetry: the simulated half and its image).
+    /// All particles of the system (with mirror symmetry: the simulated part and its images).
     pub fn particles(&self) -> &Particles {
         self.whole.as_ref().unwrap_or(&self.particles)
     }
 
     /// Particles the kernel integrates: all of them, or with mirror symmetry the simulated
-    /// half (the work per step, for throughput figures).
+    /// part (a half or a quarter; the work per step, for throughput figures).
     pub fn simulated_particles(&self) -> usize {
         self.particles.len()
     }
 
-    /// With mirror symmetry, rebuild the whole system from the simulated half.
+    /// With mirror symmetry, rebuild the whole system from the simulated part.
     fn refresh_whole(&mut self) {
-        if self.mirror.is_some() {
-            self.whole = Some(symmetry::mirrored_whole(&self.particles));
+        if self.mirrors.any() {
+            let (whole, source) = self.mirrors.whole(&self.particles);
+            (self.whole, self.whole_source) = (Some(whole), source);
         }
     }
 
     /// Neighbour counts for every particle of [`Simulation::particles`].
     fn whole_counts(&self, counts: &[u32]) -> Vec<u32> {
-        match self.mirror {
-            Some(_) => counts.iter().chain(counts).copied().collect(),
+        match self.whole {
+            Some(_) => self.whole_source.iter().map(|&i| counts[i as usize]).collect(),
             None => counts.to_vec(),
         }
     }
@@ -191,7 +198,7 @@ impl Simulation {
         &self.timings
     }
     /// The latest rates (acceleration, velocity gradient, ...) of every simulated particle
-    /// (with mirror symmetry: of the simulated half only, in its memory order).
+    /// (with mirror symmetry: of the simulated part only, in its memory order).
     pub fn rates(&self) -> &[ParticleRates] {
         &self.rates
     }
@@ -205,11 +212,14 @@ impl Simulation {
     }
 
     /// Add `dv_by_body[b]` to the velocity of every particle of body `b` (a probe of the end
-    /// state, e.g. a test pull). With mirror symmetry only body 0 is simulated: it gets
-    /// `dv_by_body[0]` and the image body follows as its mirror image, so a caller must
-    /// pass a mirror-symmetric kick (x components opposite, y and z equal). The rates at the
-    /// kicked state are evaluated afresh, so the next step starts consistently.
+    /// state, e.g. a test pull). With the contact plane's mirror only body 0 is simulated:
+    /// it gets `dv_by_body[0]` and the image body follows as its mirror image, so a caller
+    /// must pass a mirror-symmetric kick (x components opposite, y and z equal). With the
+    /// plane of motion's, only the kick's part in that plane is applied (its z component is
+    /// round-off in a symmetric state). The rates at the kicked state are evaluated afresh,
+    /// so the next step starts consistently.
     pub fn kick_bodies(&mut self, dv_by_body: &[nalgebra::Vector3<f64>]) {
+        let dv_by_body: Vec<_> = dv_by_body.iter().map(|dv| self.mirrors.symmetric_kick(dv)).collect();
         let p = &mut self.particles;
         p.velocity.par_iter_mut().zip(&p.body).for_each(|(v, b)| {
             if let Some(dv) = dv_by_body.get(*b as usize) {
@@ -321,6 +331,7 @@ impl Simulation {
             let (top, level, wave) = self.cycle_bins(dt);
             self.block_cycle(dt, top, level, wave)
         };
+        self.mirrors.hold_on_motion_plane(&mut self.particles);
         self.time += dt;
         self.step += 1;
         self.note_contact();
@@ -389,7 +400,7 @@ impl Simulation {
         self.neighbours = match self.mirror {
             Some(_) => {
                 // Ghosts are re-chosen with every list: the skin covers them until the next one.
-                let ghosts = MirrorGhosts::select(&self.particles.position, radius);
+                let ghosts = self.mirrors.ghosts(&self.particles.position, &self.particles.id, radius);
                 let list = NeighbourList::build(&ghosts.extend_positions(&self.particles.position), radius);
                 self.mirror = Some(ghosts);
                 list
