@@ -35,16 +35,14 @@ pub fn sample(sim: &Simulation, params: &AnalysisParams) -> MotionSample {
     let mut masses: Vec<f64> = groups.members.iter().map(|g| g.iter().map(|&i| p.mass[i as usize]).sum()).collect();
     masses.sort_by(|a, b| b.total_cmp(a));
     let parts = main_parts_motion(&state, &groups, sim.body_masses(), params.interaction_range()).map(|(m, _, _)| m);
-    // Rates cover the simulated particles, which are the first of `particles()` (with mirror
-    // symmetry the simulated half is body 0, the first part's body for equal masses).
     let interface_force = parts.as_ref().map(|m| {
         let normal = Vector3::from(m.normal);
         let force: Vector3<f64> = sim
-            .rates()
+            .interface_accelerations()
             .iter()
             .enumerate()
             .filter(|(i, _)| p.body[*i] as usize == m.bodies[0])
-            .map(|(i, r)| r.interface_acceleration * p.mass[i])
+            .map(|(i, a)| a * p.mass[i])
             .sum();
         // Pointing from the first part towards the second: a pull on the first (tension).
         force.dot(&normal)

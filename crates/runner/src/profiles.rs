@@ -106,6 +106,7 @@ mod tests {
         let mut skips = base.clone();
         Profile::Skips.apply(&mut skips);
         assert!(skips.uses_mirror_symmetry(), "head-on equal bodies: mirror is exact");
+        assert!(skips.uses_motion_plane_symmetry(), "and so is the plane of motion (hcp)");
         assert_eq!(skips.stop, StopRule::Settled(SettledStop::default()));
         assert_eq!(skips.numerics.courant, base.numerics.courant);
         assert!(skips.numerics.time_bins.is_off(), "skips keeps the global step");
@@ -123,7 +124,8 @@ mod tests {
         );
         let mut oblique = crate::presets::get("study-v20-b0.8").unwrap();
         Profile::Screening.apply(&mut oblique);
-        assert!(!oblique.uses_mirror_symmetry(), "b > 0: no mirror");
+        assert!(!oblique.uses_mirror_symmetry(), "b > 0: no contact-plane mirror");
+        assert!(oblique.uses_motion_plane_symmetry(), "b > 0: the plane of motion is still exact");
         oblique.validate().unwrap();
         for p in Profile::ALL {
             assert_eq!(Profile::parse(p.name()), Some(p));

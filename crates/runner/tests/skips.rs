@@ -90,11 +90,12 @@ fn a_run_that_cannot_settle_runs_to_t_end() {
     assert!((result.ended.time_after_contact.unwrap() - 0.05).abs() < 1e-9);
 }
 
-/// `symmetry = "auto"` on the head-on case integrates half the particles and gives the
-/// full run's particles back (matched by id) to the round-off bound of the kernel's own
-/// mirror test (1e-9 m after 0.03 s: only the summation order differs).
+/// `symmetry = "auto"` on the head-on case integrates a quarter of the particles (the
+/// contact plane and the plane of motion) and gives the full run's Q, steps and class back
+/// to the round-off bound of the kernel's own mirror tests (only the summation order
+/// differs).
 #[test]
-fn auto_symmetry_halves_the_work_of_a_head_on_run() {
+fn auto_symmetry_quarters_the_work_of_a_head_on_run() {
     let full_scenario = head_on(Some(0.03));
     let mut auto = full_scenario.clone();
     Profile::Skips.apply(&mut auto);

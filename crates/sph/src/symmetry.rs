@@ -192,7 +192,7 @@ impl Mirrors {
     /// [`Mirrors::images`]); image ids are the real id plus (k + 1) times the number of
     /// simulated particles for the k-th image. Also gives, for every particle of the whole,
     /// the simulated particle it is (an image of).
-    pub(crate) fn whole(&self, part: &Particles) -> (Particles, Vec<u32>) {
+    pub(crate) fn whole(&self, part: &Particles) -> (Particles, WholeMap) {
         let n = part.len();
         let mut source: Vec<u32> = (0..n as u32).collect();
         let mut image = Vec::new();
@@ -221,7 +221,30 @@ impl Mirrors {
         let order = self.images();
         let rank = |g: Image| order.iter().position(|&o| o == g).unwrap() as u32 + 1;
         whole.id.extend(images().map(|(i, g)| part.id[i] + rank(g) * n as u32));
-        (whole, source)
+        (whole, WholeMap { source, image })
+    }
+}
+
+/// For each particle of the whole system, the simulated particle it is or images, and
+/// (after the simulated ones) the reflection.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WholeMap {
+    source: Vec<u32>,
+    image: Vec<Image>,
+}
+
+impl WholeMap {
+    /// A per-particle value of the simulated particles, for every particle of the whole.
+    pub(crate) fn values<T: Copy>(&self, real: &[T]) -> Vec<T> {
+        self.source.iter().map(|&i| real[i as usize]).collect()
+    }
+
+    /// A per-particle vector of the simulated particles, reflected for the images.
+    pub(crate) fn vectors(&self, real: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        let n = self.source.len() - self.image.len();
+        let mut out = real[..n].to_vec();
+        out.extend(self.source[n..].iter().zip(&self.image).map(|(&i, g)| g.vector(&real[i as usize])));
+        out
     }
 }
 
@@ -401,9 +424,11 @@ mod tests {
         let positions = [Vector3::new(-1.0, 0.5, -0.3), Vector3::new(-0.5, -0.2, 0.0)];
         let part = particles(&positions);
         let mirrors = Mirrors::new(true, true, &part);
-        let (whole, source) = mirrors.whole(&part);
+        let (whole, map) = mirrors.whole(&part);
         assert_eq!(whole.len(), 4 + 2);
-        assert_eq!(source, vec![0, 1, 0, 0, 1, 0]);
+        assert_eq!(map.source, vec![0, 1, 0, 0, 1, 0]);
+        assert_eq!(map.vectors(&part.velocity), whole.velocity);
+        assert_eq!(map.values(&part.mass), whole.mass);
         let mut ids = whole.id.clone();
         ids.sort();
         ids.dedup();

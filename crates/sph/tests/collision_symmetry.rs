@@ -111,8 +111,9 @@ fn same_start(full: &Particles, sym: &Particles) -> Vec<u32> {
 /// must reproduce the full run (2 × 300, 20 m/s, 0.03 s after contact), particles matched
 /// by where they start; only the summation order differs, so the tolerances are the
 /// round-off growth bounds of the tests above (1e-9 m, 1e-9 relative in density and
-/// kinetic energy). The layer on the plane stays on it exactly, and the body masses (sums
-/// of equal masses) are the full run's.
+/// kinetic energy; the interface accelerations, which the runner sums to the contact force,
+/// within 1e-6 of the largest). The layer on the plane stays on it exactly, and the body
+/// masses (sums of equal masses) are the full run's.
 #[test]
 fn motion_plane_symmetry_reproduces_the_full_run() {
     for (b, part) in [(0.0, 0.25), (0.4, 0.5)] {
@@ -132,9 +133,14 @@ fn motion_plane_symmetry_reproduces_the_full_run() {
         assert_eq!(full.step_count(), sym.step_count(), "b = {b}");
         let (a, s) = (full.particles(), sym.particles());
         let at_a = by_id(a);
+        let (fa, fs) = (full.interface_accelerations(), sym.interface_accelerations());
+        let contact_scale = fa.iter().map(|f| f.norm()).fold(0.0, f64::max);
+        assert!(contact_scale > 0.0, "b = {b}: the bodies press on each other");
         let mut on_plane = 0;
         for j in 0..s.len() {
             let i = at_a[twin[s.id[j] as usize] as usize];
+            // Accelerations amplify the positions' round-off by the stiffness: 1e-6 of the largest.
+            assert!((fa[i] - fs[j]).norm() < 1e-6 * contact_scale, "b = {b}: interface force of {}", s.id[j]);
             assert_eq!(a.body[i], s.body[j], "b = {b}");
             assert!((a.position[i] - s.position[j]).norm() < 1e-9, "b = {b}: particle {}", s.id[j]);
             assert!((a.density[i] - s.density[j]).abs() < 1e-9 * a.density[i], "b = {b}: particle {}", s.id[j]);

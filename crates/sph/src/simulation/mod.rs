@@ -13,6 +13,7 @@ pub use time_bins::TimeBins;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::diagnostics::{self, Diagnostics, StepLimit};
@@ -22,7 +23,7 @@ use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::Particles;
 use crate::scenario::{BodyInterface, Numerics, Scenario, ScenarioError};
 use crate::setup;
-use crate::symmetry::{MirrorGhosts, Mirrors};
+use crate::symmetry::{MirrorGhosts, Mirrors, WholeMap};
 use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
 
 /// A running simulation.
@@ -34,7 +35,7 @@ pub struct Simulation {
     mirrors: Mirrors,
     mirror: Option<MirrorGhosts>,
     whole: Option<Particles>,
-    whole_source: Vec<u32>,
+    whole_map: WholeMap,
     material: MaterialSpec,
     numerics: Numerics,
     kernel: CubicSpline,
@@ -95,7 +96,7 @@ impl Simulation {
             mirror: mirrors.any().then(MirrorGhosts::none),
             mirrors,
             whole: None,
-            whole_source: Vec::new(),
+            whole_map: WholeMap::default(),
             material: scenario.material.clone(),
             numerics,
             kernel,
@@ -145,15 +146,15 @@ impl Simulation {
     /// With mirror symmetry, rebuild the whole system from the simulated part.
     fn refresh_whole(&mut self) {
         if self.mirrors.any() {
-            let (whole, source) = self.mirrors.whole(&self.particles);
-            (self.whole, self.whole_source) = (Some(whole), source);
+            let (whole, map) = self.mirrors.whole(&self.particles);
+            (self.whole, self.whole_map) = (Some(whole), map);
         }
     }
 
     /// Neighbour counts for every particle of [`Simulation::particles`].
     fn whole_counts(&self, counts: &[u32]) -> Vec<u32> {
         match self.whole {
-            Some(_) => self.whole_source.iter().map(|&i| counts[i as usize]).collect(),
+            Some(_) => self.whole_map.values(counts),
             None => counts.to_vec(),
         }
     }
@@ -201,6 +202,17 @@ impl Simulation {
     /// (with mirror symmetry: of the simulated part only, in its memory order).
     pub fn rates(&self) -> &[ParticleRates] {
         &self.rates
+    }
+
+    /// The part of each particle's acceleration due to particles of other bodies (the
+    /// interface force per unit mass), for every particle of [`Simulation::particles`]
+    /// (with mirror symmetry the images' are the reflections of their particles').
+    pub fn interface_accelerations(&self) -> Vec<Vector3<f64>> {
+        let own: Vec<Vector3<f64>> = self.rates.iter().map(|r| r.interface_acceleration).collect();
+        match self.whole {
+            Some(_) => self.whole_map.vectors(&own),
+            None => own,
+        }
     }
 
     /// Simulated time at which the run ends, once known.
