@@ -193,6 +193,8 @@ pub enum FailureKind {
     TimeStepCollapse,
     /// A density grew without bound.
     RunawayDensity,
+    /// The kinetic energy grew past the energy put in: a numerical instability.
+    EnergyGain,
     /// The run was asked to stop.
     Cancelled,
     /// The run's code panicked, or its thread pool could not be built.
@@ -201,11 +203,12 @@ pub enum FailureKind {
 
 impl FailureKind {
     /// Every kind.
-    pub const ALL: [FailureKind; 6] = [
+    pub const ALL: [FailureKind; 7] = [
         FailureKind::InvalidScenario,
         FailureKind::NonFinite,
         FailureKind::TimeStepCollapse,
         FailureKind::RunawayDensity,
+        FailureKind::EnergyGain,
         FailureKind::Cancelled,
         FailureKind::Panic,
     ];
@@ -217,6 +220,7 @@ impl FailureKind {
             FailureKind::NonFinite => "non_finite",
             FailureKind::TimeStepCollapse => "time_step_collapse",
             FailureKind::RunawayDensity => "runaway_density",
+            FailureKind::EnergyGain => "energy_gain",
             FailureKind::Cancelled => "cancelled",
             FailureKind::Panic => "panic",
         }

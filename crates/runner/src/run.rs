@@ -399,6 +399,7 @@ fn kernel_failure(e: SimulationError) -> RunFailure {
         KernelFailure::NonFinite => FailureKind::NonFinite,
         KernelFailure::TimeStepCollapse => FailureKind::TimeStepCollapse,
         KernelFailure::RunawayDensity => FailureKind::RunawayDensity,
+        KernelFailure::EnergyGain => FailureKind::EnergyGain,
         KernelFailure::Cancelled => FailureKind::Cancelled,
     };
     RunFailure {

@@ -178,3 +178,27 @@ fn a_spinning_sphere_keeps_its_spin_through_the_kernel() {
     assert!((period / std::f64::consts::PI - 1.0).abs() < 0.01, "P = {period} s");
     assert!(result.diagnostics.angular_momentum_drift_relative < 1e-6);
 }
+
+/// A material 1000 times stronger in tension than in compression (Σ₀ = 200 Pa, T₀ =
+/// 200 kPa, the corner of the strength map) at 10 m/s head-on, 500 per body: its
+/// deviatoric stress runs away and the kinetic energy grows past what the impact put in —
+/// energy the bodies cannot have (they start unstressed). The run is recorded as the
+/// kernel's `energy_gain` failure with the last diagnostics, not classified as a bounce.
+#[test]
+fn a_run_that_creates_energy_fails_as_energy_gain() {
+    let mut scenario = presets::resolve("study-v10-s600-t6000", Some(500), None).unwrap();
+    accrete_runner::profiles::Profile::Skips.apply(&mut scenario);
+    let accrete_sph::MaterialSpec::Sirono(m) = &mut scenario.material else { panic!("a Sirono preset") };
+    (m.compressive_strength, m.tensile_strength) = (200.0, 200_000.0);
+    let failure: RunFailure = run(&scenario, &RunOptions { threads: Some(2) }, &mut (), &AtomicBool::new(false))
+        .expect_err("energy is created");
+    assert_eq!(failure.kind, FailureKind::EnergyGain, "{}", failure.message);
+    // Two equal bodies of total mass M at 10 m/s: ½ (M/4) v² in the centre-of-mass frame.
+    let last = &failure.diagnostics.as_ref().unwrap()["last"];
+    let put_in = 0.5 * last["total_mass"].as_f64().unwrap() / 4.0 * 10.0f64.powi(2);
+    let kinetic = last["kinetic_energy"].as_f64().unwrap();
+    assert!(
+        kinetic > (1.0 + accrete_sph::ENERGY_GAIN_LIMIT) * put_in * (1.0 - 1e-9),
+        "{kinetic} J against {put_in} J put in"
+    );
+}

@@ -82,6 +82,12 @@ pub fn centre_of_mass(p: &Particles) -> (f64, Vector3<f64>, Vector3<f64>) {
     (m, mx / m, mv / m)
 }
 
+/// Kinetic energy in the centre-of-mass frame, Σ ½ m |v − v_cm|², with the centre-of-mass
+/// velocity `v_cm` [J].
+pub fn kinetic_energy(p: &Particles, v_cm: &Vector3<f64>) -> f64 {
+    chunked_sum(p.len(), 0.0, |i| 0.5 * p.mass[i] * (p.velocity[i] - v_cm).norm_squared())
+}
+
 /// Diagnostics of the current state; `neighbours` holds each particle's count inside 2h.
 pub fn measure(p: &Particles, neighbours: &[u32], step: u64, time: f64, dt: f64) -> Diagnostics {
     let n = p.len();
@@ -91,7 +97,7 @@ pub fn measure(p: &Particles, neighbours: &[u32], step: u64, time: f64, dt: f64)
     let (total_mass, x_cm, v_cm) = centre_of_mass(p);
     let angular =
         chunked_sum(n, Vector3::zeros(), |i| p.mass[i] * (p.position[i] - x_cm).cross(&(p.velocity[i] - v_cm)));
-    let kinetic = chunked_sum(n, 0.0, |i| 0.5 * p.mass[i] * (p.velocity[i] - v_cm).norm_squared());
+    let kinetic = kinetic_energy(p, &v_cm);
     let density_min = p.density.par_iter().copied().reduce(|| f64::INFINITY, f64::min);
     let density_max = p.density.par_iter().copied().reduce(|| f64::NEG_INFINITY, f64::max);
     let stress_max = p.deviatoric_stress.par_iter().map(Matrix3::norm).reduce(|| 0.0, f64::max);

@@ -30,5 +30,7 @@ pub use diagnostics::StepLimit;
 pub use material::{Branch, Material, MaterialSpec};
 pub use particles::Particles;
 pub use scenario::{Scenario, ScenarioError};
-pub use simulation::{FailureKind, Observer, Progress, RunSummary, Simulation, SimulationError, TimeBins};
+pub use simulation::{
+    FailureKind, Observer, Progress, RunSummary, Simulation, SimulationError, TimeBins, ENERGY_GAIN_LIMIT,
+};
 pub use skips::{SettledStop, StopRule, Symmetry};

@@ -78,7 +78,7 @@ pub struct FailureRecord {
 }
 
 /// Why an attempt at a run failed, stored under its snake_case name in `error_kind` (and
-/// shown so by the API and `/metrics`). The first six are the runner's
+/// shown so by the API and `/metrics`). The first seven are the runner's
 /// ([`accrete_runner::FailureKind`]); the last three only the service produces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FailureKind {
@@ -90,6 +90,8 @@ pub enum FailureKind {
     TimeStepCollapse,
     /// A density grew without bound.
     RunawayDensity,
+    /// The kinetic energy grew past the energy put in: a numerical instability.
+    EnergyGain,
     /// The run was asked to stop.
     Cancelled,
     /// The run's code panicked, or its thread pool could not be built.
@@ -104,7 +106,7 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
-    /// The kinds only the service produces (after the runner's six).
+    /// The kinds only the service produces (after the runner's seven).
     const OWN: [FailureKind; 3] = [FailureKind::LeaseExpired, FailureKind::WorkerLost, FailureKind::InvalidResult];
 
     /// Every kind: the runner's, then the service's own (the OpenAPI document lists their
@@ -120,6 +122,7 @@ impl FailureKind {
             FailureKind::NonFinite => "non_finite",
             FailureKind::TimeStepCollapse => "time_step_collapse",
             FailureKind::RunawayDensity => "runaway_density",
+            FailureKind::EnergyGain => "energy_gain",
             FailureKind::Cancelled => "cancelled",
             FailureKind::Panic => "panic",
             FailureKind::InvalidResult => "invalid_result",
@@ -137,6 +140,7 @@ impl From<accrete_runner::FailureKind> for FailureKind {
             Run::NonFinite => FailureKind::NonFinite,
             Run::TimeStepCollapse => FailureKind::TimeStepCollapse,
             Run::RunawayDensity => FailureKind::RunawayDensity,
+            Run::EnergyGain => FailureKind::EnergyGain,
             Run::Cancelled => FailureKind::Cancelled,
             Run::Panic => FailureKind::Panic,
         }

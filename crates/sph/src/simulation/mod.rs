@@ -26,6 +26,13 @@ use crate::setup;
 use crate::symmetry::{MirrorGhosts, Mirrors, WholeMap};
 use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
 
+/// How far the kinetic energy may exceed the energy put in before the run fails
+/// ([`FailureKind::EnergyGain`]), as a fraction of it. Bodies start unstressed at rest in
+/// their own frames, so their kinetic energy can only fall (into strain energy and heat);
+/// the integrator's own energy error is below 1e-3 of it (`docs/benchmarks.md` §1), so a
+/// tenth more is energy the numerics created.
+pub const ENERGY_GAIN_LIMIT: f64 = 0.1;
+
 /// A running simulation.
 pub struct Simulation {
     particles: Particles,
@@ -58,6 +65,8 @@ pub struct Simulation {
     body_masses: Vec<f64>,
     initial: Diagnostics,
     latest: Diagnostics,
+    /// The initial kinetic energy plus what probes' kicks added [J].
+    energy_in: f64,
     timings: StageTimings,
     /// Set by an observer ([`Simulation::request_stop`]) to end the run after this step.
     stop_requested: AtomicBool,
@@ -116,6 +125,7 @@ impl Simulation {
             body_masses,
             initial: Diagnostics::default(),
             latest: Diagnostics::default(),
+            energy_in: 0.0,
             timings: StageTimings::default(),
             stop_requested: AtomicBool::new(false),
         };
@@ -129,6 +139,7 @@ impl Simulation {
         sim.initial = diagnostics::measure(sim.particles(), &sim.whole_counts(&counts), 0, 0.0, 0.0);
         sim.initial.next_dt_limit = sim.dt_limit;
         sim.latest = sim.initial.clone();
+        sim.energy_in = sim.initial.kinetic_energy;
         Ok(sim)
     }
 
@@ -241,6 +252,9 @@ impl Simulation {
         self.evaluate_committed_rates();
         (self.dt, self.dt_limit) = self.stable_time_step();
         self.refresh_whole();
+        let p = self.particles();
+        let kicked = diagnostics::kinetic_energy(p, &diagnostics::centre_of_mass(p).2);
+        self.energy_in += (kicked - self.latest.kinetic_energy).max(0.0);
     }
 
     /// Make [`Simulation::run`] go on for `duration` simulated seconds from now (after a
@@ -438,6 +452,19 @@ impl Simulation {
                 None => format!("a diagnostic sum or the next time step ({}) is not finite", self.dt),
             };
             return Err(self.failure(FailureKind::NonFinite, detail));
+        }
+        if self.energy_in > 0.0 && d.kinetic_energy > (1.0 + ENERGY_GAIN_LIMIT) * self.energy_in {
+            return Err(self.failure(
+                FailureKind::EnergyGain,
+                format!(
+                    "kinetic energy {:.4e} J exceeds the energy put in, {:.4e} J, by {:.1} % (limit {:.0} %): \
+                     energy created by a numerical instability",
+                    d.kinetic_energy,
+                    self.energy_in,
+                    100.0 * (d.kinetic_energy / self.energy_in - 1.0),
+                    100.0 * ENERGY_GAIN_LIMIT
+                ),
+            ));
         }
         let rho0 = self.material.initial_density();
         let limit = self.numerics.density_runaway_factor * rho0;

@@ -17,6 +17,10 @@ pub enum FailureKind {
     TimeStepCollapse,
     /// A density left the admissible range (≤ 0 or beyond the runaway factor).
     RunawayDensity,
+    /// The kinetic energy grew past the energy put in (the initial kinetic energy and any
+    /// probe's kicks) by more than [`super::ENERGY_GAIN_LIMIT`]: the bodies start
+    /// unstressed, so only a numerical instability can create that energy.
+    EnergyGain,
     /// The caller's cancellation flag was set.
     Cancelled,
 }
