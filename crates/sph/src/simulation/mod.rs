@@ -27,10 +27,10 @@ use crate::symmetry::{MirrorGhosts, Mirrors, WholeMap};
 use crate::terms::{InterfaceRule, ParticleRates, TermsConfig};
 
 /// How far the kinetic energy may exceed the energy put in before the run fails
-/// ([`FailureKind::EnergyGain`]), as a fraction of it. Bodies start unstressed at rest in
-/// their own frames, so their kinetic energy can only fall (into strain energy and heat);
-/// the integrator's own energy error is below 1e-3 of it (`docs/benchmarks.md` §1), so a
-/// tenth more is energy the numerics created.
+/// ([`FailureKind::EnergyGain`]), as a fraction of it. Bodies start unstressed, so their
+/// kinetic energy can only fall (into strain energy and heat): over the published maps'
+/// runs it stayed at least 1e-5 below its initial value at every sample after contact
+/// (`docs/benchmarks.md` §15.1), so a tenth more is energy the numerics created.
 pub const ENERGY_GAIN_LIMIT: f64 = 0.1;
 
 /// A running simulation.
