@@ -35,7 +35,7 @@ pub struct TimeBinSample {
 pub struct TimeBinReport {
     /// The run's [`RunSpec::label`].
     pub label: String,
-    /// Particles integrated (with mirror symmetry the simulated half).
+    /// Particles integrated (with mirror symmetry the simulated half or quarter).
     pub particles: usize,
     /// Global steps taken.
     pub steps: u64,

@@ -117,7 +117,7 @@ pub struct RunDiagnostics {
     /// Wall time of setup, time stepping and analysis [s].
     pub wall_seconds: f64,
     /// Integrated particles × steps / wall time of the time stepping alone (with mirror
-    /// symmetry the simulated half: the work done, not the system's size).
+    /// symmetry the simulated half or quarter: the work done, not the system's size).
     pub particle_steps_per_second: f64,
     /// Particles simulated.
     pub particles: usize,

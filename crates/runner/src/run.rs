@@ -281,7 +281,7 @@ struct RunCost {
     stepping_seconds: f64,
     /// The test pull and the analysis of the final state, after the stepping [s].
     end_analysis_seconds: f64,
-    /// Particles the kernel stepped (the simulated half with mirror symmetry).
+    /// Particles the kernel stepped (with mirror symmetry the simulated half or quarter).
     simulated: usize,
     particles: usize,
     threads: usize,

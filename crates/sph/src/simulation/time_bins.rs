@@ -33,7 +33,7 @@ const MAX_LEVEL: u32 = 20;
 
 impl Simulation {
     /// The power-of-two time bins the particles would take now, with a neighbour limiter of
-    /// `limiter_levels` bins. With mirror symmetry only the simulated half is binned and
+    /// `limiter_levels` bins. With mirror symmetry only the simulated part is binned and
     /// its ghost neighbours are not seen by the limiter (the pair signal sees them, through
     /// their real particles).
     pub fn time_bins(&self, limiter_levels: u32) -> TimeBins {
