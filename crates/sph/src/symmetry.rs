@@ -176,82 +176,76 @@ impl Mirrors {
         let near = |image: Image, x: &Vector3<f64>| {
             (!image.crosses_contact() || x.x > -band_x) && (!image.crosses_motion() || x.z > -band_z)
         };
-        let (mut source, mut image) = (Vec::new(), Vec::new());
-        for g in self.images() {
-            for (i, x) in positions.iter().enumerate() {
-                if near(g, x) && self.has_image(g, ids[i]) {
-                    source.push(i as u32);
-                    image.push(g);
-                }
-            }
-        }
-        MirrorGhosts { source, image }
+        Images::select(&self.images(), positions.len(), |g, i| near(g, &positions[i]) && self.has_image(g, ids[i]))
     }
 
     /// The whole system: the simulated particles followed by their images (in the order of
     /// [`Mirrors::images`]); image ids are the real id plus (k + 1) times the number of
-    /// simulated particles for the k-th image. Also gives, for every particle of the whole,
-    /// the simulated particle it is (an image of).
+    /// simulated particles for the k-th image. Also gives the images, to map per-particle
+    /// values of the simulated part onto the whole.
     pub(crate) fn whole(&self, part: &Particles) -> (Particles, WholeMap) {
         let n = part.len();
-        let mut source: Vec<u32> = (0..n as u32).collect();
-        let mut image = Vec::new();
-        for g in self.images() {
-            for i in 0..n {
-                if self.has_image(g, part.id[i]) {
-                    source.push(i as u32);
-                    image.push(g);
-                }
-            }
-        }
-        let mut whole = part.clone();
-        let images = || source[n..].iter().zip(&image).map(|(&i, &g)| (i as usize, g));
-        whole.position.extend(images().map(|(i, g)| g.vector(&part.position[i])));
-        whole.velocity.extend(images().map(|(i, g)| g.vector(&part.velocity[i])));
-        whole.mass.extend(images().map(|(i, _)| part.mass[i]));
-        whole.density.extend(images().map(|(i, _)| part.density[i]));
-        whole.deviatoric_stress.extend(images().map(|(i, g)| g.tensor(&part.deviatoric_stress[i])));
-        whole.reference_density.extend(images().map(|(i, _)| part.reference_density[i]));
-        whole.pressure.extend(images().map(|(i, _)| part.pressure[i]));
-        whole.sound_speed.extend(images().map(|(i, _)| part.sound_speed[i]));
-        whole.branch.extend(images().map(|(i, _)| part.branch[i]));
-        whole.yield_factor.extend(images().map(|(i, _)| part.yield_factor[i]));
-        whole.merged.extend(images().map(|(i, _)| part.merged[i]));
-        whole.body.extend(images().map(|(i, g)| g.body(part.body[i])));
         let order = self.images();
+        let map = Images::select(&order, n, |g, i| self.has_image(g, part.id[i]));
         let rank = |g: Image| order.iter().position(|&o| o == g).unwrap() as u32 + 1;
-        whole.id.extend(images().map(|(i, g)| part.id[i] + rank(g) * n as u32));
-        (whole, WholeMap { source, image })
+        let same = |_: Image, v: &f64| *v;
+        let whole = Particles {
+            position: map.append(&part.position, |g, x| g.vector(x)),
+            velocity: map.append(&part.velocity, |g, v| g.vector(v)),
+            mass: map.append(&part.mass, same),
+            density: map.append(&part.density, same),
+            deviatoric_stress: map.append(&part.deviatoric_stress, |g, t| g.tensor(t)),
+            reference_density: map.append(&part.reference_density, same),
+            pressure: map.append(&part.pressure, same),
+            sound_speed: map.append(&part.sound_speed, same),
+            branch: map.append(&part.branch, |_, b| *b),
+            yield_factor: map.append(&part.yield_factor, same),
+            merged: map.append(&part.merged, |_, m| *m),
+            body: map.append(&part.body, |g, b| g.body(*b)),
+            id: map.append(&part.id, |g, id| id + rank(g) * n as u32),
+        };
+        (whole, map)
     }
 }
 
-/// For each particle of the whole system, the simulated particle it is or images, and
-/// (after the simulated ones) the reflection.
+/// Images of some of the simulated particles: each one's particle (`source`) and its
+/// reflection. As ghosts they extend the pair loops' input; as the whole system's images
+/// they follow the simulated particles in [`crate::Simulation::particles`].
 #[derive(Clone, Debug, Default)]
-pub(crate) struct WholeMap {
+pub(crate) struct Images {
     source: Vec<u32>,
     image: Vec<Image>,
 }
 
-impl WholeMap {
-    /// A per-particle value of the simulated particles, for every particle of the whole.
-    pub(crate) fn values<T: Copy>(&self, real: &[T]) -> Vec<T> {
-        self.source.iter().map(|&i| real[i as usize]).collect()
+/// The ghosts of one neighbour list.
+pub(crate) type MirrorGhosts = Images;
+
+/// The images that make the whole system.
+pub(crate) type WholeMap = Images;
+
+impl Images {
+    /// For each reflection in `order`, the particles `0..n` for which `keep` holds.
+    fn select(order: &[Image], n: usize, keep: impl Fn(Image, usize) -> bool) -> Self {
+        let (mut source, mut image) = (Vec::new(), Vec::new());
+        for &g in order {
+            for i in (0..n).filter(|&i| keep(g, i)) {
+                source.push(i as u32);
+                image.push(g);
+            }
+        }
+        Images { source, image }
+    }
+
+    /// A per-particle value of the simulated particles, for every particle they and their
+    /// images make.
+    pub(crate) fn values<T: Copy + Send + Sync>(&self, real: &[T]) -> Vec<T> {
+        self.append(real, |_, v| *v)
     }
 
     /// A per-particle vector of the simulated particles, reflected for the images.
     pub(crate) fn vectors(&self, real: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
-        let n = self.source.len() - self.image.len();
-        let mut out = real[..n].to_vec();
-        out.extend(self.source[n..].iter().zip(&self.image).map(|(&i, g)| g.vector(&real[i as usize])));
-        out
+        self.append(real, |g, v| g.vector(v))
     }
-}
-
-/// The ghosts of one neighbour list: each one's real particle and its reflection.
-pub(crate) struct MirrorGhosts {
-    source: Vec<u32>,
-    image: Vec<Image>,
 }
 
 /// Real particles followed by their ghosts: what the pair loops read with mirror symmetry.
@@ -285,10 +279,10 @@ impl Extended {
     }
 }
 
-impl MirrorGhosts {
-    /// No ghosts (before the first neighbour list).
+impl Images {
+    /// No images (no ghosts before the first neighbour list).
     pub(crate) fn none() -> Self {
-        MirrorGhosts { source: Vec::new(), image: Vec::new() }
+        Images::default()
     }
 
     /// The real particle whose image is particle `k` of the extended system (`n` real ones
@@ -426,7 +420,7 @@ mod tests {
         let mirrors = Mirrors::new(true, true, &part);
         let (whole, map) = mirrors.whole(&part);
         assert_eq!(whole.len(), 4 + 2);
-        assert_eq!(map.source, vec![0, 1, 0, 0, 1, 0]);
+        assert_eq!(map.values(&[0u32, 1]), vec![0, 1, 0, 0, 1, 0]);
         assert_eq!(map.vectors(&part.velocity), whole.velocity);
         assert_eq!(map.values(&part.mass), whole.mass);
         let mut ids = whole.id.clone();
