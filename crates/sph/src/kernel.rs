@@ -21,15 +21,13 @@ pub trait SmoothingKernel: Sync + Send {
     fn derivative_over_r(&self, r: f64, scale: &KernelScale) -> f64 {
         self.derivative(r, scale.h) / r
     }
-    /// r = √r² and (dW/dr)/r for many pairs at once (all inside the support, r > 0), the
-    /// same values as [`Self::derivative_over_r`]; kernels override it with a loop the
+    /// r = √r² and (dW/dr)/r for `N` pairs at once (r > 0), the same values as
+    /// [`Self::derivative_over_r`]; kernels override it with lane-by-lane arithmetic the
     /// compiler can vectorise.
     #[inline]
-    fn derivative_over_r_batch(&self, r2: &[f64], r: &mut [f64], f: &mut [f64], scale: &KernelScale) {
-        for ((r2, r), f) in r2.iter().zip(r.iter_mut()).zip(f.iter_mut()) {
-            *r = r2.sqrt();
-            *f = self.derivative_over_r(*r, scale);
-        }
+    fn derivative_over_r_lanes<const N: usize>(&self, r2: &[f64; N], scale: &KernelScale) -> ([f64; N], [f64; N]) {
+        let r = r2.map(f64::sqrt);
+        (r, r.map(|r| self.derivative_over_r(r, scale)))
     }
 }
 
@@ -102,27 +100,23 @@ impl SmoothingKernel for CubicSpline {
         }
     }
 
-    /// Both shells are evaluated and one is selected, so the loop has no branches and
-    /// vectorises; each value is the same expression as in `derivative_over_r`.
-    #[inline]
-    fn derivative_over_r_batch(&self, r2: &[f64], r: &mut [f64], f: &mut [f64], s: &KernelScale) {
-        let n = r2.len().min(r.len()).min(f.len());
-        let (r2, r, f) = (&r2[..n], &mut r[..n], &mut f[..n]);
-        for k in 0..n {
-            let rk = r2[k].sqrt();
-            let q = rk * s.inv_h;
+    /// Both shells are evaluated for every lane and one is picked with bit masks, so the
+    /// lanes have no branch and vectorise (with a plain `if` the compiler branched around
+    /// the division, mispredicted at random); each value is the same expression as in
+    /// `derivative_over_r`.
+    #[inline(always)]
+    fn derivative_over_r_lanes<const N: usize>(&self, r2: &[f64; N], s: &KernelScale) -> ([f64; N], [f64; N]) {
+        let r = r2.map(f64::sqrt);
+        let f = std::array::from_fn(|k| {
+            let q = r[k] * s.inv_h;
             let inner = s.gradient_norm * s.inv_h * (-3.0 + 2.25 * q);
             let t = 2.0 - q;
-            let outer = -s.gradient_norm * 0.75 * t * t / rk;
-            r[k] = rk;
-            f[k] = if q < 1.0 {
-                inner
-            } else if q < 2.0 {
-                outer
-            } else {
-                0.0
-            };
-        }
+            let outer = -s.gradient_norm * 0.75 * t * t / r[k];
+            let mask = |c: bool| 0u64.wrapping_sub(u64::from(c));
+            let (in_inner, in_outer) = (mask(q < 1.0), mask(q < 2.0) & !mask(q < 1.0));
+            f64::from_bits((inner.to_bits() & in_inner) | (outer.to_bits() & in_outer))
+        });
+        (r, f)
     }
 }
 
@@ -159,21 +153,24 @@ mod tests {
         }
     }
 
-    /// The batch (branch-free, both shells evaluated) gives bit for bit the scalar values,
+    /// The lanes (branch-free, both shells evaluated) give bit for bit the scalar values,
     /// on both shells, at the shell boundary and outside the support (the passes pad their
-    /// last lane group with pairs beyond it and rely on f = 0 there).
+    /// last lane group with a pair far beyond it and rely on f = 0 there).
     #[test]
     fn cubic_spline_batch_matches_the_scalar_kernel() {
         let h = 0.1;
         let scale = CubicSpline.scale(h);
-        let r2: Vec<f64> = (1..=500).map(|k| (k as f64 * 0.5e-3).powi(2)).chain([h * h, 4.0 * h * h, 0.16]).collect();
-        let (mut r, mut f) = (vec![0.0; r2.len()], vec![0.0; r2.len()]);
-        CubicSpline.derivative_over_r_batch(&r2, &mut r, &mut f, &scale);
-        for k in 0..r2.len() {
-            assert_eq!(r[k].to_bits(), r2[k].sqrt().to_bits());
-            assert_eq!(f[k].to_bits(), CubicSpline.derivative_over_r(r[k], &scale).to_bits(), "r = {}", r[k]);
+        let r2: Vec<f64> =
+            (1..=500).map(|k| (k as f64 * 0.5e-3).powi(2)).chain([h * h, 4.0 * h * h, 0.16, 3e200]).collect();
+        for lanes in r2.chunks_exact(4) {
+            let (r, f) = CubicSpline.derivative_over_r_lanes(&<[f64; 4]>::try_from(lanes).unwrap(), &scale);
+            for k in 0..4 {
+                assert_eq!(r[k].to_bits(), lanes[k].sqrt().to_bits());
+                assert_eq!(f[k].to_bits(), CubicSpline.derivative_over_r(r[k], &scale).to_bits(), "r = {}", r[k]);
+            }
         }
-        assert_eq!(f[r2.len() - 1], 0.0);
+        let (_, f) = CubicSpline.derivative_over_r_lanes(&[0.16, 3e200], &scale);
+        assert_eq!(f, [0.0, 0.0]);
     }
 
     #[test]

@@ -5,9 +5,9 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::lanes::{add, groups, lane_total, lanes, Geometry, Lane, PairGroup, LANES};
+use super::lanes::{add, lane_total, lanes, Lane, LANES};
 use super::momentum;
-use super::rates::{for_particles, InterfaceRule, PairSums, ParticleRates, StageInput, TermsConfig};
+use super::rates::{for_particles, InterfaceRule, PairSums, Pairs, ParticleRates, StageInput, TermsConfig};
 use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
 
@@ -24,7 +24,7 @@ pub fn force_pass<K: SmoothingKernel>(
     let corrected = config.corrected_momentum;
     // Per particle: σ/ρ² (study form) or σ Cᵀ (corrected form, divided by ρ_i ρ_j per pair),
     // beside what else a neighbour gives the sums, in one record.
-    let neighbour: Vec<Neighbour> = (0..state.position.len())
+    let mut neighbour: Vec<Neighbour> = (0..state.position.len())
         .into_par_iter()
         .map(|i| {
             let sigma = if corrected {
@@ -42,13 +42,15 @@ pub fn force_pass<K: SmoothingKernel>(
             }
         })
         .collect();
+    // The padding's record (`PairSums`' sentinel): no mass, no stress.
+    neighbour.push(Neighbour { velocity: [0.0; 3], sound_speed: 0.0, density: 1.0, mass: 0.0, sigma: [0.0; 9] });
     let pass = ForcePass { sums: PairSums::new(kernel, config, state, neighbours), neighbour };
     let frictionless = config.interface == InterfaceRule::Frictionless;
-    for_particles(out, active, |buffer: &mut Vec<ForceGroup>, i, rates| match (corrected, frictionless) {
-        (false, false) => pass.particle::<false, false>(buffer, i, rates),
-        (false, true) => pass.particle::<false, true>(buffer, i, rates),
-        (true, false) => pass.particle::<true, false>(buffer, i, rates),
-        (true, true) => pass.particle::<true, true>(buffer, i, rates),
+    for_particles(out, active, |pairs: &mut Pairs, i, rates| match (corrected, frictionless) {
+        (false, false) => pass.particle::<false, false>(pairs, i, rates),
+        (false, true) => pass.particle::<false, true>(pairs, i, rates),
+        (true, false) => pass.particle::<true, false>(pairs, i, rates),
+        (true, true) => pass.particle::<true, true>(pairs, i, rates),
     });
 }
 
@@ -58,10 +60,8 @@ const ALL: [usize; 9] = [0, 1, 2, 3, 4, 5, 6, 7, 8];
 const UPPER: [usize; 6] = [0, 1, 2, 4, 5, 8];
 const SYMMETRIC: [usize; 9] = [0, 1, 2, 1, 4, 5, 2, 5, 8];
 
-/// `LANES` pairs of the force sums.
-#[derive(Clone, Copy, Default)]
-pub(super) struct ForceGroup {
-    geometry: Geometry,
+/// `LANES` neighbours' quantities, loaded from their records.
+struct Group {
     /// v_ij = v_i − v_j.
     vx: Lane,
     vy: Lane,
@@ -70,14 +70,28 @@ pub(super) struct ForceGroup {
     sound_speed: Lane,
     density: Lane,
     mass: Lane,
-    /// σ_j/ρ_j² (or σ_j C_jᵀ), row-major.
+    /// σ_j/ρ_j² (or σ_j C_jᵀ), row-major; σ/ρ² is symmetric, so only its upper triangle is
+    /// loaded (σ Cᵀ is not).
     sigma: [Lane; 9],
 }
 
-impl PairGroup for ForceGroup {
+impl Group {
     #[inline(always)]
-    fn geometry(&mut self) -> &mut Geometry {
-        &mut self.geometry
+    fn load<const CORRECTED: bool>(vi: [f64; 3], neighbour: &[Neighbour], j: &[u32]) -> Self {
+        let nb: [&Neighbour; LANES] = std::array::from_fn(|l| &neighbour[j[l] as usize]);
+        let mut sigma = [[0.0; LANES]; 9];
+        for a in if CORRECTED { &ALL[..] } else { &UPPER[..] } {
+            sigma[*a] = lanes(|l| nb[l].sigma[*a]);
+        }
+        Group {
+            vx: lanes(|l| vi[0] - nb[l].velocity[0]),
+            vy: lanes(|l| vi[1] - nb[l].velocity[1]),
+            vz: lanes(|l| vi[2] - nb[l].velocity[2]),
+            sound_speed: lanes(|l| nb[l].sound_speed),
+            density: lanes(|l| nb[l].density),
+            mass: lanes(|l| nb[l].mass),
+            sigma,
+        }
     }
 }
 
@@ -105,25 +119,21 @@ impl<K: SmoothingKernel> ForcePass<'_, K> {
     /// `FRICTIONLESS`: pairs across the interface exchange only the normal traction.
     fn particle<const CORRECTED: bool, const FRICTIONLESS: bool>(
         &self,
-        buffer: &mut Vec<ForceGroup>,
+        pairs: &mut Pairs,
         i: usize,
         rates: &mut ParticleRates,
     ) {
-        let (config, neighbour) = (self.sums.config, &self.neighbour);
-        let me = &neighbour[i];
-        let vi = me.velocity;
-        let (n, _) = self.sums.gather(buffer, i, |g, l, j| {
-            let nb = &neighbour[j];
-            (g.vx[l], g.vy[l], g.vz[l]) = (vi[0] - nb.velocity[0], vi[1] - nb.velocity[1], vi[2] - nb.velocity[2]);
-            (g.sound_speed[l], g.density[l], g.mass[l]) = (nb.sound_speed, nb.density, nb.mass);
-            // σ/ρ² is symmetric: its upper triangle is enough (σ Cᵀ is not).
-            for a in if CORRECTED { &ALL[..] } else { &UPPER[..] } {
-                g.sigma[*a][l] = nb.sigma[*a];
-            }
-        });
-        let particle =
-            Particle { h: config.smoothing_length, sound_speed: me.sound_speed, density: me.density, sigma: me.sigma };
-        let sums = sum::<CORRECTED, FRICTIONLESS>(config, &particle, &buffer[..groups(n)]);
+        self.sums.collect(pairs, i);
+        let me = &self.neighbour[i];
+        let particle = Particle {
+            index: i,
+            h: self.sums.config.smoothing_length,
+            velocity: me.velocity,
+            sound_speed: me.sound_speed,
+            density: me.density,
+            sigma: me.sigma,
+        };
+        let sums = sum::<CORRECTED, FRICTIONLESS, K>(&self.sums, &self.neighbour, &particle, pairs);
         rates.acceleration = sums.acceleration;
         rates.interface_acceleration = sums.interface;
         rates.max_viscous_mu = sums.max_viscous_mu;
@@ -132,7 +142,9 @@ impl<K: SmoothingKernel> ForcePass<'_, K> {
 
 /// What the sums need of particle i.
 struct Particle {
+    index: usize,
     h: f64,
+    velocity: [f64; 3],
     sound_speed: f64,
     density: f64,
     sigma: [f64; 9],
@@ -148,11 +160,13 @@ struct ForceSums {
 /// The sums over the groups, every quantity a whole [`Lane`] and every condition a select,
 /// so the loop has no branch (pairs that do not interact and the padding have f = 0: no
 /// ∇W, no force, and no μ).
-fn sum<const CORRECTED: bool, const FRICTIONLESS: bool>(
-    config: &TermsConfig,
+fn sum<const CORRECTED: bool, const FRICTIONLESS: bool, K: SmoothingKernel>(
+    sums: &PairSums<'_, K>,
+    neighbour: &[Neighbour],
     i: &Particle,
-    buffer: &[ForceGroup],
+    pairs: &Pairs,
 ) -> ForceSums {
+    let config = sums.config;
     let av = &config.artificial_viscosity;
     let (enabled, switch, alpha, beta) = (av.enabled, av.sirono_switch, av.alpha, av.beta);
     let h = i.h;
@@ -160,8 +174,9 @@ fn sum<const CORRECTED: bool, const FRICTIONLESS: bool>(
     let mut acc = [[0.0; LANES]; 3];
     let mut interface = [[0.0; LANES]; 3];
     let mut max_mu = [0.0f64; LANES];
-    for group in buffer {
-        let g = &group.geometry;
+    for k in 0..pairs.groups() {
+        let g = &sums.geometry(i.index, pairs, k);
+        let group = Group::load::<CORRECTED>(i.velocity, neighbour, pairs.group(k));
         let x = [g.x, g.y, g.z];
         // Π_ij and μ_ij as in `artificial_viscosity::viscous_pressure`.
         let vx = lanes(|l| group.vx[l] * g.x[l] + group.vy[l] * g.y[l] + group.vz[l] * g.z[l]);
@@ -182,7 +197,7 @@ fn sum<const CORRECTED: bool, const FRICTIONLESS: bool>(
             let a = if CORRECTED { a } else { SYMMETRIC[a] };
             lanes(|l| i.sigma[a] + group.sigma[a][l])
         });
-        // Zero where the pair does not interact: the padding's density may be 0.
+        // Zero where the pair does not interact, so nothing of it reaches the sums.
         let w = lanes(|l| {
             let w = if CORRECTED { group.mass[l] / (i.density * group.density[l]) } else { group.mass[l] };
             if g.interacts[l] != 0.0 {

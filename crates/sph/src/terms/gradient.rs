@@ -4,8 +4,8 @@
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
-use super::lanes::{add, groups, lane_total, lanes, Geometry, Lane, PairGroup, LANES};
-use super::rates::{for_particles, InterfaceRule, PairSums, ParticleRates, StageInput, TermsConfig};
+use super::lanes::{add, lane_total, lanes, Lane, LANES};
+use super::rates::{for_particles, InterfaceRule, PairSums, Pairs, ParticleRates, StageInput, TermsConfig};
 use super::{continuity, stress_rate, velocity_gradient};
 use crate::kernel::SmoothingKernel;
 use crate::neighbours::NeighbourList;
@@ -20,25 +20,25 @@ pub fn gradient_pass<K: SmoothingKernel>(
     out: &mut [ParticleRates],
     active: Option<&[u32]>,
 ) {
-    let neighbour: Vec<Neighbour> = (state.velocity, state.mass, state.density)
+    let mut neighbour: Vec<Neighbour> = (state.velocity, state.mass, state.density)
         .into_par_iter()
         .map(|(v, m, rho)| Neighbour { velocity: [v.x, v.y, v.z], volume: m / rho })
         .collect();
+    // The padding's record (`PairSums`' sentinel): no volume.
+    neighbour.push(Neighbour { velocity: [0.0; 3], volume: 0.0 });
     let pass = GradientPass { sums: PairSums::new(kernel, config, state, neighbours), neighbour };
     let frictionless = config.interface == InterfaceRule::Frictionless;
-    for_particles(out, active, |groups: &mut Vec<GradientGroup>, i, rates| {
+    for_particles(out, active, |pairs: &mut Pairs, i, rates| {
         if frictionless {
-            pass.particle::<true>(groups, i, rates)
+            pass.particle::<true>(pairs, i, rates)
         } else {
-            pass.particle::<false>(groups, i, rates)
+            pass.particle::<false>(pairs, i, rates)
         }
     });
 }
 
-/// `LANES` pairs of the gradient sums.
-#[derive(Clone, Copy, Default)]
-pub(super) struct GradientGroup {
-    geometry: Geometry,
+/// `LANES` neighbours' quantities, loaded from their records.
+struct Group {
     /// V_j = m_j/ρ_j.
     volume: Lane,
     /// v_ij = v_i − v_j.
@@ -47,10 +47,16 @@ pub(super) struct GradientGroup {
     vz: Lane,
 }
 
-impl PairGroup for GradientGroup {
+impl Group {
     #[inline(always)]
-    fn geometry(&mut self) -> &mut Geometry {
-        &mut self.geometry
+    fn load(vi: [f64; 3], neighbour: &[Neighbour], j: &[u32]) -> Self {
+        let nb: [&Neighbour; LANES] = std::array::from_fn(|l| &neighbour[j[l] as usize]);
+        Group {
+            volume: lanes(|l| nb[l].volume),
+            vx: lanes(|l| vi[0] - nb[l].velocity[0]),
+            vy: lanes(|l| vi[1] - nb[l].velocity[1]),
+            vz: lanes(|l| vi[2] - nb[l].velocity[2]),
+        }
     }
 }
 
@@ -71,17 +77,10 @@ struct GradientPass<'a, K> {
 impl<K: SmoothingKernel> GradientPass<'_, K> {
     /// One particle; `FRICTIONLESS`: pairs across the interface see only the normal part
     /// of the relative velocity.
-    fn particle<const FRICTIONLESS: bool>(&self, buffer: &mut Vec<GradientGroup>, i: usize, rates: &mut ParticleRates) {
-        let (kernel, config, state, neighbour) = (self.sums.kernel, self.sums.config, self.sums.state, &self.neighbour);
-        let h = config.smoothing_length;
-        let vi = neighbour[i].velocity;
-        let (n, touches) = self.sums.gather(buffer, i, |g, l, j| {
-            let nb = &neighbour[j];
-            (g.vx[l], g.vy[l], g.vz[l]) = (vi[0] - nb.velocity[0], vi[1] - nb.velocity[1], vi[2] - nb.velocity[2]);
-            g.volume[l] = nb.volume;
-        });
-        let buffer = &buffer[..groups(n)];
-        let sums = sum::<FRICTIONLESS>(buffer);
+    fn particle<const FRICTIONLESS: bool>(&self, pairs: &mut Pairs, i: usize, rates: &mut ParticleRates) {
+        let (config, state) = (self.sums.config, self.sums.state);
+        self.sums.collect(pairs, i);
+        let sums = sum::<FRICTIONLESS, K>(&self.sums, &self.neighbour, i, pairs);
         let c =
             if config.correction_tensor { velocity_gradient::correction_tensor(&sums.b) } else { Matrix3::identity() };
         let grad_v = sums.velocity_gradient * c;
@@ -91,9 +90,9 @@ impl<K: SmoothingKernel> GradientPass<'_, K> {
         rates.stress_rate =
             stress_rate::jaumann_stress_rate(&grad_v, &state.deviatoric_stress[i], state.shear_modulus[i]);
         rates.neighbours = sums.count;
-        rates.touches_other_body = touches;
+        rates.touches_other_body = pairs.crosses;
         rates.other_body_fraction = if config.interface == InterfaceRule::Merging {
-            other_body_fraction(kernel, h, neighbour[i].volume, buffer)
+            other_body_fraction(&self.sums, &self.neighbour, i, pairs)
         } else {
             0.0
         };
@@ -109,13 +108,20 @@ struct GradientSums {
 
 /// The sums over the groups, lane by lane (∇W = f x_ij; pairs that do not interact and
 /// the padding have weight 0 and add nothing).
-fn sum<const FRICTIONLESS: bool>(buffer: &[GradientGroup]) -> GradientSums {
+fn sum<const FRICTIONLESS: bool, K: SmoothingKernel>(
+    sums: &PairSums<'_, K>,
+    neighbour: &[Neighbour],
+    i: usize,
+    pairs: &Pairs,
+) -> GradientSums {
+    let vi = neighbour[i].velocity;
     // gs[3a + b] = −Σ v_ij^a u^b and bs = −Σ x_ij ⊗ u (symmetric: upper triangle only).
     let mut gs = [[0.0; LANES]; 9];
     let mut bs = [[0.0; LANES]; 6];
     let mut count = [0.0; LANES];
-    for group in buffer {
-        let g = &group.geometry;
+    for k in 0..pairs.groups() {
+        let g = &sums.geometry(i, pairs, k);
+        let group = Group::load(vi, neighbour, pairs.group(k));
         let weight = lanes(|l| (group.volume[l] * g.f[l]) * g.interacts[l]);
         let u = [lanes(|l| weight[l] * g.x[l]), lanes(|l| weight[l] * g.y[l]), lanes(|l| weight[l] * g.z[l])];
         let mut v = [group.vx, group.vy, group.vz];
@@ -153,13 +159,20 @@ fn sum<const FRICTIONLESS: bool>(buffer: &[GradientGroup]) -> GradientSums {
 
 /// Σ_other V_j W_ij / Σ_j V_j W_ij over the support, i itself included (every pair inside
 /// the support counts, interacting or not; the padding lies outside it, W = 0).
-fn other_body_fraction<K: SmoothingKernel>(kernel: &K, h: f64, volume_i: f64, buffer: &[GradientGroup]) -> f64 {
-    let (mut w_other, mut w_all) = (0.0, volume_i * kernel.value(0.0, h));
-    for group in buffer {
-        for l in 0..LANES {
-            let w = group.volume[l] * kernel.value(group.geometry.r[l], h);
+fn other_body_fraction<K: SmoothingKernel>(
+    sums: &PairSums<'_, K>,
+    neighbour: &[Neighbour],
+    i: usize,
+    pairs: &Pairs,
+) -> f64 {
+    let h = sums.config.smoothing_length;
+    let (mut w_other, mut w_all) = (0.0, neighbour[i].volume * sums.kernel.value(0.0, h));
+    for k in 0..pairs.groups() {
+        let g = sums.geometry(i, pairs, k);
+        for (l, &j) in pairs.group(k).iter().enumerate() {
+            let w = neighbour[j as usize].volume * sums.kernel.value(g.r[l], h);
             w_all += w;
-            w_other += w * group.geometry.other[l];
+            w_other += w * g.other[l];
         }
     }
     w_other / w_all

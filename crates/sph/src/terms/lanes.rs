@@ -1,11 +1,13 @@
 //! Pairs in groups of `LANES`, for pair sums the compiler can vectorise.
 //!
-//! Each pass gathers a particle's neighbours inside the kernel support into groups of
-//! `LANES` pairs, one [`Lane`] per quantity (the geometry here, the pass's own quantities
-//! beside it), then sums over the groups with one partial sum per lane, added in a fixed
-//! order at the end. Written by hand because the compiler may not reorder a floating-point
-//! sum by itself: with one running sum per quantity the loop is a chain of dependent
-//! additions with branches in it; in lanes it is branch-free arithmetic on contiguous data.
+//! Each pass collects the indices of a particle's neighbours inside the kernel support
+//! (the Verlet list holds a skin beyond it), then sums over them `LANES` pairs at a time,
+//! one [`Lane`] per quantity loaded straight from the neighbours' records, with one partial
+//! sum per lane, added in a fixed order at the end. Written by hand because the compiler may
+//! not reorder a floating-point sum by itself: with one running sum per quantity the loop is
+//! a chain of dependent additions with branches in it; in lanes it is branch-free
+//! arithmetic. Nothing is stored per pair but its index: copying each neighbour's state into
+//! lane buffers first cost as much as the arithmetic (docs/benchmarks.md §16).
 //! The per-pair arithmetic is that of `momentum`, `artificial_viscosity` and
 //! `velocity_gradient`; only the order of the sums differs from a plain loop over the
 //! neighbours, and it is fixed by the neighbour list, so results are the same for any
@@ -48,11 +50,10 @@ pub fn groups(n: usize) -> usize {
     n.div_ceil(LANES)
 }
 
-/// The geometry of `LANES` pairs (i, j).
-#[derive(Clone, Copy, Default)]
+/// The geometry of `LANES` pairs (i, j), computed in registers from the positions (the
+/// passes store nothing per pair but the neighbour's index).
+#[derive(Clone, Copy)]
 pub struct Geometry {
-    /// Neighbour index j.
-    pub j: [u32; LANES],
     /// x_ij = x_i − x_j, r², r and (dW/dr)/r.
     pub x: Lane,
     pub y: Lane,
@@ -60,14 +61,9 @@ pub struct Geometry {
     pub r2: Lane,
     pub r: Lane,
     pub f: Lane,
-    /// 1 where j belongs to another body, else 0.
+    /// 1 where j belongs to another body, else 0 (0 in the padding).
     pub other: Lane,
     /// 1 where the pair takes part in the sums (the interface rule), else 0; 0 in the
     /// padding after the last pair.
     pub interacts: Lane,
-}
-
-/// A group of pairs as one pass stores it: the geometry and the pass's own quantities.
-pub trait PairGroup: Copy + Default + Send {
-    fn geometry(&mut self) -> &mut Geometry;
 }

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::force::force_pass;
 use super::gradient::gradient_pass;
-use super::lanes::{groups, lanes, PairGroup, LANES};
+use super::lanes::{groups, lanes, Geometry, LANES};
 use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
@@ -139,9 +139,40 @@ pub(super) struct PairSums<'a, K> {
     neighbours: &'a NeighbourList,
     scale: KernelScale,
     support2: f64,
-    /// (x, y, z, body) of every particle in one record: the gather reads it for every
-    /// neighbour of the Verlet list.
+    /// (x, y, z, body) of every particle in one record, and after them the padding's
+    /// [`SENTINEL`] record: the passes read it for every neighbour of the Verlet list.
     located: Vec<[f64; 4]>,
+}
+
+/// Where the padding after a particle's last pair lies: so far away that its r² is far
+/// beyond the support (f = 0: no ∇W, no force, no μ) and still finite.
+const FAR: f64 = 1e100;
+
+/// One particle's pairs inside the support, a pass's scratch (one per thread).
+#[derive(Default)]
+pub(super) struct Pairs {
+    /// Neighbour index of each pair in list order, padded to whole groups with the sentinel.
+    j: Vec<u32>,
+    /// 1 where a pair of different bodies interacts by the interface rule, else 0; read only
+    /// for pairs of different bodies (so it is written only when the particle has one).
+    rule: Vec<f64>,
+    /// Number of pairs (before the padding).
+    pub count: usize,
+    /// Whether one of them belongs to another body.
+    pub crosses: bool,
+}
+
+impl Pairs {
+    /// The neighbour indices of group `g`.
+    #[inline(always)]
+    pub fn group(&self, g: usize) -> &[u32] {
+        &self.j[g * LANES..(g + 1) * LANES]
+    }
+
+    /// Groups of `LANES` pairs, the last one padded.
+    pub fn groups(&self) -> usize {
+        groups(self.count)
+    }
 }
 
 impl<'a, K: SmoothingKernel> PairSums<'a, K> {
@@ -153,79 +184,70 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
     ) -> Self {
         let h = config.smoothing_length;
         let (scale, support2) = (kernel.scale(h), (kernel.support() * h).powi(2));
-        let located =
+        let mut located: Vec<[f64; 4]> =
             (state.position, state.body).into_par_iter().map(|(x, &b)| [x.x, x.y, x.z, f64::from(b)]).collect();
+        located.push([FAR, FAR, FAR, -1.0]);
         PairSums { kernel, config, state, neighbours, scale, support2, located }
     }
 
-    /// The pairs of particle `i` inside the support (0 < r² < support²), in list order, into
-    /// `groups` with their geometry, the interface rule, and what `copy` writes of the
-    /// neighbour j into lane l; the last group padded with pairs outside the support. Gives
-    /// the number of pairs and whether one of them belongs to another body.
+    /// The pairs of particle `i` inside the support (0 < r² < support²), in list order,
+    /// into `pairs`, with the interface rule where a pair crosses to another body.
     ///
     /// Every neighbour of the Verlet list is written, and only those inside the support
     /// advance the slot (no branch on the skin's misses, which the predictor cannot guess).
     #[inline(always)]
-    pub fn gather<G: PairGroup>(
-        &self,
-        groups_buffer: &mut Vec<G>,
-        i: usize,
-        copy: impl Fn(&mut G, usize, usize),
-    ) -> (usize, bool) {
-        let state = self.state;
+    pub fn collect(&self, pairs: &mut Pairs, i: usize) {
         let list = self.neighbours.of(i);
-        // One slot more than the list: a miss after the last pair is written there.
-        if groups_buffer.len() < groups(list.len() + 1) {
-            groups_buffer.resize(groups(list.len() + 1), G::default());
+        // One slot more than the list (a miss after the last pair is written there), and
+        // whole groups.
+        let slots = groups(list.len() + 1) * LANES;
+        if pairs.j.len() < slots {
+            pairs.j.resize(slots, 0);
+            pairs.rule.resize(slots, 0.0);
         }
         let here = self.located[i];
         let mut m = 0;
-        let mut any_other = false;
+        let mut crosses = false;
         for &j in list {
             let there = self.located[j as usize];
             let (x, y, z) = (here[0] - there[0], here[1] - there[1], here[2] - there[2]);
             let r2 = x * x + y * y + z * z;
             let inside = r2 < self.support2 && r2 != 0.0;
-            let other = there[3] != here[3];
-            let (group, l) = (&mut groups_buffer[m / LANES], m % LANES);
-            let g = group.geometry();
-            (g.j[l], g.x[l], g.y[l], g.z[l], g.r2[l]) = (j, x, y, z, r2);
-            g.other[l] = f64::from(u8::from(other));
-            any_other |= inside & other;
+            pairs.j[m] = j;
+            crosses |= inside & (there[3] != here[3]);
             m += usize::from(inside);
         }
-        // The neighbours' own quantities only for the pairs kept.
-        for k in 0..m {
-            let (group, l) = (&mut groups_buffer[k / LANES], k % LANES);
-            let j = group.geometry().j[l] as usize;
-            copy(group, l, j);
+        let sentinel = (self.located.len() - 1) as u32;
+        for slot in &mut pairs.j[m..groups(m) * LANES] {
+            *slot = sentinel;
         }
-        let used = groups(m);
-        if !m.is_multiple_of(LANES) {
-            // r² beyond the support gives f = 0 (no ∇W, no force) and a finite kernel.
-            let g = groups_buffer[m / LANES].geometry();
-            for l in m % LANES..LANES {
-                (g.r2[l], g.other[l]) = (4.0 * self.support2, 0.0);
+        if crosses {
+            for k in 0..m {
+                let j = pairs.j[k] as usize;
+                let same = self.located[j][3] == here[3];
+                pairs.rule[k] = if same || self.config.pair_interacts(self.state, i, j) { 1.0 } else { 0.0 };
             }
         }
-        for group in &mut groups_buffer[..used] {
-            let g = group.geometry();
-            self.kernel.derivative_over_r_batch(&g.r2, &mut g.r, &mut g.f, &self.scale);
-            // Every pair inside the support interacts until the interface rule says not;
-            // the padding lies beyond it.
-            g.interacts = lanes(|l| if g.r2[l] < self.support2 { 1.0 } else { 0.0 });
-        }
-        if any_other {
-            for group in &mut groups_buffer[..used] {
-                let g = group.geometry();
-                for l in 0..LANES {
-                    if g.other[l] != 0.0 && !self.config.pair_interacts(state, i, g.j[l] as usize) {
-                        g.interacts[l] = 0.0;
-                    }
-                }
-            }
-        }
-        (m, any_other)
+        (pairs.count, pairs.crosses) = (m, crosses);
+    }
+
+    /// The geometry of group `g` of particle `i`'s `pairs`.
+    #[inline(always)]
+    pub fn geometry(&self, i: usize, pairs: &Pairs, g: usize) -> Geometry {
+        let here = self.located[i];
+        let j = pairs.group(g);
+        let there: [[f64; 4]; LANES] = std::array::from_fn(|l| self.located[j[l] as usize]);
+        let x = lanes(|l| here[0] - there[l][0]);
+        let y = lanes(|l| here[1] - there[l][1]);
+        let z = lanes(|l| here[2] - there[l][2]);
+        let r2 = lanes(|l| x[l] * x[l] + y[l] * y[l] + z[l] * z[l]);
+        let (r, f) = self.kernel.derivative_over_r_lanes(&r2, &self.scale);
+        // The pairs collected lie inside the support, the padding beyond it.
+        let inside: [bool; LANES] = std::array::from_fn(|l| r2[l] < self.support2);
+        let other = lanes(|l| if inside[l] & (there[l][3] != here[3]) { 1.0 } else { 0.0 });
+        let rule = &pairs.rule[g * LANES..(g + 1) * LANES];
+        let interacts = lanes(|l| if inside[l] & ((other[l] == 0.0) | (rule[l] != 0.0)) { 1.0 } else { 0.0 });
+        Geometry { x, y, z, r2, r, f, other, interacts }
     }
 }
 
