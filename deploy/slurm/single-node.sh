@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A one-node Slurm cluster on this machine (Debian's slurmctld, slurmd and munge), to run
-# accrete-work.sbatch with the real sbatch in tests (tests/deploy_slurm.rs). Needs root;
+# accrete-work.sbatch with the real sbatch in tests (tests/e2e/deploy_slurm.rs). Needs root;
 # .ci/run calls it. Idempotent: daemons already running are left alone, and a slurm.conf
 # that this script did not write (a real cluster's) is never touched.
 set -euo pipefail

@@ -2,7 +2,7 @@
 loopback port with a fresh SQLite file in a temporary directory, with a token, one worker
 on one thread and fast heartbeats; stopped (SIGTERM) at the end.
 
-The binary is ``$ACCRETE_BIN`` (``cargo test`` sets it through ``tests/python_client.rs``)
+The binary is ``$ACCRETE_BIN`` (``cargo test`` sets it through ``tests/e2e/python_client.rs``)
 or else ``target/debug/accrete`` of this repository.
 """
 

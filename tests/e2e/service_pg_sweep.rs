@@ -5,11 +5,9 @@
 //! and fails, saying so, when it is not reachable. The test's database is created by the
 //! service and dropped at the end, also when the test fails.
 
-mod service_support;
-
+use crate::service_support::pg::ScratchDb;
+use crate::service_support::*;
 use serde_json::json;
-use service_support::pg::ScratchDb;
-use service_support::*;
 
 async fn start_node(db: &ScratchDb, node: &str) -> TestServer {
     let dir = tempfile::tempdir().expect("temp dir");

@@ -1,8 +1,7 @@
 //! Queue mechanics against a real SQLite file, through the `Store` trait only (the checks
 //! live in `queue_checks/`, shared with the PostgreSQL backend's tests).
 
-mod queue_checks;
-
+use crate::queue_checks;
 use accrete_service::storage::*;
 
 async fn store() -> (tempfile::TempDir, DynStore) {

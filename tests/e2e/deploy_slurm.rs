@@ -9,14 +9,12 @@
 //!   and Slurm's own signal makes the worker give its claim back before the limit. Where no
 //!   Slurm answers, that test prints "skipped: …".
 
-mod service_support;
-
 use std::io::{Read, Write};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/deploy/slurm/accrete-work.sbatch");
 

@@ -4,11 +4,9 @@
 //! figures (SVG and PNG, opened and checked for the class colours, and for the colour map
 //! when coloured by Q).
 
-mod service_support;
-
+use crate::service_support::*;
 use accrete_output::outcome_map::{class_colour, ColourScale};
 use serde_json::{json, Value};
-use service_support::*;
 
 fn png_size(bytes: &[u8]) -> (u32, u32) {
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "a PNG file");

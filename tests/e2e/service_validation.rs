@@ -1,10 +1,8 @@
 //! Bad requests are refused with a 4xx naming the field and store nothing; mutating
 //! endpoints need the token when one is configured; submissions are idempotent by key.
 
-mod service_support;
-
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 /// A full scenario (the preset, resolved), to break one field of.
 fn full_scenario() -> Value {

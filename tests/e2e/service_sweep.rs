@@ -1,10 +1,8 @@
 //! End to end: submit a small sweep to a real server, let the worker run every point
 //! through the real kernel, and read results and outcome maps.
 
-mod service_support;
-
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn small_sweep_runs_every_point_and_maps_outcomes() {
@@ -147,7 +145,7 @@ async fn small_sweep_runs_every_point_and_maps_outcomes() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn openapi_matches_the_router_and_docs_are_served() {
     let server = TestServer::start_with(|c| c.work.workers = 0).await;
-    let spec: Value = serde_json::from_str(include_str!("../api/openapi.json")).expect("openapi.json parses");
+    let spec: Value = serde_json::from_str(include_str!("../../api/openapi.json")).expect("openapi.json parses");
     let (status, served) = server.get("/api/openapi.json").await;
     assert_eq!(status, 200);
     assert_eq!(served, spec, "api/openapi.json is the served (generated) document: regenerate it");

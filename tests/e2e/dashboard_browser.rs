@@ -6,14 +6,11 @@
 //! `target/browser-test/`. Without chromium or chromedriver the test prints
 //! "skipped: ..." and passes (`.ci/run` installs both).
 
-mod browser_support;
-mod service_support;
-
 use std::path::PathBuf;
 
-use browser_support::{find_program, Browser, Guard};
+use crate::browser_support::{find_program, Browser, Guard};
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 const TOKEN: &str = "browser-test-token";
 

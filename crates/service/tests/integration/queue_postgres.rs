@@ -3,9 +3,8 @@
 //! between several stores standing for worker processes on several machines. These tests
 //! fail, saying why, when PostgreSQL is not reachable.
 
-mod queue_checks;
-
-use queue_checks::pg::ScratchDb;
+use crate::queue_checks;
+use crate::queue_checks::pg::ScratchDb;
 
 #[tokio::test]
 async fn claims_are_exclusive_and_a_stale_attempt_cannot_write() {

@@ -5,9 +5,8 @@
 //! routed and no other method of its path; the served document is the generated one, and
 //! the committed `api/openapi.json` is that document.
 
+use crate::queue_checks;
 use std::sync::Arc;
-
-mod queue_checks;
 
 use accrete_service::storage::{self, Completion, DynStore};
 use accrete_service::{router, Config};
@@ -16,7 +15,7 @@ use axum::http::{Method, Request};
 use serde_json::{json, Value};
 use tower::ServiceExt;
 
-/// The committed copy, for readers, the fuzzer (`tests/api_fuzz.rs`) and clients.
+/// The committed copy, for readers, the fuzzer (`tests/e2e/api_fuzz.rs`) and clients.
 const COMMITTED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../api/openapi.json");
 
 struct App {
@@ -208,7 +207,7 @@ fn the_committed_document_is_current() {
         committed == generated,
         "api/openapi.json is not the generated OpenAPI document; regenerate it with \
          `cargo run -p accrete-service --example openapi > api/openapi.json` \
-         (or `UPDATE_OPENAPI=1 cargo test -p accrete-service --test api_schemas`) and commit it"
+         (or `UPDATE_OPENAPI=1 cargo test -p accrete-service --test integration api_schemas::`) and commit it"
     );
 }
 

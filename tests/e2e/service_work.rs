@@ -6,15 +6,13 @@
 //! the lease could expire) and the run completes exactly once. Needs the local PostgreSQL
 //! server (see `service_support::pg`) and fails, saying so, when it is not reachable.
 
-mod service_support;
-
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::service_support::pg::ScratchDb;
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::pg::ScratchDb;
-use service_support::*;
 
 /// A child process that is killed when the test ends, also when it fails.
 struct Proc {

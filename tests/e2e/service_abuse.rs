@@ -3,14 +3,12 @@
 //! workers that cannot write their figures (item 3). No assertion is on a duration: every
 //! wait is bounded by a limit many times what a healthy server needs.
 
-mod service_support;
-
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::Duration;
 
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 /// Headers and the first byte of a body that announces 1000: the rest never comes.
 fn drip(addr: SocketAddr, extra: &str) -> TcpStream {

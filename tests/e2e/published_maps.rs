@@ -4,15 +4,12 @@
 //! PNG of the requested size; and, where chromium is installed, the dashboard draws the
 //! same number of cells.
 
-mod browser_support;
-mod service_support;
-
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use browser_support::{find_program, Browser, Guard};
+use crate::browser_support::{find_program, Browser, Guard};
+use crate::service_support::spawn_serve;
 use serde_json::Value;
-use service_support::spawn_serve;
 
 fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs").join("maps")

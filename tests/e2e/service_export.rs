@@ -5,14 +5,12 @@
 //! missing ones, which come out as the original service computed them (determinism). Cut-off
 //! and foreign files are refused with a message and leave the database as it was.
 
-mod service_support;
-
 use std::path::Path;
 use std::process::Command;
 
+use crate::service_support::pg::ScratchDb;
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::pg::ScratchDb;
-use service_support::*;
 
 /// 2 × 2 grid of tiny runs; refinement with room for one level (5 points).
 fn sweep_request() -> Value {

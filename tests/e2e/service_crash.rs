@@ -2,13 +2,11 @@
 //! restart it on the same database, and check that every run completes exactly once.
 //! Also: SIGTERM gives the running claim back without counting a failure.
 
-mod service_support;
-
 use std::path::Path;
 use std::process::{Child, Command};
 
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 struct Server {
     child: Child,

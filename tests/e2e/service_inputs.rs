@@ -2,11 +2,9 @@
 //! (item 1), values outside any physical range (item 11), runs of unbounded work (item
 //! 12), and messages in words (the Rough list).
 
-mod service_support;
-
+use crate::service_support::*;
 use accrete_service::storage::{now_millis, Created, NewRun, NewSweep};
 use serde_json::{json, Value};
-use service_support::*;
 
 fn full_scenario() -> Value {
     serde_json::to_value(accrete_runner::presets::resolve("study-v20-b0", Some(300), Some(0.01)).unwrap()).unwrap()

@@ -1,9 +1,7 @@
 //! Cancelling a running sweep, and retrying failed runs, with the real kernel.
 
-mod service_support;
-
+use crate::service_support::*;
 use serde_json::json;
-use service_support::*;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cancel_stops_the_running_run_and_drops_pending_ones() {

@@ -4,11 +4,9 @@
 //! request is validated field by field; and the same sweep submitted again refines to the
 //! very same points from the stored results (determinism). On SQLite and PostgreSQL.
 
-mod service_support;
-
+use crate::service_support::pg::ScratchDb;
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::pg::ScratchDb;
-use service_support::*;
 
 /// 2 × 2 grid; refinement over both axes (v in log scale) with room for exactly one level.
 fn refined_sweep(name: &str) -> Value {

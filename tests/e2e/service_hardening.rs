@@ -1,14 +1,12 @@
 //! The findings of the fuzzing and new-user passes (issue 11), each checked the way a
 //! client meets it: on a real server on a loopback port.
 
-mod service_support;
-
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::time::Duration;
 
+use crate::service_support::*;
 use serde_json::{json, Value};
-use service_support::*;
 
 async fn post_with(server: &TestServer, path: &str, headers: &[(&str, &str)], body: &str) -> (u16, Value) {
     let mut request = server.client.post(server.url(path)).body(body.to_string());
