@@ -6,13 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-fn accrete(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_accrete")).args(args).output().expect("the accrete binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use crate::cli_support::{accrete, stderr};
 
 fn tiny_run(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![

@@ -2,21 +2,14 @@
 //! output file; a bad scenario file fails with a message naming the file and the field.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn accrete(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_accrete")).args(args).output().expect("the accrete binary runs")
-}
+use crate::cli_support::{accrete, stderr};
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("accrete-cli-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn is_png(path: &Path) -> bool {

@@ -6,6 +6,7 @@
 //! part of a cold CI build). Run one subject with `cargo test --test e2e readme::`.
 
 mod browser_support;
+mod cli_support;
 mod service_support;
 
 mod api_fuzz;
