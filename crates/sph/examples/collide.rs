@@ -77,6 +77,18 @@ fn main() {
                 (s.steps as f64 * sim.particles().len() as f64) / wall
             );
             println!("timings {:?}", s.timings);
+            let mut hash: u64 = 0xcbf29ce484222325;
+            let mut eat = |x: f64| {
+                hash ^= x.to_bits();
+                hash = hash.wrapping_mul(0x100000001b3);
+            };
+            for i in 0..p.len() {
+                (0..3).for_each(|k| eat(p.position[i][k]));
+                (0..3).for_each(|k| eat(p.velocity[i][k]));
+                eat(p.density[i]);
+                p.deviatoric_stress[i].iter().for_each(|&x| eat(x));
+            }
+            println!("fingerprint {hash:016x}");
         }
         Err(e) => println!("failed: {e}"),
     }

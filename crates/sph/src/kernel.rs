@@ -3,6 +3,8 @@
 
 use std::f64::consts::PI;
 
+use crate::terms::Lane;
+
 /// A radially symmetric 3-D smoothing kernel W(r, h) with compact support.
 pub trait SmoothingKernel: Sync + Send {
     /// Support radius in units of h (W = 0 for r ≥ support · h).
@@ -21,13 +23,12 @@ pub trait SmoothingKernel: Sync + Send {
     fn derivative_over_r(&self, r: f64, scale: &KernelScale) -> f64 {
         self.derivative(r, scale.h) / r
     }
-    /// r = √r² and (dW/dr)/r for `N` pairs at once (r > 0), the same values as
-    /// [`Self::derivative_over_r`]; kernels override it with lane-by-lane arithmetic the
-    /// compiler can vectorise.
+    /// r = √r² and (dW/dr)/r for a lane group of pairs (r > 0), the same values as
+    /// [`Self::derivative_over_r`]; kernels override it with vector arithmetic.
     #[inline]
-    fn derivative_over_r_lanes<const N: usize>(&self, r2: &[f64; N], scale: &KernelScale) -> ([f64; N], [f64; N]) {
-        let r = r2.map(f64::sqrt);
-        (r, r.map(|r| self.derivative_over_r(r, scale)))
+    fn derivative_over_r_lanes(&self, r2: Lane, scale: &KernelScale) -> (Lane, Lane) {
+        let r = r2.sqrt();
+        (r, Lane::new(r.to_array().map(|r| self.derivative_over_r(r, scale))))
     }
 }
 
@@ -100,23 +101,18 @@ impl SmoothingKernel for CubicSpline {
         }
     }
 
-    /// Both shells are evaluated for every lane and one is picked with bit masks, so the
-    /// lanes have no branch and vectorise (with a plain `if` the compiler branched around
-    /// the division, mispredicted at random); each value is the same expression as in
-    /// `derivative_over_r`.
+    /// Both shells are evaluated for every lane and one is picked with a mask, so the lanes
+    /// have no branch (a branch around the division is mispredicted at random); each value
+    /// is the same expression as in `derivative_over_r`.
     #[inline(always)]
-    fn derivative_over_r_lanes<const N: usize>(&self, r2: &[f64; N], s: &KernelScale) -> ([f64; N], [f64; N]) {
-        let r = r2.map(f64::sqrt);
-        let f = std::array::from_fn(|k| {
-            let q = r[k] * s.inv_h;
-            let inner = s.gradient_norm * s.inv_h * (-3.0 + 2.25 * q);
-            let t = 2.0 - q;
-            let outer = -s.gradient_norm * 0.75 * t * t / r[k];
-            let mask = |c: bool| 0u64.wrapping_sub(u64::from(c));
-            let (in_inner, in_outer) = (mask(q < 1.0), mask(q < 2.0) & !mask(q < 1.0));
-            f64::from_bits((inner.to_bits() & in_inner) | (outer.to_bits() & in_outer))
-        });
-        (r, f)
+    fn derivative_over_r_lanes(&self, r2: Lane, s: &KernelScale) -> (Lane, Lane) {
+        let r = r2.sqrt();
+        let q = r * Lane::splat(s.inv_h);
+        let inner = Lane::splat(s.gradient_norm * s.inv_h) * (Lane::splat(-3.0) + Lane::splat(2.25) * q);
+        let t = Lane::splat(2.0) - q;
+        let outer = Lane::splat(-s.gradient_norm * 0.75) * t * t / r;
+        let (in_inner, in_support) = (q.simd_lt(Lane::ONE), q.simd_lt(Lane::splat(2.0)));
+        (r, in_inner.select(inner, in_support.select(outer, Lane::ZERO)))
     }
 }
 
@@ -163,14 +159,15 @@ mod tests {
         let r2: Vec<f64> =
             (1..=500).map(|k| (k as f64 * 0.5e-3).powi(2)).chain([h * h, 4.0 * h * h, 0.16, 3e200]).collect();
         for lanes in r2.chunks_exact(4) {
-            let (r, f) = CubicSpline.derivative_over_r_lanes(&<[f64; 4]>::try_from(lanes).unwrap(), &scale);
+            let (r, f) = CubicSpline.derivative_over_r_lanes(Lane::new(lanes.try_into().unwrap()), &scale);
+            let (r, f) = (r.to_array(), f.to_array());
             for k in 0..4 {
                 assert_eq!(r[k].to_bits(), lanes[k].sqrt().to_bits());
                 assert_eq!(f[k].to_bits(), CubicSpline.derivative_over_r(r[k], &scale).to_bits(), "r = {}", r[k]);
             }
         }
-        let (_, f) = CubicSpline.derivative_over_r_lanes(&[0.16, 3e200], &scale);
-        assert_eq!(f, [0.0, 0.0]);
+        let (_, f) = CubicSpline.derivative_over_r_lanes(Lane::new([0.16, 3e200, 0.04, 1e-300]), &scale);
+        assert_eq!(f.to_array().map(f64::to_bits)[..2], [0, 0]);
     }
 
     #[test]

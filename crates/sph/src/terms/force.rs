@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::lanes::{add, lane_total, lanes, Lane, LANES};
+use super::lanes::{lane_total, transpose, Lane, LANES};
 use super::momentum;
 use super::rates::{for_particles, InterfaceRule, PairSums, Pairs, ParticleRates, StageInput, TermsConfig};
 use crate::kernel::SmoothingKernel;
@@ -33,17 +33,17 @@ pub fn force_pass<K: SmoothingKernel>(
                 momentum::stress_over_density_squared(state.pressure[i], &state.deviatoric_stress[i], state.density[i])
             };
             let v = state.velocity[i];
-            Neighbour {
-                velocity: [v.x, v.y, v.z],
-                sound_speed: state.sound_speed[i],
-                density: state.density[i],
-                mass: state.mass[i],
-                sigma: std::array::from_fn(|a| sigma[(a / 3, a % 3)]),
-            }
+            let s = |a: usize| sigma[(a / 3, a % 3)];
+            Neighbour([
+                Lane::new([v.x, v.y, v.z, state.sound_speed[i]]),
+                Lane::new([state.density[i], state.mass[i], s(0), s(1)]),
+                Lane::new([s(2), s(4), s(5), s(8)]),
+                Lane::new([s(3), s(6), s(7), 0.0]),
+            ])
         })
         .collect();
-    // The padding's record (`PairSums`' sentinel): no mass, no stress.
-    neighbour.push(Neighbour { velocity: [0.0; 3], sound_speed: 0.0, density: 1.0, mass: 0.0, sigma: [0.0; 9] });
+    // The padding's record (`PairSums`' sentinel): no mass, no stress, density 1.
+    neighbour.push(Neighbour([Lane::ZERO, Lane::new([1.0, 0.0, 0.0, 0.0]), Lane::ZERO, Lane::ZERO]));
     let pass = ForcePass { sums: PairSums::new(kernel, config, state, neighbours), neighbour };
     let frictionless = config.interface == InterfaceRule::Frictionless;
     for_particles(out, active, |pairs: &mut Pairs, i, rates| match (corrected, frictionless) {
@@ -54,59 +54,52 @@ pub fn force_pass<K: SmoothingKernel>(
     });
 }
 
-/// Row-major entries of a 3 × 3 matrix: all, the upper triangle, and for each entry the
-/// one of the upper triangle that equals it in a symmetric matrix.
-const ALL: [usize; 9] = [0, 1, 2, 3, 4, 5, 6, 7, 8];
-const UPPER: [usize; 6] = [0, 1, 2, 4, 5, 8];
+/// For each row-major entry of a 3 × 3 matrix, the one of the upper triangle that equals it
+/// in a symmetric matrix.
 const SYMMETRIC: [usize; 9] = [0, 1, 2, 1, 4, 5, 2, 5, 8];
 
 /// `LANES` neighbours' quantities, loaded from their records.
 struct Group {
     /// v_ij = v_i − v_j.
-    vx: Lane,
-    vy: Lane,
-    vz: Lane,
+    v: [Lane; 3],
     /// Sound speed, density and mass of j.
     sound_speed: Lane,
     density: Lane,
     mass: Lane,
     /// σ_j/ρ_j² (or σ_j C_jᵀ), row-major; σ/ρ² is symmetric, so only its upper triangle is
-    /// loaded (σ Cᵀ is not).
+    /// loaded (σ Cᵀ is not; the lower entries stay zero otherwise).
     sigma: [Lane; 9],
 }
 
 impl Group {
     #[inline(always)]
-    fn load<const CORRECTED: bool>(vi: [f64; 3], neighbour: &[Neighbour], j: &[u32]) -> Self {
+    fn load<const CORRECTED: bool>(vi: &[Lane; 3], neighbour: &[Neighbour], j: &[u32]) -> Self {
         let nb: [&Neighbour; LANES] = std::array::from_fn(|l| &neighbour[j[l] as usize]);
-        let mut sigma = [[0.0; LANES]; 9];
-        for a in if CORRECTED { &ALL[..] } else { &UPPER[..] } {
-            sigma[*a] = lanes(|l| nb[l].sigma[*a]);
-        }
+        let [vx, vy, vz, sound_speed] = transpose(nb.map(|n| &n.0[0]));
+        let [density, mass, s0, s1] = transpose(nb.map(|n| &n.0[1]));
+        let [s2, s4, s5, s8] = transpose(nb.map(|n| &n.0[2]));
+        let [s3, s6, s7] = if CORRECTED {
+            let [s3, s6, s7, _] = transpose(nb.map(|n| &n.0[3]));
+            [s3, s6, s7]
+        } else {
+            [Lane::ZERO; 3]
+        };
         Group {
-            vx: lanes(|l| vi[0] - nb[l].velocity[0]),
-            vy: lanes(|l| vi[1] - nb[l].velocity[1]),
-            vz: lanes(|l| vi[2] - nb[l].velocity[2]),
-            sound_speed: lanes(|l| nb[l].sound_speed),
-            density: lanes(|l| nb[l].density),
-            mass: lanes(|l| nb[l].mass),
-            sigma,
+            v: [vi[0] - vx, vi[1] - vy, vi[2] - vz],
+            sound_speed,
+            density,
+            mass,
+            sigma: [s0, s1, s2, s3, s4, s5, s6, s7, s8],
         }
     }
 }
 
-/// What a neighbour gives the force sums, in one record (two cache lines) instead of five
-/// arrays: the pass reads it for every pair.
+/// What a neighbour gives the force sums, in one record of four vectors (two cache lines)
+/// that transpose into lanes: (v, c), (ρ, m, σ_xx, σ_xy), (σ_xz, σ_yy, σ_yz, σ_zz) and the
+/// lower triangle (σ_yx, σ_zx, σ_zy, –), read only for σ Cᵀ (σ/ρ² is symmetric).
 #[derive(Clone, Copy)]
 #[repr(C, align(64))]
-struct Neighbour {
-    velocity: [f64; 3],
-    sound_speed: f64,
-    density: f64,
-    mass: f64,
-    /// σ/ρ² (or σ Cᵀ), row-major.
-    sigma: [f64; 9],
-}
+struct Neighbour([Lane; 4]);
 
 /// The pass's shared inputs: the pair sums and each particle's [`Neighbour`] record.
 struct ForcePass<'a, K> {
@@ -124,14 +117,14 @@ impl<K: SmoothingKernel> ForcePass<'_, K> {
         rates: &mut ParticleRates,
     ) {
         self.sums.collect(pairs, i);
-        let me = &self.neighbour[i];
+        let me = self.neighbour[i].0.map(Lane::to_array);
         let particle = Particle {
             index: i,
             h: self.sums.config.smoothing_length,
-            velocity: me.velocity,
-            sound_speed: me.sound_speed,
-            density: me.density,
-            sigma: me.sigma,
+            velocity: [me[0][0], me[0][1], me[0][2]],
+            sound_speed: me[0][3],
+            density: me[1][0],
+            sigma: [me[1][2], me[1][3], me[2][0], me[3][0], me[2][1], me[2][2], me[3][1], me[3][2], me[2][3]],
         };
         let sums = sum::<CORRECTED, FRICTIONLESS, K>(&self.sums, &self.neighbour, &particle, pairs);
         rates.acceleration = sums.acceleration;
@@ -171,67 +164,63 @@ fn sum<const CORRECTED: bool, const FRICTIONLESS: bool, K: SmoothingKernel>(
     let (enabled, switch, alpha, beta) = (av.enabled, av.sirono_switch, av.alpha, av.beta);
     let h = i.h;
     let softening = 0.01 * h * h;
-    let mut acc = [[0.0; LANES]; 3];
-    let mut interface = [[0.0; LANES]; 3];
-    let mut max_mu = [0.0f64; LANES];
+    let splat = Lane::splat;
+    let vi = i.velocity.map(splat);
+    let (ci, rhoi, sigma_i) = (splat(i.sound_speed), splat(i.density), i.sigma.map(splat));
+    let mut acc = [Lane::ZERO; 3];
+    let mut interface = [Lane::ZERO; 3];
+    let mut max_mu = Lane::ZERO;
     for k in 0..pairs.groups() {
         let g = &sums.geometry(i.index, pairs, k);
-        let group = Group::load::<CORRECTED>(i.velocity, neighbour, pairs.group(k));
+        let group = Group::load::<CORRECTED>(&vi, neighbour, pairs.group(k));
         let x = [g.x, g.y, g.z];
+        let interacts = g.interacts.simd_ne(Lane::ZERO);
         // Π_ij and μ_ij as in `artificial_viscosity::viscous_pressure`.
-        let vx = lanes(|l| group.vx[l] * g.x[l] + group.vy[l] * g.y[l] + group.vz[l] * g.z[l]);
-        let mean_c = lanes(|l| 0.5 * (i.sound_speed + group.sound_speed[l]));
-        let mean_rho = lanes(|l| 0.5 * (i.density + group.density[l]));
-        let mu = lanes(|l| h * vx[l] / (g.r2[l] + softening));
-        let pi_if_damped = lanes(|l| (-alpha * mean_c[l] * mu[l] + beta * mu[l] * mu[l]) / mean_rho[l]);
-        let damped: [bool; LANES] = std::array::from_fn(|l| {
-            enabled & (g.interacts[l] != 0.0) & (vx[l] < 0.0) & !(switch & (-vx[l] <= mean_c[l] * g.r[l]))
-        });
-        let pi = lanes(|l| if damped[l] { pi_if_damped[l] } else { 0.0 });
-        let abs_mu = lanes(|l| if damped[l] { -mu[l] } else { 0.0 });
-        max_mu = lanes(|l| if abs_mu[l] > max_mu[l] { abs_mu[l] } else { max_mu[l] });
+        let vx = group.v[0] * g.x + group.v[1] * g.y + group.v[2] * g.z;
+        let mean_c = splat(0.5) * (ci + group.sound_speed);
+        let mean_rho = splat(0.5) * (rhoi + group.density);
+        let mu = splat(h) * vx / (g.r2 + splat(softening));
+        let pi_if_damped = (splat(-alpha) * mean_c * mu + splat(beta) * mu * mu) / mean_rho;
+        let approaching = interacts & vx.simd_lt(Lane::ZERO);
+        let switched_off = if switch { (-vx).simd_le(mean_c * g.r) } else { Lane::ZERO };
+        let damped = if enabled { approaching & !switched_off } else { Lane::ZERO };
+        let pi = damped.select(pi_if_damped, Lane::ZERO);
+        let abs_mu = damped.select(-mu, Lane::ZERO);
+        max_mu = abs_mu.simd_gt(max_mu).select(abs_mu, max_mu);
         // w (σ_i/ρ_i² + σ_j/ρ_j²) ∇W − m_j Π_ij ∇W with ∇W = f x_ij, w = m_j (`momentum`).
-        let f = lanes(|l| g.f[l] * g.interacts[l]);
-        let grad = [lanes(|l| f[l] * g.x[l]), lanes(|l| f[l] * g.y[l]), lanes(|l| f[l] * g.z[l])];
+        let f = g.f * g.interacts;
+        let grad = [f * g.x, f * g.y, f * g.z];
         let s: [Lane; 9] = std::array::from_fn(|a| {
             let a = if CORRECTED { a } else { SYMMETRIC[a] };
-            lanes(|l| i.sigma[a] + group.sigma[a][l])
+            sigma_i[a] + group.sigma[a]
         });
         // Zero where the pair does not interact, so nothing of it reaches the sums.
-        let w = lanes(|l| {
-            let w = if CORRECTED { group.mass[l] / (i.density * group.density[l]) } else { group.mass[l] };
-            if g.interacts[l] != 0.0 {
-                w
-            } else {
-                0.0
-            }
+        let w = if CORRECTED { group.mass / (rhoi * group.density) } else { group.mass };
+        let w = interacts.select(w, Lane::ZERO);
+        let mpi = group.mass * pi;
+        let mut a: [Lane; 3] = std::array::from_fn(|d| {
+            w * (s[3 * d] * grad[0] + s[3 * d + 1] * grad[1] + s[3 * d + 2] * grad[2]) - mpi * grad[d]
         });
-        let mpi = lanes(|l| group.mass[l] * pi[l]);
-        let mut a = [[0.0; LANES]; 3];
-        for (d, a) in a.iter_mut().enumerate() {
-            *a = lanes(|l| {
-                w[l] * (s[3 * d][l] * grad[0][l] + s[3 * d + 1][l] * grad[1][l] + s[3 * d + 2][l] * grad[2][l])
-                    - mpi[l] * grad[d][l]
-            });
-        }
         if FRICTIONLESS {
             // Across the contact: the normal traction n̂ᵀ(σ_i + σ_j)n̂ only, a central force
             // (`momentum::normal_pair_acceleration`).
-            let sx = |d: usize, l: usize| s[3 * d][l] * x[0][l] + s[3 * d + 1][l] * x[1][l] + s[3 * d + 2][l] * x[2][l];
-            let traction = lanes(|l| (x[0][l] * sx(0, l) + x[1][l] * sx(1, l) + x[2][l] * sx(2, l)) / g.r2[l]);
-            let central = lanes(|l| f[l] * (w[l] * traction[l] - group.mass[l] * pi[l]));
+            let sx = |d: usize| s[3 * d] * x[0] + s[3 * d + 1] * x[1] + s[3 * d + 2] * x[2];
+            let traction = (x[0] * sx(0) + x[1] * sx(1) + x[2] * sx(2)) / g.r2;
+            let central = f * (w * traction - group.mass * pi);
+            let across = g.other.simd_ne(Lane::ZERO);
             for (d, a) in a.iter_mut().enumerate() {
-                *a = lanes(|l| if g.other[l] != 0.0 { central[l] * x[d][l] } else { a[l] });
+                *a = across.select(central * x[d], *a);
             }
         }
         for d in 0..3 {
-            add(&mut acc[d], &a[d]);
-            add(&mut interface[d], &lanes(|l| a[d][l] * g.other[l]));
+            acc[d] += a[d];
+            interface[d] += a[d] * g.other;
         }
     }
+    let max_mu = max_mu.to_array();
     ForceSums {
-        acceleration: Vector3::new(lane_total(&acc[0]), lane_total(&acc[1]), lane_total(&acc[2])),
-        interface: Vector3::new(lane_total(&interface[0]), lane_total(&interface[1]), lane_total(&interface[2])),
+        acceleration: Vector3::from(acc.map(lane_total)),
+        interface: Vector3::from(interface.map(lane_total)),
         max_viscous_mu: max_mu.iter().fold(0.0, |a, &b| if b > a { b } else { a }),
     }
 }

@@ -1,10 +1,10 @@
 //! The gradient pass: the (corrected) velocity gradient L = Σ_j V_j (v_j − v_i) ⊗ ∇W C and
 //! with it the density and stress rates, the neighbour count and the contact flag.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
-use super::lanes::{add, lane_total, lanes, Lane, LANES};
+use super::lanes::{lane_total, transpose, Lane};
 use super::rates::{for_particles, InterfaceRule, PairSums, Pairs, ParticleRates, StageInput, TermsConfig};
 use super::{continuity, stress_rate, velocity_gradient};
 use crate::kernel::SmoothingKernel;
@@ -20,12 +20,10 @@ pub fn gradient_pass<K: SmoothingKernel>(
     out: &mut [ParticleRates],
     active: Option<&[u32]>,
 ) {
-    let mut neighbour: Vec<Neighbour> = (state.velocity, state.mass, state.density)
-        .into_par_iter()
-        .map(|(v, m, rho)| Neighbour { velocity: [v.x, v.y, v.z], volume: m / rho })
-        .collect();
+    let mut neighbour: Vec<Lane> =
+        (state.velocity, state.mass, state.density).into_par_iter().map(|(v, m, rho)| record(v, m / rho)).collect();
     // The padding's record (`PairSums`' sentinel): no volume.
-    neighbour.push(Neighbour { velocity: [0.0; 3], volume: 0.0 });
+    neighbour.push(Lane::ZERO);
     let pass = GradientPass { sums: PairSums::new(kernel, config, state, neighbours), neighbour };
     let frictionless = config.interface == InterfaceRule::Frictionless;
     for_particles(out, active, |pairs: &mut Pairs, i, rates| {
@@ -42,36 +40,27 @@ struct Group {
     /// V_j = m_j/ρ_j.
     volume: Lane,
     /// v_ij = v_i − v_j.
-    vx: Lane,
-    vy: Lane,
-    vz: Lane,
+    v: [Lane; 3],
 }
 
 impl Group {
     #[inline(always)]
-    fn load(vi: [f64; 3], neighbour: &[Neighbour], j: &[u32]) -> Self {
-        let nb: [&Neighbour; LANES] = std::array::from_fn(|l| &neighbour[j[l] as usize]);
-        Group {
-            volume: lanes(|l| nb[l].volume),
-            vx: lanes(|l| vi[0] - nb[l].velocity[0]),
-            vy: lanes(|l| vi[1] - nb[l].velocity[1]),
-            vz: lanes(|l| vi[2] - nb[l].velocity[2]),
-        }
+    fn load(vi: &[Lane; 3], neighbour: &[Lane], j: &[u32]) -> Self {
+        let [vx, vy, vz, volume] = transpose(std::array::from_fn(|l| &neighbour[j[l] as usize]));
+        Group { volume, v: [vi[0] - vx, vi[1] - vy, vi[2] - vz] }
     }
 }
 
-/// What a neighbour gives the gradient sums, in one record: velocity and volume m/ρ.
-#[derive(Clone, Copy)]
-#[repr(C, align(32))]
-struct Neighbour {
-    velocity: [f64; 3],
-    volume: f64,
+/// What a neighbour gives the gradient sums, in one record (one vector): velocity and
+/// volume m/ρ.
+fn record(v: &Vector3<f64>, volume: f64) -> Lane {
+    Lane::new([v.x, v.y, v.z, volume])
 }
 
-/// The pass's shared inputs: the pair sums and each particle's [`Neighbour`] record.
+/// The pass's shared inputs: the pair sums and each particle's [`record`].
 struct GradientPass<'a, K> {
     sums: PairSums<'a, K>,
-    neighbour: Vec<Neighbour>,
+    neighbour: Vec<Lane>,
 }
 
 impl<K: SmoothingKernel> GradientPass<'_, K> {
@@ -110,69 +99,62 @@ struct GradientSums {
 /// the padding have weight 0 and add nothing).
 fn sum<const FRICTIONLESS: bool, K: SmoothingKernel>(
     sums: &PairSums<'_, K>,
-    neighbour: &[Neighbour],
+    neighbour: &[Lane],
     i: usize,
     pairs: &Pairs,
 ) -> GradientSums {
-    let vi = neighbour[i].velocity;
+    let vi = neighbour[i].to_array().map(Lane::splat);
+    let vi = [vi[0], vi[1], vi[2]];
     // gs[3a + b] = −Σ v_ij^a u^b and bs = −Σ x_ij ⊗ u (symmetric: upper triangle only).
-    let mut gs = [[0.0; LANES]; 9];
-    let mut bs = [[0.0; LANES]; 6];
-    let mut count = [0.0; LANES];
+    let mut gs = [Lane::ZERO; 9];
+    let mut bs = [Lane::ZERO; 6];
+    let mut count = Lane::ZERO;
     for k in 0..pairs.groups() {
         let g = &sums.geometry(i, pairs, k);
-        let group = Group::load(vi, neighbour, pairs.group(k));
-        let weight = lanes(|l| (group.volume[l] * g.f[l]) * g.interacts[l]);
-        let u = [lanes(|l| weight[l] * g.x[l]), lanes(|l| weight[l] * g.y[l]), lanes(|l| weight[l] * g.z[l])];
-        let mut v = [group.vx, group.vy, group.vz];
+        let Group { volume, mut v } = Group::load(&vi, neighbour, pairs.group(k));
+        let x = [g.x, g.y, g.z];
+        let weight = (volume * g.f) * g.interacts;
+        let u = x.map(|x| weight * x);
         if FRICTIONLESS {
             // Across the contact only the normal part: v_ij → x_ij (v_ij·x_ij)/r².
-            let normal = lanes(|l| (v[0][l] * g.x[l] + v[1][l] * g.y[l] + v[2][l] * g.z[l]) / g.r2[l]);
-            let x = [g.x, g.y, g.z];
+            let normal = (v[0] * x[0] + v[1] * x[1] + v[2] * x[2]) / g.r2;
+            let across = g.other.simd_ne(Lane::ZERO);
             for (d, v) in v.iter_mut().enumerate() {
-                *v = lanes(|l| if g.other[l] != 0.0 { x[d][l] * normal[l] } else { v[l] });
+                *v = across.select(x[d] * normal, *v);
             }
         }
         for a in 0..3 {
             for b in 0..3 {
-                for l in 0..LANES {
-                    gs[3 * a + b][l] -= v[a][l] * u[b][l];
-                }
+                gs[3 * a + b] -= v[a] * u[b];
             }
         }
-        let x = [g.x, g.y, g.z];
         for (k, (a, b)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)].into_iter().enumerate() {
-            for l in 0..LANES {
-                bs[k][l] -= x[a][l] * u[b][l];
-            }
+            bs[k] -= x[a] * u[b];
         }
-        add(&mut count, &g.interacts);
+        count += g.interacts;
     }
-    let g = Matrix3::from_fn(|a, b| lane_total(&gs[3 * a + b]));
-    let [bxx, bxy, bxz, byy, byz, bzz] = bs.map(|v| lane_total(&v));
+    let g = Matrix3::from_fn(|a, b| lane_total(gs[3 * a + b]));
+    let [bxx, bxy, bxz, byy, byz, bzz] = bs.map(lane_total);
     GradientSums {
         velocity_gradient: g,
         b: Matrix3::new(bxx, bxy, bxz, bxy, byy, byz, bxz, byz, bzz),
-        count: lane_total(&count) as u32,
+        count: lane_total(count) as u32,
     }
 }
 
 /// Σ_other V_j W_ij / Σ_j V_j W_ij over the support, i itself included (every pair inside
 /// the support counts, interacting or not; the padding lies outside it, W = 0).
-fn other_body_fraction<K: SmoothingKernel>(
-    sums: &PairSums<'_, K>,
-    neighbour: &[Neighbour],
-    i: usize,
-    pairs: &Pairs,
-) -> f64 {
+fn other_body_fraction<K: SmoothingKernel>(sums: &PairSums<'_, K>, neighbour: &[Lane], i: usize, pairs: &Pairs) -> f64 {
     let h = sums.config.smoothing_length;
-    let (mut w_other, mut w_all) = (0.0, neighbour[i].volume * sums.kernel.value(0.0, h));
+    let volume = |j: usize| neighbour[j].as_array()[3];
+    let (mut w_other, mut w_all) = (0.0, volume(i) * sums.kernel.value(0.0, h));
     for k in 0..pairs.groups() {
         let g = sums.geometry(i, pairs, k);
+        let (r, other) = (g.r.to_array(), g.other.to_array());
         for (l, &j) in pairs.group(k).iter().enumerate() {
-            let w = neighbour[j as usize].volume * sums.kernel.value(g.r[l], h);
+            let w = volume(j as usize) * sums.kernel.value(r[l], h);
             w_all += w;
-            w_other += w * g.other[l];
+            w_other += w * other[l];
         }
     }
     w_other / w_all

@@ -1,48 +1,46 @@
-//! Pairs in groups of `LANES`, for pair sums the compiler can vectorise.
+//! Pairs in groups of `LANES`, summed as 4-wide vectors.
 //!
 //! Each pass collects the indices of a particle's neighbours inside the kernel support
-//! (the Verlet list holds a skin beyond it), then sums over them `LANES` pairs at a time,
-//! one [`Lane`] per quantity loaded straight from the neighbours' records, with one partial
-//! sum per lane, added in a fixed order at the end. Written by hand because the compiler may
-//! not reorder a floating-point sum by itself: with one running sum per quantity the loop is
-//! a chain of dependent additions with branches in it; in lanes it is branch-free
-//! arithmetic. Nothing is stored per pair but its index: copying each neighbour's state into
-//! lane buffers first cost as much as the arithmetic (docs/benchmarks.md §16).
-//! The per-pair arithmetic is that of `momentum`, `artificial_viscosity` and
-//! `velocity_gradient`; only the order of the sums differs from a plain loop over the
-//! neighbours, and it is fixed by the neighbour list, so results are the same for any
-//! thread count.
+//! (the Verlet list holds a skin beyond it), then sums over them `LANES` pairs at a time:
+//! every quantity is a [`Lane`] (one vector of the `wide` crate), loaded straight from the
+//! neighbours' records with a 4 × 4 transpose, with one partial sum per lane, added in a
+//! fixed order at the end. Written as explicit vectors because the compiler, given the same
+//! sums lane by lane in arrays, vectorised only part of them: the rest was scalar and
+//! two-wide arithmetic with shuffles between (docs/benchmarks.md §17). Every condition is
+//! a mask and a select, so the sums have no branch.
+//!
+//! Each lane does exactly the scalar arithmetic of `momentum`, `artificial_viscosity` and
+//! `velocity_gradient` (IEEE operations, no fused multiply-add): only the order of the sums
+//! differs from a plain loop over the neighbours, and it is fixed by the neighbour list, so
+//! results are the same for any thread count and any instruction set.
+
+use wide::f64x4;
 
 /// Pairs summed together; partial sums are kept per lane (pair index mod `LANES`).
 pub const LANES: usize = 4;
 
 /// One value per lane.
-pub type Lane = [f64; LANES];
+pub type Lane = f64x4;
 
-/// A lane-by-lane expression as a whole lane (written as a plain loop: `array::from_fn`
-/// kept large bodies out of line).
+/// 1.0 where `mask` is set, else 0.0 (a mask is all ones or all zeros in each lane).
 #[inline(always)]
-pub fn lanes(value: impl Fn(usize) -> f64) -> Lane {
-    let mut out = [0.0; LANES];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = value(l);
-    }
-    out
-}
-
-/// `lane + value`, lane by lane.
-#[inline(always)]
-pub fn add(sum: &mut Lane, value: &Lane) {
-    for l in 0..LANES {
-        sum[l] += value[l];
-    }
+pub fn ones_where(mask: Lane) -> Lane {
+    mask & Lane::ONE
 }
 
 /// The lanes' partial sums added in a fixed order (a pairwise tree, written for 4 lanes).
 #[inline(always)]
-pub fn lane_total(v: &Lane) -> f64 {
+pub fn lane_total(v: Lane) -> f64 {
     const _: () = assert!(LANES == 4);
+    let v = v.to_array();
     (v[0] + v[1]) + (v[2] + v[3])
+}
+
+/// The four records `rows` (four values each) as four lanes: value k of every record in
+/// lane vector k.
+#[inline(always)]
+pub fn transpose(rows: [&Lane; LANES]) -> [Lane; 4] {
+    Lane::transpose([*rows[0], *rows[1], *rows[2], *rows[3]])
 }
 
 /// Groups of `LANES` pairs needed for `n` pairs.

@@ -16,4 +16,5 @@ mod reference;
 
 pub use force::force_pass;
 pub use gradient::gradient_pass;
+pub use lanes::Lane;
 pub use rates::{evaluate_rates, InterfaceRule, ParticleRates, StageInput, TermsConfig};

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::force::force_pass;
 use super::gradient::gradient_pass;
-use super::lanes::{groups, lanes, Geometry, LANES};
+use super::lanes::{groups, ones_where, transpose, Geometry, Lane, LANES};
 use crate::kernel::{KernelScale, SmoothingKernel};
 use crate::neighbours::NeighbourList;
 use crate::numerics::ArtificialViscosity;
@@ -139,9 +139,9 @@ pub(super) struct PairSums<'a, K> {
     neighbours: &'a NeighbourList,
     scale: KernelScale,
     support2: f64,
-    /// (x, y, z, body) of every particle in one record, and after them the padding's
-    /// [`SENTINEL`] record: the passes read it for every neighbour of the Verlet list.
-    located: Vec<[f64; 4]>,
+    /// (x, y, z, body) of every particle in one record (one vector), and after them the
+    /// padding's record far away: the passes read it for every neighbour of the Verlet list.
+    located: Vec<Lane>,
 }
 
 /// Where the padding after a particle's last pair lies: so far away that its r² is far
@@ -184,9 +184,11 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
     ) -> Self {
         let h = config.smoothing_length;
         let (scale, support2) = (kernel.scale(h), (kernel.support() * h).powi(2));
-        let mut located: Vec<[f64; 4]> =
-            (state.position, state.body).into_par_iter().map(|(x, &b)| [x.x, x.y, x.z, f64::from(b)]).collect();
-        located.push([FAR, FAR, FAR, -1.0]);
+        let mut located: Vec<Lane> = (state.position, state.body)
+            .into_par_iter()
+            .map(|(x, &b)| Lane::new([x.x, x.y, x.z, f64::from(b)]))
+            .collect();
+        located.push(Lane::new([FAR, FAR, FAR, -1.0]));
         PairSums { kernel, config, state, neighbours, scale, support2, located }
     }
 
@@ -205,11 +207,28 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
             pairs.j.resize(slots, 0);
             pairs.rule.resize(slots, 0.0);
         }
-        let here = self.located[i];
+        let here = self.located[i].to_array();
         let mut m = 0;
         let mut crosses = false;
-        for &j in list {
-            let there = self.located[j as usize];
+        // Four entries at a time as lanes (r² as in the scalar loop below), the rest one by one.
+        let entries = list.chunks_exact(LANES);
+        let rest = entries.remainder();
+        let (hx, hy, hz, hb) = (Lane::splat(here[0]), Lane::splat(here[1]), Lane::splat(here[2]), Lane::splat(here[3]));
+        let support2 = Lane::splat(self.support2);
+        for j in entries {
+            let [x, y, z, body] = transpose(std::array::from_fn(|l| &self.located[j[l] as usize]));
+            let (x, y, z) = (hx - x, hy - y, hz - z);
+            let r2 = x * x + y * y + z * z;
+            let inside = r2.simd_lt(support2) & r2.simd_ne(Lane::ZERO);
+            crosses |= (inside & body.simd_ne(hb)).any();
+            let inside = inside.to_bitmask();
+            for (l, &j) in j.iter().enumerate() {
+                pairs.j[m] = j;
+                m += ((inside >> l) & 1) as usize;
+            }
+        }
+        for &j in rest {
+            let there = self.located[j as usize].as_array();
             let (x, y, z) = (here[0] - there[0], here[1] - there[1], here[2] - there[2]);
             let r2 = x * x + y * y + z * z;
             let inside = r2 < self.support2 && r2 != 0.0;
@@ -224,7 +243,7 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
         if crosses {
             for k in 0..m {
                 let j = pairs.j[k] as usize;
-                let same = self.located[j][3] == here[3];
+                let same = self.located[j].as_array()[3] == here[3];
                 pairs.rule[k] = if same || self.config.pair_interacts(self.state, i, j) { 1.0 } else { 0.0 };
             }
         }
@@ -234,19 +253,17 @@ impl<'a, K: SmoothingKernel> PairSums<'a, K> {
     /// The geometry of group `g` of particle `i`'s `pairs`.
     #[inline(always)]
     pub fn geometry(&self, i: usize, pairs: &Pairs, g: usize) -> Geometry {
-        let here = self.located[i];
+        let here = self.located[i].to_array();
         let j = pairs.group(g);
-        let there: [[f64; 4]; LANES] = std::array::from_fn(|l| self.located[j[l] as usize]);
-        let x = lanes(|l| here[0] - there[l][0]);
-        let y = lanes(|l| here[1] - there[l][1]);
-        let z = lanes(|l| here[2] - there[l][2]);
-        let r2 = lanes(|l| x[l] * x[l] + y[l] * y[l] + z[l] * z[l]);
-        let (r, f) = self.kernel.derivative_over_r_lanes(&r2, &self.scale);
+        let [xj, yj, zj, body] = transpose(std::array::from_fn(|l| &self.located[j[l] as usize]));
+        let (x, y, z) = (Lane::splat(here[0]) - xj, Lane::splat(here[1]) - yj, Lane::splat(here[2]) - zj);
+        let r2 = x * x + y * y + z * z;
+        let (r, f) = self.kernel.derivative_over_r_lanes(r2, &self.scale);
         // The pairs collected lie inside the support, the padding beyond it.
-        let inside: [bool; LANES] = std::array::from_fn(|l| r2[l] < self.support2);
-        let other = lanes(|l| if inside[l] & (there[l][3] != here[3]) { 1.0 } else { 0.0 });
-        let rule = &pairs.rule[g * LANES..(g + 1) * LANES];
-        let interacts = lanes(|l| if inside[l] & ((other[l] == 0.0) | (rule[l] != 0.0)) { 1.0 } else { 0.0 });
+        let inside = r2.simd_lt(Lane::splat(self.support2));
+        let other = ones_where(inside & body.simd_ne(Lane::splat(here[3])));
+        let rule = Lane::new(pairs.rule[g * LANES..(g + 1) * LANES].try_into().expect("a whole group"));
+        let interacts = ones_where(inside & (other.simd_eq(Lane::ZERO) | rule.simd_ne(Lane::ZERO)));
         Geometry { x, y, z, r2, r, f, other, interacts }
     }
 }
