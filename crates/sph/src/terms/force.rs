@@ -33,17 +33,17 @@ pub fn force_pass<K: SmoothingKernel>(
                 momentum::stress_over_density_squared(state.pressure[i], &state.deviatoric_stress[i], state.density[i])
             };
             let v = state.velocity[i];
-            let s = |a: usize| sigma[(a / 3, a % 3)];
-            Neighbour([
-                Lane::new([v.x, v.y, v.z, state.sound_speed[i]]),
-                Lane::new([state.density[i], state.mass[i], s(0), s(1)]),
-                Lane::new([s(2), s(4), s(5), s(8)]),
-                Lane::new([s(3), s(6), s(7), 0.0]),
-            ])
+            Neighbour::new(
+                [v.x, v.y, v.z],
+                state.sound_speed[i],
+                state.density[i],
+                state.mass[i],
+                std::array::from_fn(|a| sigma[(a / 3, a % 3)]),
+            )
         })
         .collect();
     // The padding's record (`PairSums`' sentinel): no mass, no stress, density 1.
-    neighbour.push(Neighbour([Lane::ZERO, Lane::new([1.0, 0.0, 0.0, 0.0]), Lane::ZERO, Lane::ZERO]));
+    neighbour.push(Neighbour::new([0.0; 3], 0.0, 1.0, 0.0, [0.0; 9]));
     let pass = ForcePass { sums: PairSums::new(kernel, config, state, neighbours), neighbour };
     let frictionless = config.interface == InterfaceRule::Frictionless;
     for_particles(out, active, |pairs: &mut Pairs, i, rates| match (corrected, frictionless) {
@@ -101,6 +101,26 @@ impl Group {
 #[repr(C, align(64))]
 struct Neighbour([Lane; 4]);
 
+impl Neighbour {
+    /// The record of velocity `v`, sound speed `c`, density `rho`, mass `m` and `sigma`
+    /// (σ/ρ² or σ Cᵀ, row-major); [`Group::load`] transposes it back.
+    fn new(v: [f64; 3], c: f64, rho: f64, m: f64, sigma: [f64; 9]) -> Self {
+        let s = sigma;
+        Neighbour([
+            Lane::new([v[0], v[1], v[2], c]),
+            Lane::new([rho, m, s[0], s[1]]),
+            Lane::new([s[2], s[4], s[5], s[8]]),
+            Lane::new([s[3], s[6], s[7], 0.0]),
+        ])
+    }
+
+    /// Velocity, sound speed, density and σ (row-major) back from the record.
+    fn own(&self) -> ([f64; 3], f64, f64, [f64; 9]) {
+        let [a, b, c, d] = self.0.map(Lane::to_array);
+        ([a[0], a[1], a[2]], a[3], b[0], [b[2], b[3], c[0], d[0], c[1], c[2], d[1], d[2], c[3]])
+    }
+}
+
 /// The pass's shared inputs: the pair sums and each particle's [`Neighbour`] record.
 struct ForcePass<'a, K> {
     sums: PairSums<'a, K>,
@@ -117,15 +137,9 @@ impl<K: SmoothingKernel> ForcePass<'_, K> {
         rates: &mut ParticleRates,
     ) {
         self.sums.collect(pairs, i);
-        let me = self.neighbour[i].0.map(Lane::to_array);
-        let particle = Particle {
-            index: i,
-            h: self.sums.config.smoothing_length,
-            velocity: [me[0][0], me[0][1], me[0][2]],
-            sound_speed: me[0][3],
-            density: me[1][0],
-            sigma: [me[1][2], me[1][3], me[2][0], me[3][0], me[2][1], me[2][2], me[3][1], me[3][2], me[2][3]],
-        };
+        let (velocity, sound_speed, density, sigma) = self.neighbour[i].own();
+        let particle =
+            Particle { index: i, h: self.sums.config.smoothing_length, velocity, sound_speed, density, sigma };
         let sums = sum::<CORRECTED, FRICTIONLESS, K>(&self.sums, &self.neighbour, &particle, pairs);
         rates.acceleration = sums.acceleration;
         rates.interface_acceleration = sums.interface;
